@@ -1,0 +1,40 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+# One compiled Catch2 main and the shared helpers (tests/support/).
+add_library(rlfd_testing STATIC support/catch_main.cpp support/no_alloc.cpp)
+target_link_libraries(rlfd_testing PUBLIC rlfd::rlfd Catch2::Catch2 rlfd_warnings)
+target_include_directories(rlfd_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# Every test TU sees tests/support/eigen_config.hpp first: EIGEN_RUNTIME_NO_MALLOC and an
+# eigen_assert that stays on in optimised builds and reports heap use to the no-allocation guard.
+target_compile_options(rlfd_testing PUBLIC
+  "SHELL:-include ${CMAKE_CURRENT_SOURCE_DIR}/support/eigen_config.hpp")
+target_compile_definitions(rlfd_testing PUBLIC
+  RLFD_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  RLFD_PEER_DATA_DIR="${rlfd_peer_data}")
+if(RLFD_SANITIZE)
+  target_compile_options(rlfd_testing PUBLIC
+    -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(rlfd_testing PUBLIC -fsanitize=address,undefined)
+endif()
+find_package(orocos_kdl QUIET)
+
+# One executable per module: tests/<module>/*.test.cpp mirror include/rlfd/<module>/.
+foreach(module support core learn robot safety control io)
+  file(GLOB rlfd_module_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.test.cpp)
+  if(rlfd_module_tests)
+    add_executable(rlfd_test_${module} ${rlfd_module_tests})
+    target_link_libraries(rlfd_test_${module} PRIVATE rlfd_testing)
+    catch_discover_tests(rlfd_test_${module} TEST_PREFIX "${module}.")
+  endif()
+endforeach()
+
+# Consumer projects: rlfd through find_package after an install, and through add_subdirectory.
+add_test(NAME consumer.find_package
+  COMMAND ${CMAKE_COMMAND} -DRLFD_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DMODE=install
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-install -DCXX=${CMAKE_CXX_COMPILER}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+add_test(NAME consumer.add_subdirectory
+  COMMAND ${CMAKE_COMMAND} -DRLFD_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DMODE=subdirectory
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-subdirectory -DCXX=${CMAKE_CXX_COMPILER}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
