@@ -19,14 +19,19 @@ if(RLFD_SANITIZE)
 endif()
 find_package(orocos_kdl QUIET)
 
-# One executable per module: tests/<module>/*.test.cpp mirror include/rlfd/<module>/.
+# One executable per test file: tests/<module>/<name>.test.cpp -> rlfd_test_<module>_<name>.
+# The files mirror include/rlfd/<module>/<name>.hpp; small executables keep builds parallel and
+# let one header's tests build while another header is being edited.
 foreach(module support core learn robot safety control io)
   file(GLOB rlfd_module_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.test.cpp)
-  if(rlfd_module_tests)
-    add_executable(rlfd_test_${module} ${rlfd_module_tests})
-    target_link_libraries(rlfd_test_${module} PRIVATE rlfd_testing)
-    catch_discover_tests(rlfd_test_${module} TEST_PREFIX "${module}.")
-  endif()
+  foreach(source ${rlfd_module_tests})
+    get_filename_component(name ${source} NAME)
+    string(REPLACE ".test.cpp" "" name ${name})
+    set(target rlfd_test_${module}_${name})
+    add_executable(${target} ${source})
+    target_link_libraries(${target} PRIVATE rlfd_testing)
+    catch_discover_tests(${target} TEST_PREFIX "${module}/${name}: ")
+  endforeach()
 endforeach()
 
 # Consumer projects: rlfd through find_package after an install, and through add_subdirectory.
