@@ -23,6 +23,7 @@ option(RLFD_BUILD_BENCHMARKS "Build the rlfd benchmarks (Google Benchmark)" ${rl
 option(RLFD_BUILD_EXAMPLES "Build the rlfd examples and the rlfd command-line tool" ${rlfd_is_top_level})
 option(RLFD_SANITIZE "Build tests with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RLFD_NATIVE "Use -march=native for the project's own examples and benchmarks" ON)
+option(RLFD_BUILD_FUZZERS "Build the libFuzzer targets (Clang only)" OFF)
 set(RLFD_PEER_DATA_DIR "" CACHE PATH
     "Folder with peer reference data (pbdlib-oracle/, yumi/, lasa/); empty = look for ../shared/data")
 
@@ -89,4 +90,10 @@ if(RLFD_BUILD_BENCHMARKS)
 endif()
 if(RLFD_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+if(RLFD_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "RLFD_BUILD_FUZZERS needs Clang (libFuzzer); configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_subdirectory(tests/fuzz)
 endif()

@@ -1,0 +1,10 @@
+# libFuzzer targets (Clang only): tests/fuzz/<name>.fuzz.cpp -> rlfd_fuzz_<name>, seed corpus in corpus/<name>/.
+file(GLOB rlfd_fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.fuzz.cpp)
+foreach(source ${rlfd_fuzz_sources})
+  get_filename_component(name ${source} NAME)
+  string(REPLACE ".fuzz.cpp" "" name ${name})
+  add_executable(rlfd_fuzz_${name} ${source})
+  target_link_libraries(rlfd_fuzz_${name} PRIVATE rlfd::rlfd rlfd_warnings)
+  target_compile_options(rlfd_fuzz_${name} PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+  target_link_options(rlfd_fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+endforeach()
