@@ -1,0 +1,307 @@
+#pragma once
+/// \file
+/// Internals of learn/dtw.hpp: the anti-diagonal sweep of the DTW accumulated-cost recursion.
+///
+/// Cell (i, j) lies on anti-diagonal k = i + j. Cells of one anti-diagonal depend only on the two
+/// previous anti-diagonals, so the inner loop has no loop-carried dependency and vectorises. Each
+/// anti-diagonal is stored by i relative to base(k) = max(0, k - M + 1) with one slot of padding on
+/// each side, so a buffer holds min(N, M) + 2 values: O(min(N, M)) memory for the cost-only form.
+/// Cells outside the matrix or the band read +inf sentinels written next to each computed range.
+
+#include "rlfd/learn/detail/dtw_math.hpp"
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cstring>
+#include <cstdint>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+namespace rlfd {
+namespace detail {
+
+/// Step codes stored per cell for the backtrack: which predecessor the cell's minimum came from.
+enum DtwStepCode : std::uint8_t { kDtwDiagonal = 0, kDtwFromPreviousI = 1, kDtwFromPreviousJ = 2 };
+
+/// True when `Cost` offers the strip form fill_antidiagonal(i_begin, k, count, out).
+template <typename Cost, typename Scalar, typename = void>
+struct HasFillAntidiagonal : std::false_type {};
+template <typename Cost, typename Scalar>
+struct HasFillAntidiagonal<Cost, Scalar,
+                           std::void_t<decltype(std::declval<const Cost&>().fill_antidiagonal(
+                               Eigen::Index{}, Eigen::Index{}, Eigen::Index{}, std::declval<Scalar*>()))>>
+    : std::true_type {};
+
+/// Fills out[t] = cost(i_begin + t, k - i_begin - t) for t < count, with the strip form when the
+/// cost has one and cell by cell otherwise.
+template <typename Scalar, typename Cost>
+void fill_cost_strip(const Cost& cost, Eigen::Index i_begin, Eigen::Index k, Eigen::Index count, Scalar* out) {
+  if constexpr (HasFillAntidiagonal<Cost, Scalar>::value) {
+    cost.fill_antidiagonal(i_begin, k, count, out);
+  } else {
+    for (Eigen::Index t = 0; t < count; ++t) out[t] = static_cast<Scalar>(cost(i_begin + t, k - i_begin - t));
+  }
+}
+
+/// floor(x / 2) and ceil(x / 2) for any sign of x.
+inline Eigen::Index floor_half(Eigen::Index x) noexcept { return x >= 0 ? x / 2 : -((-x + 1) / 2); }
+inline Eigen::Index ceil_half(Eigen::Index x) noexcept { return x >= 0 ? (x + 1) / 2 : -((-x) / 2); }
+
+/// Range [lo, hi] of i on anti-diagonal k inside the N × M matrix and the band |i - j| <= w.
+/// The range is empty when lo > hi.
+struct DtwDiagonalRange {
+  Eigen::Index base;  ///< max(0, k - M + 1): storage origin of this anti-diagonal
+  Eigen::Index lo;
+  Eigen::Index hi;
+};
+
+inline DtwDiagonalRange dtw_diagonal_range(Eigen::Index k, Eigen::Index n, Eigen::Index m,
+                                           Eigen::Index w) noexcept {
+  DtwDiagonalRange r;
+  r.base = std::max<Eigen::Index>(0, k - m + 1);
+  r.lo = std::max(r.base, ceil_half(k - w));
+  r.hi = std::min(std::min(n - 1, k), floor_half(k + w));
+  return r;
+}
+
+/// Effective band half-width (a value >= max(N, M) means "no band"); throws when the band cannot
+/// reach the end pair.
+inline Eigen::Index dtw_effective_band(Eigen::Index n, Eigen::Index m, Eigen::Index band, bool widen,
+                                       const char* who) {
+  const Eigen::Index no_band = std::max(n, m);
+  if (band < 0) return no_band;
+  const Eigen::Index diff = n > m ? n - m : m - n;
+  if (band < diff) {
+    if (!widen) {
+      std::ostringstream os;
+      os << who << ": the band half-width " << band << " is narrower than the length difference |N - M| = |"
+         << n << " - " << m << "| = " << diff << ", so the end pair (" << n - 1 << ", " << m - 1
+         << ") cannot be reached (set widen_band or use a band >= " << diff << ")";
+      throw std::invalid_argument(os.str());
+    }
+    return std::min(diff, no_band);
+  }
+  return std::min(band, no_band);
+}
+
+/// Reusable buffers of the sweep (see DtwWorkspace in learn/dtw.hpp).
+template <typename Scalar>
+struct DtwBuffers {
+  std::vector<Scalar> diagonal[3];
+  std::vector<Scalar> cost;
+  std::vector<std::uint8_t> steps;          // path form: one step code per band cell
+  std::vector<Eigen::Index> step_offset;    // path form: first cell of each anti-diagonal in `steps`
+  std::vector<Eigen::Index> step_lo;        // path form: lowest i of each anti-diagonal
+
+  void reserve(Eigen::Index n, Eigen::Index m, bool with_path) {
+    const auto len = static_cast<std::size_t>(std::min(n, m) + 2);
+    for (auto& d : diagonal) d.reserve(len);
+    cost.reserve(len);
+    if (with_path) {
+      steps.reserve(static_cast<std::size_t>(n) * static_cast<std::size_t>(m));
+      step_offset.reserve(static_cast<std::size_t>(n + m - 1));
+      step_lo.reserve(static_cast<std::size_t>(n + m - 1));
+    }
+  }
+};
+
+template <typename Scalar>
+[[noreturn]] void throw_bad_local_cost(const char* who, Eigen::Index i, Eigen::Index j, const Scalar& value) {
+  std::ostringstream os;
+  os << who << ": the local cost of pair (" << i << ", " << j << ") is " << value
+     << " (it must be finite and >= 0; is an input sample NaN or infinite?)";
+  throw std::invalid_argument(os.str());
+}
+
+/// One anti-diagonal of the recursion: out[t] = local[t] + min(diag[t], prev[t], prev[t+1]).
+template <typename Scalar>
+void dtw_recurse(const Scalar* RLFD_DTW_RESTRICT diag, const Scalar* RLFD_DTW_RESTRICT prev,
+                 const Scalar* RLFD_DTW_RESTRICT local, Scalar* RLFD_DTW_RESTRICT out, Eigen::Index count) noexcept {
+  for (Eigen::Index t = 0; t < count; ++t) {
+    const Scalar d = diag[t];
+    const Scalar v = prev[t];
+    const Scalar h = prev[t + 1];
+    const Scalar b1 = v < d ? v : d;
+    out[t] = local[t] + (h < b1 ? h : b1);
+  }
+}
+
+/// Signed integer of the same width as an IEEE scalar (void otherwise).
+template <typename Scalar>
+struct DtwBitsOf {
+  using type = void;
+};
+template <>
+struct DtwBitsOf<double> {
+  using type = std::int64_t;
+};
+template <>
+struct DtwBitsOf<float> {
+  using type = std::int32_t;
+};
+
+template <typename Bits, typename Scalar>
+inline Bits dtw_to_bits(Scalar x) noexcept {
+  Bits b;
+  std::memcpy(&b, &x, sizeof(Bits));
+  return b;
+}
+template <typename Scalar, typename Bits>
+inline Scalar dtw_from_bits(Bits b) noexcept {
+  Scalar x;
+  std::memcpy(&x, &b, sizeof(Scalar));
+  return x;
+}
+
+/// dtw_recurse that also records the step code of each cell (ties: diagonal, then (i-1,j), then (i,j-1)).
+/// For float and double the comparisons run on the IEEE bit patterns as signed integers: accumulated
+/// costs are never negative, NaN or -0 (D starts at +0 and adds local costs >= 0), and for such
+/// values the integer order is the numeric order. GCC then vectorises the loop, which it does not do
+/// with floating-point selects that also produce an integer code.
+template <typename Scalar>
+void dtw_recurse_with_steps(const Scalar* RLFD_DTW_RESTRICT diag, const Scalar* RLFD_DTW_RESTRICT prev,
+                            const Scalar* RLFD_DTW_RESTRICT local, Scalar* RLFD_DTW_RESTRICT out,
+                            std::uint8_t* RLFD_DTW_RESTRICT step, Eigen::Index count) noexcept {
+  using Bits = typename DtwBitsOf<Scalar>::type;
+  if constexpr (!std::is_void<Bits>::value) {
+    for (Eigen::Index t = 0; t < count; ++t) {
+      const Bits d = dtw_to_bits<Bits>(diag[t]);
+      const Bits v = dtw_to_bits<Bits>(prev[t]);
+      const Bits h = dtw_to_bits<Bits>(prev[t + 1]);
+      const Bits code_v = v < d ? Bits(kDtwFromPreviousI) : Bits(kDtwDiagonal);
+      const Bits b1 = v < d ? v : d;
+      const Bits b2 = h < b1 ? h : b1;
+      const Bits code = h < b1 ? Bits(kDtwFromPreviousJ) : code_v;
+      out[t] = local[t] + dtw_from_bits<Scalar>(b2);
+      step[t] = static_cast<std::uint8_t>(code);
+    }
+  } else {
+    for (Eigen::Index t = 0; t < count; ++t) {
+      const Scalar d = diag[t];
+      const Scalar v = prev[t];
+      const Scalar h = prev[t + 1];
+      const bool take_v = v < d;
+      const Scalar b1 = take_v ? v : d;
+      const bool take_h = h < b1;
+      out[t] = local[t] + (take_h ? h : b1);
+      step[t] = take_h ? std::uint8_t(kDtwFromPreviousJ)
+                       : (take_v ? std::uint8_t(kDtwFromPreviousI) : std::uint8_t(kDtwDiagonal));
+    }
+  }
+}
+
+/// True when every local cost of the strip is finite and >= 0.
+template <typename Scalar>
+bool dtw_costs_valid(const Scalar* RLFD_DTW_RESTRICT c, Eigen::Index count) noexcept {
+  const Scalar largest = std::numeric_limits<Scalar>::max();
+  int ok = 1;
+  for (Eigen::Index t = 0; t < count; ++t) ok &= static_cast<int>(c[t] >= Scalar(0)) & static_cast<int>(c[t] <= largest);
+  return ok != 0;
+}
+
+/// The accumulated-cost recursion D(i,j) = c(i,j) + min(D(i-1,j-1), D(i-1,j), D(i,j-1)), D(0,0) = c(0,0),
+/// swept by anti-diagonals. Ties: the diagonal predecessor wins, then (i-1, j), then (i, j-1).
+/// Returns D(N-1, M-1). With kWithPath the step codes are kept and `path` receives the optimal path.
+template <bool kWithPath, typename Scalar, typename Cost, typename PathPair>
+Scalar dtw_sweep(const Cost& cost, Eigen::Index n, Eigen::Index m, Eigen::Index w, DtwBuffers<Scalar>& ws,
+                 std::vector<PathPair>* path, const char* who) {
+  using Index = Eigen::Index;
+  const Scalar inf = std::numeric_limits<Scalar>::infinity();
+  const Scalar largest = std::numeric_limits<Scalar>::max();
+  const Index len = std::min(n, m) + 2;
+  for (auto& d : ws.diagonal) d.assign(static_cast<std::size_t>(len), inf);
+  ws.cost.resize(static_cast<std::size_t>(len));
+  const Index num_diagonals = n + m - 1;
+
+  if constexpr (kWithPath) {
+    ws.step_offset.resize(static_cast<std::size_t>(num_diagonals));
+    ws.step_lo.resize(static_cast<std::size_t>(num_diagonals));
+    Index total = 0;
+    for (Index k = 0; k < num_diagonals; ++k) {
+      const DtwDiagonalRange r = dtw_diagonal_range(k, n, m, w);
+      ws.step_offset[static_cast<std::size_t>(k)] = total;
+      ws.step_lo[static_cast<std::size_t>(k)] = r.lo;
+      if (r.hi >= r.lo) total += r.hi - r.lo + 1;
+    }
+    ws.steps.resize(static_cast<std::size_t>(total));
+  }
+
+  Scalar* prev2 = ws.diagonal[0].data();  // anti-diagonal k - 2
+  Scalar* prev1 = ws.diagonal[1].data();  // anti-diagonal k - 1
+  Scalar* cur = ws.diagonal[2].data();
+  Index base2 = 0;
+  Index base1 = 0;
+  prev2[0] = Scalar(0);  // the virtual cell (-1, -1) on anti-diagonal -2: D = 0 starts the recursion
+  Scalar* const c = ws.cost.data();
+
+  for (Index k = 0; k < num_diagonals; ++k) {
+    const DtwDiagonalRange r = dtw_diagonal_range(k, n, m, w);
+    const Index count = r.hi - r.lo + 1;
+    if (count > 0) {
+      fill_cost_strip<Scalar>(cost, r.lo, k, count, c);
+      if (!dtw_costs_valid(c, count)) {
+        for (Index t = 0; t < count; ++t) {
+          if (!(c[t] >= Scalar(0) && c[t] <= largest)) {
+            throw_bad_local_cost(who, r.lo + t, k - r.lo - t, c[t]);
+          }
+        }
+      }
+      // Predecessors of (i, j): (i-1, j-1) on k-2 at i-1; (i-1, j) on k-1 at i-1; (i, j-1) on k-1 at i.
+      const Scalar* from_diag = prev2 + (r.lo - base2);
+      const Scalar* from_prev = prev1 + (r.lo - base1);
+      Scalar* out = cur + (r.lo - r.base + 1);
+      if constexpr (kWithPath) {
+        dtw_recurse_with_steps(from_diag, from_prev, c, out,
+                               ws.steps.data() + ws.step_offset[static_cast<std::size_t>(k)], count);
+      } else {
+        dtw_recurse(from_diag, from_prev, c, out, count);
+      }
+    }
+    // Sentinels on both sides of the computed range: the next two anti-diagonals read only
+    // positions lo-1 .. hi+1 of this one.
+    const Index left = r.lo - 1 - r.base + 1;
+    const Index right = r.hi + 1 - r.base + 1;
+    if (left >= 0 && left < len) cur[left] = inf;
+    if (right >= 0 && right < len) cur[right] = inf;
+
+    Scalar* const recycled = prev2;
+    prev2 = prev1;
+    base2 = base1;
+    prev1 = cur;
+    base1 = r.base;
+    cur = recycled;
+  }
+  const Scalar total = prev1[(n - 1) - base1 + 1];
+
+  if constexpr (kWithPath) {
+    path->clear();
+    Index i = n - 1;
+    Index j = m - 1;
+    path->push_back(PathPair{i, j});
+    while (i > 0 || j > 0) {
+      const Index k = i + j;
+      const std::uint8_t s =
+          ws.steps[static_cast<std::size_t>(ws.step_offset[static_cast<std::size_t>(k)] + i -
+                                            ws.step_lo[static_cast<std::size_t>(k)])];
+      if (s == kDtwDiagonal) {
+        --i;
+        --j;
+      } else if (s == kDtwFromPreviousI) {
+        --i;
+      } else {
+        --j;
+      }
+      path->push_back(PathPair{i, j});
+    }
+    std::reverse(path->begin(), path->end());
+  }
+  return total;
+}
+
+}  // namespace detail
+}  // namespace rlfd
