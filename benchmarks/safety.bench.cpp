@@ -1,0 +1,187 @@
+// Safety field: the exact link ESF per capsule–obstacle pair (Eqs. 7–11), and the whole YuMi
+// avoidance step (FK, frame velocities, 8 capsules x M obstacles, ESF_min, q̇0 of Eqs. 12–14).
+//
+//   rlfd_bench_safety --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include "rlfd/robot/yumi.hpp"
+#include "rlfd/safety/avoidance.hpp"
+#include "rlfd/safety/esf.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Core>
+
+#include <cmath>
+#include <cstddef>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace {
+
+using Model = rlfd::YumiLeftArm;
+constexpr std::size_t kPairs = 1024;  // cycle through many pairs (no constant folding, honest branches)
+constexpr std::size_t kScenes = 64;
+
+template <typename Scalar>
+using V3 = Eigen::Matrix<Scalar, 3, 1>;
+
+/// Random capsule–obstacle pairs at link scale: 5–40 cm links, obstacles 2–40 cm from the axis,
+/// link and obstacle speeds up to 1 m/s and 3 rad/s, alpha = 30 ms.
+template <typename Scalar>
+void random_pairs(std::vector<rlfd::MovingCapsule<Scalar>>& capsules, std::vector<rlfd::Obstacle<Scalar>>& obstacles,
+                  bool moving) {
+  std::mt19937_64 rng(1234);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const auto vec = [&](double scale) { return V3<Scalar>(Scalar(scale * u(rng)), Scalar(scale * u(rng)), Scalar(scale * u(rng))); };
+  capsules.resize(kPairs);
+  obstacles.resize(kPairs);
+  for (std::size_t i = 0; i < kPairs; ++i) {
+    auto& c = capsules[i];
+    c.a = vec(0.5);
+    c.b = c.a + vec(1.0).normalized() * Scalar(0.05 + 0.175 * (1.0 + u(rng)));
+    c.radius = Scalar(0.04 + 0.02 * u(rng));
+    c.velocity_a = moving ? vec(0.6) : V3<Scalar>::Zero();
+    c.omega = moving ? vec(1.7) : V3<Scalar>::Zero();
+    auto& o = obstacles[i];
+    o.center = Scalar(0.5) * (c.a + c.b) + vec(0.25);
+    o.radius = Scalar(0.05 + 0.04 * u(rng));
+    o.velocity = moving ? vec(0.6) : V3<Scalar>::Zero();
+  }
+}
+
+template <typename Scalar>
+void BM_link_esf(benchmark::State& state) {
+  std::vector<rlfd::MovingCapsule<Scalar>> capsules;
+  std::vector<rlfd::Obstacle<Scalar>> obstacles;
+  random_pairs(capsules, obstacles, state.range(0) != 0);
+  const Scalar alpha = Scalar(0.03);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto e = rlfd::link_esf(capsules[i], obstacles[i], alpha);
+    benchmark::DoNotOptimize(e);
+    i = (i + 1) & (kPairs - 1);
+  }
+  state.SetLabel(state.range(0) != 0 ? "moving" : "static");
+}
+
+/// The same pairs with the capsule prepared once (what the whole-arm evaluation does: one
+/// prepare_capsule() per capsule and cycle, then one link_esf() per obstacle).
+template <typename Scalar>
+void BM_link_esf_prepared(benchmark::State& state) {
+  std::vector<rlfd::MovingCapsule<Scalar>> capsules;
+  std::vector<rlfd::Obstacle<Scalar>> obstacles;
+  random_pairs(capsules, obstacles, state.range(0) != 0);
+  std::vector<rlfd::CapsuleAxis<Scalar>> prepared;
+  for (const auto& c : capsules) prepared.push_back(rlfd::prepare_capsule(c));
+  const Scalar alpha = Scalar(0.03);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto e = rlfd::link_esf(prepared[i], obstacles[i], alpha);
+    benchmark::DoNotOptimize(e);
+    i = (i + 1) & (kPairs - 1);
+  }
+  state.SetLabel(state.range(0) != 0 ? "moving" : "static");
+}
+
+/// YuMi scenes: joint positions inside the limits, joint rates up to 0.5 rad/s, obstacles (radius
+/// 2–7 cm, speed up to 0.5 m/s) beside random links. "cluttered": their surfaces 0–30 cm from the
+/// capsule, so that about a quarter of the pairs is within rho0 = 0.1 m; "sparse": 10–80 cm, a
+/// shared cell where obstacles come close now and then.
+struct Scene {
+  Eigen::Matrix<double, 7, 1> q, qdot;
+  std::vector<rlfd::Obstacle<double>> obstacles;
+};
+
+std::vector<Scene> yumi_scenes(int num_obstacles, bool sparse) {
+  using Chain = rlfd::SerialChain<Model, double>;
+  const Chain chain;
+  Chain::Data data;
+  std::mt19937_64 rng(99);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<Scene> scenes(kScenes);
+  for (auto& s : scenes) {
+    for (int i = 0; i < 7; ++i) {
+      const double lo = chain.position_lower()(i), hi = chain.position_upper()(i);
+      s.q(i) = lo + (hi - lo) * (0.1 + 0.8 * unit(rng));
+      s.qdot(i) = 0.5 * (2.0 * unit(rng) - 1.0);
+    }
+    chain.forward_kinematics(s.q, data);
+    for (int j = 0; j < num_obstacles; ++j) {
+      const int c = static_cast<int>(unit(rng) * Chain::num_capsules) % Chain::num_capsules;
+      Eigen::Vector3d a, b;
+      chain.capsule_segment(data, c, a, b);
+      const Eigen::Vector3d dir = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
+      rlfd::Obstacle<double> o;
+      o.radius = 0.02 + 0.05 * unit(rng);
+      o.center = a + unit(rng) * (b - a) + dir * (chain.capsule_radius(c) + o.radius + (sparse ? 0.1 + 0.7 * unit(rng) : 0.3 * unit(rng)));
+      o.velocity = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)) * (0.5 / std::sqrt(3.0));
+      s.obstacles.push_back(o);
+    }
+  }
+  return scenes;
+}
+
+template <typename Scalar>
+void BM_whole_arm(benchmark::State& state) {
+  using Chain = rlfd::SerialChain<Model, Scalar>;
+  const int m = static_cast<int>(state.range(0));
+  const bool exact_all = state.range(1) != 0;
+  const bool sparse = state.range(2) != 0;
+  const Chain chain;
+  rlfd::AvoidanceParams<Scalar> params;
+  params.exact_all_pairs = exact_all;
+  rlfd::WholeArmAvoidance<Model, Scalar> avoidance(params, m);
+  const auto scenes_d = yumi_scenes(m, sparse);
+  struct S {
+    typename Chain::JointVector q, qdot;
+    std::vector<rlfd::Obstacle<Scalar>> obstacles;
+  };
+  std::vector<S> scenes;
+  double active = 0, evaluated = 0;
+  for (const auto& sd : scenes_d) {
+    S s{sd.q.cast<Scalar>(), sd.qdot.cast<Scalar>(), {}};
+    for (const auto& o : sd.obstacles) {
+      rlfd::Obstacle<Scalar> x;
+      x.center = o.center.cast<Scalar>();
+      x.radius = Scalar(o.radius);
+      x.velocity = o.velocity.cast<Scalar>();
+      s.obstacles.push_back(x);
+    }
+    avoidance.evaluate(chain, s.q, s.qdot, s.obstacles.data(), m);
+    active += avoidance.result().active_pairs;
+    evaluated += avoidance.result().evaluated_pairs;
+    scenes.push_back(std::move(s));
+  }
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const S& s = scenes[i];
+    const auto status = avoidance.evaluate(chain, s.q, s.qdot, s.obstacles.data(), m);
+    benchmark::DoNotOptimize(status);
+    benchmark::DoNotOptimize(avoidance.result());
+    i = (i + 1) & (kScenes - 1);
+  }
+  state.counters["pairs"] = static_cast<double>(m * Chain::num_capsules);
+  state.counters["active"] = active / static_cast<double>(kScenes);
+  state.counters["exact"] = evaluated / static_cast<double>(kScenes);
+  state.SetLabel(std::string(sparse ? "sparse, " : "cluttered, ") + (exact_all ? "every pair exact" : "certified culling"));
+}
+
+}  // namespace
+
+BENCHMARK_TEMPLATE(BM_link_esf, double)->Arg(1)->Arg(0);
+BENCHMARK_TEMPLATE(BM_link_esf, float)->Arg(1);
+BENCHMARK_TEMPLATE(BM_link_esf_prepared, double)->Arg(1)->Arg(0);
+BENCHMARK_TEMPLATE(BM_link_esf_prepared, float)->Arg(1);
+// Args: obstacles, every pair exact (0/1), sparse scene (0/1).
+BENCHMARK_TEMPLATE(BM_whole_arm, double)
+    ->Args({1, 0, 0})
+    ->Args({8, 0, 0})
+    ->Args({64, 0, 0})
+    ->Args({8, 1, 0})
+    ->Args({64, 1, 0})
+    ->Args({1, 0, 1})
+    ->Args({8, 0, 1})
+    ->Args({64, 0, 1})
+    ->Args({8, 1, 1});
+BENCHMARK_TEMPLATE(BM_whole_arm, float)->Args({8, 0, 0})->Args({8, 0, 1});
