@@ -31,12 +31,13 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)  # the DTW reference choice runs pairwise costs on std::thread
 
 # ---------------------------------------------------------------- the library
 add_library(rlfd INTERFACE)
 add_library(rlfd::rlfd ALIAS rlfd)
 target_compile_features(rlfd INTERFACE cxx_std_17)
-target_link_libraries(rlfd INTERFACE Eigen3::Eigen)
+target_link_libraries(rlfd INTERFACE Eigen3::Eigen Threads::Threads)
 target_include_directories(rlfd INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -34,6 +34,15 @@ foreach(module support core learn robot safety control io)
   endforeach()
 endforeach()
 
+# The `rlfd` command-line tool, tested through its executable (built with the examples).
+if(RLFD_BUILD_EXAMPLES)
+  add_executable(rlfd_test_cli_cli cli/cli.test.cpp)
+  target_link_libraries(rlfd_test_cli_cli PRIVATE rlfd_testing)
+  target_compile_definitions(rlfd_test_cli_cli PRIVATE RLFD_CLI_PATH="$<TARGET_FILE:rlfd_cli>")
+  add_dependencies(rlfd_test_cli_cli rlfd_cli)
+  catch_discover_tests(rlfd_test_cli_cli TEST_PREFIX "cli/cli: ")
+endif()
+
 # Consumer projects: rlfd through find_package after an install, and through add_subdirectory.
 add_test(NAME consumer.find_package
   COMMAND ${CMAKE_COMMAND} -DRLFD_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DMODE=install

@@ -58,6 +58,8 @@ TEST_CASE("model files round-trip bit for bit", "[io][model_io]") {
     rlfd::ModelFile m = random_model(K, P, D, seed);
     if (seed % 2 == 0) {
       for (int d = 0; d < D; ++d) m.settings.columns.push_back("c" + std::to_string(d));
+      m.settings.input_min = {-0.25};
+      m.settings.input_max = {1.0 / 3.0};
     }
     const std::string path = dir.file("m" + std::to_string(seed) + ".model");
     rlfd::save_model(path, m);
@@ -67,6 +69,8 @@ TEST_CASE("model files round-trip bit for bit", "[io][model_io]") {
     CHECK(back.frames == P);
     CHECK(back.settings.columns == m.settings.columns);
     CHECK(back.settings.input_dims == m.settings.input_dims);
+    CHECK(back.settings.input_min == m.settings.input_min);
+    CHECK(back.settings.input_max == m.settings.input_max);
     CHECK(back.settings.frame_layout == m.settings.frame_layout);
     CHECK(back.settings.regularization == m.settings.regularization);
     REQUIRE(back.num_components() == K);
@@ -90,6 +94,17 @@ TEST_CASE("a GMM converts to a model file and back", "[io][model_io]") {
                     Catch::Contains("x.model: expected a model of type gmm, got tpgmm"));
 }
 
+TEST_CASE("a TP-GMM converts to a model file and back", "[io][model_io]") {
+  const rlfd::ModelFile m = random_model(3, 2, 3, 17);
+  const rlfd::TaskParameterizedGmm<double> tpgmm = rlfd::tpgmm_from_model_file(m);
+  CHECK(tpgmm.num_frames() == 2);
+  CHECK(tpgmm.dim() == 3);
+  const rlfd::ModelFile again = rlfd::to_model_file(tpgmm, m.settings);
+  CHECK(rlfd::format_model(again) == rlfd::format_model(m));
+  CHECK_THROWS_WITH(rlfd::tpgmm_from_model_file(random_model(2, 1, 3, 1), "y.model"),
+                    Catch::Contains("y.model: expected a model of type tpgmm, got gmm"));
+}
+
 TEST_CASE("malformed model files give one clear error each", "[io][model_io]") {
   const std::string good = rlfd::format_model(random_model(2, 2, 2, 5));
   REQUIRE(load_error(good).empty());
@@ -111,6 +126,10 @@ TEST_CASE("malformed model files give one clear error each", "[io][model_io]") {
   CHECK_THAT(load_error(replaced("mean ", "mean x")), Catch::Contains("expected a mean value (a finite number), got 'x"));
   CHECK_THAT(load_error(replaced("mean ", "mean nan ")), Catch::Contains("got 'nan'"));
   CHECK_THAT(load_error(replaced("component 2", "component 3")), Catch::Contains("the component number must be a whole number in 1..2"));
+  CHECK_THAT(load_error(replaced("input_dims 0", "input_dims 0\ninput_range 1 0")),
+             Catch::Contains("input_range: min must be <= max"));
+  CHECK_THAT(load_error(replaced("input_dims 0", "input_dims 0\ninput_range 1")),
+             Catch::Contains("expected an input range maximum (a finite number), got 'frame_layout'"));
   CHECK_THAT(load_error(replaced("input_dims 0", "input_dims 5")), Catch::Contains("an input dimension must be a whole number in 0..1"));
 
   // Semantic checks: priors, symmetry, positive definiteness.

@@ -10,6 +10,7 @@
 ///     components 4                    <- K
 ///     columns t x1 x2                 <- optional: names of the D dimensions
 ///     input_dims 0                    <- the GMR input dimensions (0-based), e.g. time
+///     input_range 0 2                 <- optional: min and max of each input dimension in the training data
 ///     frame_layout affine             <- how frames are given: none | affine | pose (8-D [t,x,y,z,qw,qx,qy,qz])
 ///     regularization 0.0001           <- the diagonal regularisation EM used
 ///     component 1                     <- then, per component (1..K):
@@ -27,6 +28,7 @@
 
 #include "rlfd/io/csv.hpp"
 #include "rlfd/learn/gmm.hpp"
+#include "rlfd/learn/tpgmm.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -51,6 +53,8 @@ enum class FrameLayout { none, affine, pose };
 struct ModelSettings {
   std::vector<std::string> columns;  ///< names of the D dimensions (empty = unnamed)
   std::vector<int> input_dims{0};    ///< GMR input dimensions (0-based)
+  std::vector<double> input_min;     ///< per input dimension, the training data's minimum (optional)
+  std::vector<double> input_max;     ///< per input dimension, the training data's maximum (optional)
   FrameLayout frame_layout = FrameLayout::none;
   double regularization = 0.0;       ///< the diagonal regularisation used by EM
 };
@@ -82,6 +86,11 @@ template <typename Scalar, int Dim>
 ModelFile to_model_file(const GaussianMixture<Scalar, Dim>& gmm, const ModelSettings& settings = {});
 /// The GMM in a model file; throws std::invalid_argument naming the file if it is not of type gmm.
 inline GaussianMixture<double> gmm_from_model_file(const ModelFile& file, const std::string& source = "model");
+/// A TP-GMM as a model file (type tpgmm, P frames of frame-local Gaussians).
+template <typename Scalar, int Dim>
+ModelFile to_model_file(const TaskParameterizedGmm<Scalar, Dim>& tpgmm, const ModelSettings& settings = {});
+/// The TP-GMM in a model file; throws std::invalid_argument naming the file if it is not of type tpgmm.
+inline TaskParameterizedGmm<double> tpgmm_from_model_file(const ModelFile& file, const std::string& source = "model");
 
 // ------------------------------------------------------------------------------------------ details
 
@@ -113,6 +122,17 @@ void validate_model(const ModelFile& m, Fail&& fail) {
   }
   for (int d : m.settings.input_dims) {
     if (d < 0 || d >= m.dim) fail("input_dims holds " + std::to_string(d) + ", outside 0.." + std::to_string(m.dim - 1));
+  }
+  if (m.settings.input_min.size() != m.settings.input_max.size() ||
+      (!m.settings.input_min.empty() && m.settings.input_min.size() != m.settings.input_dims.size())) {
+    fail("input_range needs a min and a max for each of the " + std::to_string(m.settings.input_dims.size()) +
+         " input dimensions");
+  }
+  for (std::size_t i = 0; i < m.settings.input_min.size(); ++i) {
+    if (!(m.settings.input_min[i] <= m.settings.input_max[i]) || !std::isfinite(m.settings.input_min[i]) ||
+        !std::isfinite(m.settings.input_max[i])) {
+      fail("input_range: min must be <= max and both finite");
+    }
   }
   if (!(m.settings.regularization >= 0.0) || !std::isfinite(m.settings.regularization)) {
     fail("regularization must be finite and >= 0");
@@ -256,6 +276,13 @@ inline std::string format_model(const ModelFile& m) {
   std::string inputs = "input_dims";
   for (int d : m.settings.input_dims) inputs += ' ' + std::to_string(d);
   line(inputs);
+  if (!m.settings.input_min.empty()) {
+    std::string range = "input_range";
+    for (std::size_t i = 0; i < m.settings.input_min.size(); ++i) {
+      range += ' ' + format_number(m.settings.input_min[i]) + ' ' + format_number(m.settings.input_max[i]);
+    }
+    line(range);
+  }
   line(std::string("frame_layout ") + detail::frame_layout_name(m.settings.frame_layout));
   line("regularization " + format_number(m.settings.regularization));
   for (int i = 0; i < m.num_components(); ++i) {
@@ -301,6 +328,13 @@ inline ModelFile parse_model(std::string_view text, const std::string& source) {
   t.keyword("input_dims");
   m.settings.input_dims.clear();
   while (t.peek_is_number()) m.settings.input_dims.push_back(t.integer("an input dimension", 0, m.dim - 1));
+  if (t.peek_is("input_range")) {
+    t.keyword("input_range");
+    for (std::size_t i = 0; i < m.settings.input_dims.size(); ++i) {
+      m.settings.input_min.push_back(t.number("an input range minimum"));
+      m.settings.input_max.push_back(t.number("an input range maximum"));
+    }
+  }
   t.keyword("frame_layout");
   {
     const std::string layout(t.word("the frame layout"));
@@ -372,6 +406,36 @@ inline GaussianMixture<double> gmm_from_model_file(const ModelFile& file, const 
     gmm.covariances.push_back(file.covariances[static_cast<std::size_t>(i)][0]);
   }
   return gmm;
+}
+
+template <typename Scalar, int Dim>
+ModelFile to_model_file(const TaskParameterizedGmm<Scalar, Dim>& tpgmm, const ModelSettings& settings) {
+  tpgmm.validate("to_model_file");
+  ModelFile m;
+  m.type = "tpgmm";
+  m.dim = tpgmm.dim();
+  m.frames = tpgmm.num_frames();
+  m.priors = tpgmm.priors.template cast<double>();
+  for (int i = 0; i < tpgmm.num_components(); ++i) {
+    m.means.emplace_back();
+    m.covariances.emplace_back();
+    for (int p = 0; p < m.frames; ++p) {
+      m.means.back().push_back(tpgmm.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)].template cast<double>());
+      m.covariances.back().push_back(
+          tpgmm.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)].template cast<double>());
+    }
+  }
+  m.settings = settings;
+  return m;
+}
+
+inline TaskParameterizedGmm<double> tpgmm_from_model_file(const ModelFile& file, const std::string& source) {
+  if (file.type != "tpgmm") throw std::invalid_argument(source + ": expected a model of type tpgmm, got " + file.type);
+  TaskParameterizedGmm<double> tpgmm;
+  tpgmm.priors = file.priors;
+  tpgmm.means = file.means;
+  tpgmm.covariances = file.covariances;
+  return tpgmm;
 }
 
 }  // namespace rlfd
