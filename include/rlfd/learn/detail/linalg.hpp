@@ -1,0 +1,170 @@
+#pragma once
+/// \file
+/// Small dense linear-algebra kernels for the learning module: in-place Cholesky, triangular solves,
+/// inverses. Written as plain loops over Eigen expressions so that they never allocate (usable on the
+/// online path with fixed or preallocated dynamic matrices) and work with any Scalar type.
+
+#include <Eigen/Core>
+
+#include <cmath>
+
+namespace rlfd {
+namespace detail {
+
+/// Lower Cholesky factor in place: on success `a` holds L (upper triangle zeroed) with a = L Lᵀ.
+/// Reads only the lower triangle. Returns false (a left partly overwritten) if a is not positive
+/// definite or holds a non-finite value.
+template <typename Derived>
+bool cholesky_in_place(Eigen::MatrixBase<Derived>& a) noexcept {
+  using Scalar = typename Derived::Scalar;
+  using std::sqrt;
+  const Eigen::Index n = a.rows();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    Scalar d = a(j, j);
+    for (Eigen::Index k = 0; k < j; ++k) d -= a(j, k) * a(j, k);
+    if (!(d > Scalar(0)) || !(d < Eigen::NumTraits<Scalar>::highest())) return false;
+    d = sqrt(d);
+    a(j, j) = d;
+    const Scalar inv_d = Scalar(1) / d;
+    for (Eigen::Index i = j + 1; i < n; ++i) {
+      Scalar s = a(i, j);
+      for (Eigen::Index k = 0; k < j; ++k) s -= a(i, k) * a(j, k);
+      a(i, j) = s * inv_d;
+    }
+    for (Eigen::Index i = 0; i < j; ++i) a(i, j) = Scalar(0);
+  }
+  return true;
+}
+
+/// Solves L y = b in place (b may have several columns); L lower triangular with non-zero diagonal.
+template <typename DerivedL, typename DerivedB>
+void forward_substitute(const Eigen::MatrixBase<DerivedL>& l, Eigen::MatrixBase<DerivedB>& b) noexcept {
+  using Scalar = typename DerivedB::Scalar;
+  const Eigen::Index n = l.rows();
+  for (Eigen::Index c = 0; c < b.cols(); ++c) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      Scalar s = b(i, c);
+      for (Eigen::Index k = 0; k < i; ++k) s -= l(i, k) * b(k, c);
+      b(i, c) = s / l(i, i);
+    }
+  }
+}
+
+/// Solves Lᵀ x = y in place; L lower triangular with non-zero diagonal.
+template <typename DerivedL, typename DerivedB>
+void backward_substitute_transposed(const Eigen::MatrixBase<DerivedL>& l,
+                                    Eigen::MatrixBase<DerivedB>& b) noexcept {
+  using Scalar = typename DerivedB::Scalar;
+  const Eigen::Index n = l.rows();
+  for (Eigen::Index c = 0; c < b.cols(); ++c) {
+    for (Eigen::Index i = n - 1; i >= 0; --i) {
+      Scalar s = b(i, c);
+      for (Eigen::Index k = i + 1; k < n; ++k) s -= l(k, i) * b(k, c);
+      b(i, c) = s / l(i, i);
+    }
+  }
+}
+
+/// Inverse of a lower-triangular L into `inv` (lower triangular as well).
+template <typename DerivedL, typename DerivedI>
+void lower_triangular_inverse(const Eigen::MatrixBase<DerivedL>& l, Eigen::MatrixBase<DerivedI>& inv) noexcept {
+  using Scalar = typename DerivedI::Scalar;
+  const Eigen::Index n = l.rows();
+  for (Eigen::Index c = 0; c < n; ++c) inv(c, c) = Scalar(1) / l(c, c);
+  for (Eigen::Index c = 0; c < n; ++c) {
+    for (Eigen::Index i = 0; i < c; ++i) inv(i, c) = Scalar(0);
+    for (Eigen::Index i = c + 1; i < n; ++i) {
+      Scalar s(0);
+      for (Eigen::Index k = c; k < i; ++k) s -= l(i, k) * inv(k, c);
+      inv(i, c) = s * inv(i, i);
+    }
+  }
+}
+
+/// Inverse of a symmetric positive definite matrix from its lower Cholesky factor L: (L Lᵀ)⁻¹ = L⁻ᵀ L⁻¹.
+/// `linv` is scratch of the same size (receives L⁻¹).
+template <typename DerivedL, typename DerivedW, typename DerivedI>
+void spd_inverse_from_cholesky(const Eigen::MatrixBase<DerivedL>& l, Eigen::MatrixBase<DerivedW>& linv,
+                               Eigen::MatrixBase<DerivedI>& inv) noexcept {
+  using Scalar = typename DerivedI::Scalar;
+  lower_triangular_inverse(l, linv);
+  const Eigen::Index n = l.rows();
+  for (Eigen::Index c = 0; c < n; ++c) {
+    for (Eigen::Index r = c; r < n; ++r) {
+      Scalar s(0);
+      for (Eigen::Index k = r; k < n; ++k) s += linv(k, r) * linv(k, c);
+      inv(r, c) = s;
+      inv(c, r) = s;
+    }
+  }
+}
+
+/// log det(L Lᵀ) = 2 Σ log L_jj.
+template <typename DerivedL>
+typename DerivedL::Scalar log_det_from_cholesky(const Eigen::MatrixBase<DerivedL>& l) noexcept {
+  using Scalar = typename DerivedL::Scalar;
+  using std::log;
+  Scalar s(0);
+  for (Eigen::Index j = 0; j < l.rows(); ++j) s += log(l(j, j));
+  return Scalar(2) * s;
+}
+
+/// General inverse by Gauss–Jordan elimination with partial pivoting. `work` (same size as a) is
+/// scratch; `inv` receives a⁻¹. Returns false when a pivot is zero or non-finite (a singular).
+template <typename DerivedA, typename DerivedW, typename DerivedI>
+bool invert_gauss_jordan(const Eigen::MatrixBase<DerivedA>& a, Eigen::MatrixBase<DerivedW>& work,
+                         Eigen::MatrixBase<DerivedI>& inv) noexcept {
+  using Scalar = typename DerivedI::Scalar;
+  using std::abs;
+  const Eigen::Index n = a.rows();
+  work = a;
+  inv.setIdentity();
+  for (Eigen::Index c = 0; c < n; ++c) {
+    Eigen::Index piv = c;
+    Scalar best = abs(work(c, c));
+    for (Eigen::Index r = c + 1; r < n; ++r) {
+      if (abs(work(r, c)) > best) {
+        best = abs(work(r, c));
+        piv = r;
+      }
+    }
+    if (!(best > Scalar(0)) || !(best < Eigen::NumTraits<Scalar>::highest())) return false;
+    if (piv != c) {
+      work.row(piv).swap(work.row(c));
+      inv.row(piv).swap(inv.row(c));
+    }
+    const Scalar d = Scalar(1) / work(c, c);
+    work.row(c) *= d;
+    inv.row(c) *= d;
+    for (Eigen::Index r = 0; r < n; ++r) {
+      if (r == c) continue;
+      const Scalar f = work(r, c);
+      if (f == Scalar(0)) continue;
+      work.row(r) -= f * work.row(c);
+      inv.row(r) -= f * inv.row(c);
+    }
+  }
+  return true;
+}
+
+/// True when every coefficient is finite (no NaN, no infinity).
+template <typename Derived>
+bool all_finite(const Eigen::MatrixBase<Derived>& m) noexcept {
+  using Scalar = typename Derived::Scalar;
+  for (Eigen::Index j = 0; j < m.cols(); ++j)
+    for (Eigen::Index i = 0; i < m.rows(); ++i) {
+      const Scalar v = m(i, j);
+      if (!(v == v) || !(v < Eigen::NumTraits<Scalar>::highest()) || !(v > Eigen::NumTraits<Scalar>::lowest()))
+        return false;
+    }
+  return true;
+}
+
+/// ln(2π) as Scalar.
+template <typename Scalar>
+Scalar ln_2pi() noexcept {
+  return Scalar(1.8378770664093454835606594728112);
+}
+
+}  // namespace detail
+}  // namespace rlfd

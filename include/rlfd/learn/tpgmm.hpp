@@ -1,0 +1,648 @@
+#pragma once
+/// \file
+/// Task-parameterised GMM (TP-GMM): P task frames, the data seen in each frame as A_p⁻¹(x − b_p), one
+/// component = one Gaussian per frame sharing a prior. EM with the likelihood π_i ∏_p N(X_p | μ_i^p, Σ_i^p);
+/// reproduction for new frames by the product of the frame Gaussians mapped into the world (Eq. 4) then
+/// GMR (TpGmr), or by GMR in each frame then the product (TpGmrPerFrame, as pbdlib's demo_TPGMR01).
+/// The online parts are noexcept and allocation-free; K and P are fixed at setup.
+
+#include "rlfd/core/demonstration.hpp"
+#include "rlfd/core/task_frame.hpp"
+#include "rlfd/learn/detail/em_engine.hpp"
+#include "rlfd/learn/detail/linalg.hpp"
+#include "rlfd/learn/gmm.hpp"
+#include "rlfd/learn/gmr.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace rlfd {
+
+/// A TP-GMM: K components, each a prior π_i and one Gaussian N(μ_i^p, Σ_i^p) per task frame p (frame-local).
+template <typename Scalar, int Dim = Eigen::Dynamic>
+struct TaskParameterizedGmm {
+  using Vector = Eigen::Matrix<Scalar, Dim, 1>;
+  using Matrix = Eigen::Matrix<Scalar, Dim, Dim>;
+
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> priors;  ///< K
+  std::vector<std::vector<Vector>> means;           ///< means[i][p]
+  std::vector<std::vector<Matrix>> covariances;     ///< covariances[i][p]
+
+  TaskParameterizedGmm() = default;
+  /// K components, P frames, dimension D: zero means, identity covariances, uniform priors.
+  TaskParameterizedGmm(int num_components, int num_frames, int dim)
+      : priors(Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Constant(num_components, Scalar(1) / static_cast<Scalar>(num_components))),
+        means(static_cast<std::size_t>(num_components), std::vector<Vector>(static_cast<std::size_t>(num_frames), Vector::Zero(dim))),
+        covariances(static_cast<std::size_t>(num_components),
+                    std::vector<Matrix>(static_cast<std::size_t>(num_frames), Matrix::Identity(dim, dim))) {}
+  /// Conversion between fixed and dynamic dimension (throws std::invalid_argument on a size mismatch).
+  template <int OtherDim, typename = std::enable_if_t<OtherDim != Dim>>
+  explicit TaskParameterizedGmm(const TaskParameterizedGmm<Scalar, OtherDim>& other) : priors(other.priors) {
+    if (Dim != Eigen::Dynamic && other.dim() != Dim)
+      throw std::invalid_argument("TaskParameterizedGmm: cannot convert dimension " + std::to_string(other.dim()) +
+                                  " to " + std::to_string(Dim));
+    for (std::size_t i = 0; i < other.means.size(); ++i) {
+      means.emplace_back(other.means[i].begin(), other.means[i].end());
+      covariances.emplace_back(other.covariances[i].begin(), other.covariances[i].end());
+    }
+  }
+
+  int num_components() const noexcept { return static_cast<int>(priors.size()); }
+  int num_frames() const noexcept { return means.empty() ? 0 : static_cast<int>(means[0].size()); }
+  int dim() const noexcept {
+    return (means.empty() || means[0].empty()) ? (Dim == Eigen::Dynamic ? 0 : Dim) : static_cast<int>(means[0][0].size());
+  }
+
+  /// The frame-p marginal as an ordinary mixture (shared priors, frame-p Gaussians).
+  GaussianMixture<Scalar, Dim> frame_mixture(int p) const {
+    GaussianMixture<Scalar, Dim> g;
+    g.priors = priors;
+    for (int i = 0; i < num_components(); ++i) {
+      g.means.push_back(means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)]);
+      g.covariances.push_back(covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)]);
+    }
+    return g;
+  }
+
+  /// Throws std::invalid_argument (naming component and frame) unless the model is consistent and valid.
+  void validate(const char* who = "TaskParameterizedGmm") const {
+    const int k = num_components(), p = num_frames();
+    if (k < 1 || p < 1) throw std::invalid_argument(std::string(who) + ": the model needs at least one component and one frame");
+    if (static_cast<int>(means.size()) != k || static_cast<int>(covariances.size()) != k)
+      throw std::invalid_argument(std::string(who) + ": priors, means and covariances disagree on K");
+    for (int i = 0; i < k; ++i)
+      if (static_cast<int>(means[static_cast<std::size_t>(i)].size()) != p ||
+          static_cast<int>(covariances[static_cast<std::size_t>(i)].size()) != p)
+        throw std::invalid_argument(std::string(who) + ": component " + std::to_string(i) + " does not have " +
+                                    std::to_string(p) + " frames");
+    for (int f = 0; f < p; ++f) {
+      const std::string w = std::string(who) + " (frame " + std::to_string(f) + ")";
+      frame_mixture(f).validate(w.c_str());
+    }
+  }
+};
+
+/// Short name.
+template <typename Scalar, int Dim = Eigen::Dynamic>
+using TpGmm = TaskParameterizedGmm<Scalar, Dim>;
+
+/// A learned TP-GMM and the numerical outcome of EM.
+template <typename Scalar>
+struct TpgmmFit {
+  TaskParameterizedGmm<Scalar> model;
+  EmResult<Scalar> result;
+};
+
+namespace detail {
+
+template <typename Scalar>
+Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> stack_frame_data(
+    const std::vector<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>& frame_data, const char* who) {
+  if (frame_data.empty()) throw std::invalid_argument(std::string(who) + ": no task frames (frame_data is empty)");
+  const Eigen::Index d = frame_data[0].rows(), n = frame_data[0].cols();
+  for (std::size_t p = 1; p < frame_data.size(); ++p)
+    if (frame_data[p].rows() != d || frame_data[p].cols() != n)
+      throw std::invalid_argument(std::string(who) + ": frame " + std::to_string(p) + " data is " +
+                                  std::to_string(frame_data[p].rows()) + "x" + std::to_string(frame_data[p].cols()) +
+                                  ", frame 0 data is " + std::to_string(d) + "x" + std::to_string(n));
+  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> x(d * static_cast<Eigen::Index>(frame_data.size()), n);
+  for (std::size_t p = 0; p < frame_data.size(); ++p) x.middleRows(static_cast<Eigen::Index>(p) * d, d) = frame_data[p];
+  return x;
+}
+
+template <typename Scalar>
+StackedMixture<Scalar> stacked_from_tpgmm(const TaskParameterizedGmm<Scalar>& g) {
+  StackedMixture<Scalar> s;
+  s.resize(g.num_components(), g.num_frames(), g.dim());
+  s.priors = g.priors;
+  for (int i = 0; i < s.K; ++i)
+    for (int p = 0; p < s.P; ++p) {
+      s.means.col(i).segment(static_cast<Eigen::Index>(p) * s.D, s.D) = g.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)];
+      s.cov(i, p) = g.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)];
+    }
+  return s;
+}
+
+template <typename Scalar>
+TaskParameterizedGmm<Scalar> tpgmm_from_stacked(const StackedMixture<Scalar>& s) {
+  TaskParameterizedGmm<Scalar> g(s.K, s.P, s.D);
+  g.priors = s.priors;
+  for (int i = 0; i < s.K; ++i)
+    for (int p = 0; p < s.P; ++p) {
+      g.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)] = s.means.col(i).segment(static_cast<Eigen::Index>(p) * s.D, s.D);
+      g.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)] = s.cov(i, p);
+    }
+  return g;
+}
+
+}  // namespace detail
+
+/// The TP-GMM training data from demonstrations: element p is the D×ΣN matrix of every demonstration's
+/// samples seen from its frame p, A_p⁻¹(x − b_p) (constant or per-time-step frames), demonstrations
+/// concatenated in order. Throws std::invalid_argument when demonstrations disagree on D or P.
+template <typename Scalar, int Dim>
+std::vector<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>> frame_data(const std::vector<Demonstration<Scalar, Dim>>& demos) {
+  if (demos.empty()) throw std::invalid_argument("frame_data: no demonstrations");
+  const std::size_t p_count = demos[0].num_frames();
+  const Eigen::Index d = demos[0].samples().rows();
+  Eigen::Index total = 0;
+  for (std::size_t m = 0; m < demos.size(); ++m) {
+    if (demos[m].num_frames() != p_count)
+      throw std::invalid_argument("frame_data: demonstration " + std::to_string(m) + " has " +
+                                  std::to_string(demos[m].num_frames()) + " task frames, demonstration 0 has " +
+                                  std::to_string(p_count));
+    if (demos[m].samples().rows() != d)
+      throw std::invalid_argument("frame_data: demonstration " + std::to_string(m) + " has dimension " +
+                                  std::to_string(demos[m].samples().rows()) + ", demonstration 0 has " + std::to_string(d));
+    total += demos[m].num_samples();
+  }
+  if (p_count == 0) throw std::invalid_argument("frame_data: the demonstrations have no task frames");
+  std::vector<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>> out(p_count,
+                                                                         Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>(d, total));
+  Eigen::Index col = 0;
+  for (const auto& demo : demos) {
+    for (std::size_t p = 0; p < p_count; ++p) out[p].middleCols(col, demo.num_samples()) = demo.local_samples(p);
+    col += demo.num_samples();
+  }
+  return out;
+}
+
+/// Fits a K-component TP-GMM by EM to frame data (frame_data[p] is D×N, the same samples seen from frame p).
+/// Initialisation as in EmOptions (k-means on the stacked frame views, time bins over frame 0's time_row,
+/// or — with the overload below — a given model). Throws std::invalid_argument on bad input (mismatched
+/// frame counts or sizes, empty data, K > N, NaN — naming frame, sample and dimension).
+template <typename Scalar>
+TpgmmFit<Scalar> fit_tpgmm(const std::vector<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>& frame_data_in,
+                           int num_components, const EmOptions<Scalar>& options = {}) {
+  const auto x = detail::stack_frame_data(frame_data_in, "fit_tpgmm");
+  const detail::EmSettings<Scalar> settings = detail::settings_from(options);
+  for (std::size_t p = 0; p < frame_data_in.size(); ++p) {
+    const std::string who = "fit_tpgmm (frame " + std::to_string(p) + ")";
+    detail::validate_em_inputs(frame_data_in[p], num_components, settings, who.c_str());
+  }
+  const int p_count = static_cast<int>(frame_data_in.size());
+  const int d = static_cast<int>(frame_data_in[0].rows());
+  detail::StackedMixture<Scalar> model;
+  model.resize(num_components, p_count, d);
+  switch (options.init) {
+    case EmInit::kmeans:
+      detail::init_kmeans(x, options.seed, options.kmeans_restarts, options.init_regularization, model);
+      break;
+    case EmInit::time_bins:
+    case EmInit::time_bins_pbdlib:
+      if (options.time_row < 0 || options.time_row >= d)
+        throw std::invalid_argument("fit_tpgmm: time_row " + std::to_string(options.time_row) + " outside the dimension " +
+                                    std::to_string(d));
+      detail::init_time_bins(x, options.time_row, options.init == EmInit::time_bins_pbdlib, options.init_regularization, model);
+      break;
+    case EmInit::given:
+      throw std::invalid_argument("fit_tpgmm: EmInit::given needs the overload fit_tpgmm(frame_data, initial_model, options)");
+  }
+  TpgmmFit<Scalar> fit;
+  fit.result = detail::run_em(x, model, settings);
+  fit.model = detail::tpgmm_from_stacked(model);
+  return fit;
+}
+
+/// Fits a TP-GMM by EM starting from `initial` (K, P and D are taken from it).
+template <typename Scalar>
+TpgmmFit<Scalar> fit_tpgmm(const std::vector<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>& frame_data_in,
+                           const TaskParameterizedGmm<Scalar>& initial, const EmOptions<Scalar>& options = {}) {
+  initial.validate("fit_tpgmm: initial model");
+  const auto x = detail::stack_frame_data(frame_data_in, "fit_tpgmm");
+  if (static_cast<int>(frame_data_in.size()) != initial.num_frames() || frame_data_in[0].rows() != initial.dim())
+    throw std::invalid_argument("fit_tpgmm: the initial model has " + std::to_string(initial.num_frames()) +
+                                " frames of dimension " + std::to_string(initial.dim()) + ", the data " +
+                                std::to_string(frame_data_in.size()) + " frames of dimension " +
+                                std::to_string(frame_data_in[0].rows()));
+  const detail::EmSettings<Scalar> settings = detail::settings_from(options);
+  for (std::size_t p = 0; p < frame_data_in.size(); ++p) {
+    const std::string who = "fit_tpgmm (frame " + std::to_string(p) + ")";
+    detail::validate_em_inputs(frame_data_in[p], initial.num_components(), settings, who.c_str());
+  }
+  detail::StackedMixture<Scalar> model = detail::stacked_from_tpgmm(initial);
+  TpgmmFit<Scalar> fit;
+  fit.result = detail::run_em(x, model, settings);
+  fit.model = detail::tpgmm_from_stacked(model);
+  return fit;
+}
+
+/// Fits a TP-GMM to demonstrations (their samples seen from each of their task frames, see frame_data()).
+template <typename Scalar, int Dim>
+TpgmmFit<Scalar> fit_tpgmm(const std::vector<Demonstration<Scalar, Dim>>& demos, int num_components,
+                           const EmOptions<Scalar>& options = {}) {
+  return fit_tpgmm(frame_data(demos), num_components, options);
+}
+
+/// Total log-likelihood Σ_n ln Σ_i π_i ∏_p N(X_p,n | μ_i^p, Σ_i^p) of frame data under a TP-GMM.
+template <typename Scalar>
+Scalar log_likelihood(const TaskParameterizedGmm<Scalar>& model,
+                      const std::vector<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>& frame_data_in) {
+  model.validate("log_likelihood");
+  const auto x = detail::stack_frame_data(frame_data_in, "log_likelihood");
+  if (static_cast<int>(frame_data_in.size()) != model.num_frames() || frame_data_in[0].rows() != model.dim())
+    throw std::invalid_argument("log_likelihood: data frames/dimension do not match the model");
+  const auto stacked = detail::stacked_from_tpgmm(model);
+  detail::EmEngine<Scalar> engine(x, model.num_frames(), model.dim(), model.num_components());
+  Scalar avg(0);
+  std::string message;
+  if (!engine.expectation(stacked, avg, message)) return -Eigen::NumTraits<Scalar>::infinity();
+  return avg * static_cast<Scalar>(x.cols());
+}
+
+/// Outcome of a frame update or product.
+enum class ProductStatus {
+  ok,             ///< product up to date
+  invalid_frame,  ///< a frame was rejected (non-finite or singular A); the previous frame is kept
+  degenerate      ///< a product precision was not positive definite; that component is inactive
+};
+
+/// Settings of the online reproduction.
+template <typename Scalar>
+struct TpReproductionOptions {
+  /// Frames are rigid (A orthogonal): A⁻ᵀ = A, no inversion. Off by default (pbdlib frames scale).
+  bool orthogonal_frames = false;
+  /// GMR settings for the output (regularisation, quaternion block).
+  GmrOptions<Scalar> gmr;
+};
+
+/// The product of the frame Gaussians mapped into the world for the current frames, per component (Eq. 4):
+/// Σ̂_i = (Σ_p (A_p Σ_i^p A_pᵀ)⁻¹)⁻¹, μ̂_i = Σ̂_i Σ_p (A_p Σ_i^p A_pᵀ)⁻¹ (A_p μ_i^p + b_p).
+/// Precisions Λ_i^p = (Σ_i^p)⁻¹ and η_i^p = Λ_i^p μ_i^p are stored at setup; with B_p = A_p⁻ᵀ and
+/// c_p = A_p⁻¹ b_p a frame costs Λ += B_p Λ_i^p B_pᵀ, η += B_p (η_i^p + Λ_i^p c_p). The product is cached
+/// while the frames are still. set_frame and update are noexcept and allocation-free.
+template <typename Scalar, int Dim = Eigen::Dynamic>
+class TpgmmProduct {
+ public:
+  using Vector = Eigen::Matrix<Scalar, Dim, 1>;
+  using Matrix = Eigen::Matrix<Scalar, Dim, Dim>;
+
+  /// Precomputes precisions; the frames start as identities. Throws std::invalid_argument on an invalid model.
+  explicit TpgmmProduct(const TaskParameterizedGmm<Scalar>& model, bool orthogonal_frames = false)
+      : orthogonal_(orthogonal_frames) {
+    model.validate("TpgmmProduct");
+    if (Dim != Eigen::Dynamic && model.dim() != Dim)
+      throw std::invalid_argument("TpgmmProduct: the model has dimension " + std::to_string(model.dim()) +
+                                  ", the type fixes " + std::to_string(Dim));
+    k_ = model.num_components();
+    p_ = model.num_frames();
+    d_ = model.dim();
+    const std::size_t kp = static_cast<std::size_t>(k_) * static_cast<std::size_t>(p_);
+    lambda_.assign(kp, Matrix::Zero(d_, d_));
+    eta_.assign(kp, Vector::Zero(d_));
+    Matrix l(d_, d_), linv(d_, d_);
+    for (int i = 0; i < k_; ++i)
+      for (int p = 0; p < p_; ++p) {
+        l = model.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)];
+        if (!detail::cholesky_in_place(l))
+          throw std::invalid_argument("TpgmmProduct: covariance of component " + std::to_string(i) + ", frame " +
+                                      std::to_string(p) + " is not positive definite");
+        Matrix& lam = lambda_[idx(i, p)];
+        detail::spd_inverse_from_cholesky(l, linv, lam);
+        eta_[idx(i, p)].noalias() = lam * model.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)];
+      }
+    a_.assign(static_cast<std::size_t>(p_), Matrix::Identity(d_, d_));
+    b_.assign(static_cast<std::size_t>(p_), Vector::Zero(d_));
+    bt_.assign(static_cast<std::size_t>(p_), Matrix::Identity(d_, d_));
+    c_.assign(static_cast<std::size_t>(p_), Vector::Zero(d_));
+    product_.priors = model.priors;
+    product_.means.assign(static_cast<std::size_t>(k_), Vector::Zero(d_));
+    product_.covariances.assign(static_cast<std::size_t>(k_), Matrix::Identity(d_, d_));
+    valid_.assign(static_cast<std::size_t>(k_), false);
+    work_.setZero(d_, d_);
+    work2_.setZero(d_, d_);
+    acc_.setZero(d_, d_);
+    vacc_.setZero(d_);
+    vtmp_.setZero(d_);
+    dirty_ = true;
+  }
+
+  int num_components() const noexcept { return k_; }
+  int num_frames() const noexcept { return p_; }
+  int dim() const noexcept { return d_; }
+
+  /// Sets frame p to {A, b} (x_world = A x_local + b). Unchanged values keep the cached product.
+  /// Returns false (frame kept) when p is out of range, a value is not finite or A is singular.
+  template <typename DerivedA, typename DerivedB>
+  bool set_frame(int p, const Eigen::MatrixBase<DerivedA>& a, const Eigen::MatrixBase<DerivedB>& b) noexcept {
+    if (p < 0 || p >= p_ || a.rows() != d_ || a.cols() != d_ || b.size() != d_) return false;
+    if (!detail::all_finite(a) || !detail::all_finite(b)) return false;
+    const std::size_t s = static_cast<std::size_t>(p);
+    if (a_[s] == a && b_[s] == b) return true;
+    if (orthogonal_) {
+      bt_[s] = a;
+    } else {
+      if (!detail::invert_gauss_jordan(a, work_, work2_)) return false;
+      bt_[s] = work2_.transpose();
+    }
+    a_[s] = a;
+    b_[s] = b;
+    c_[s].noalias() = bt_[s].transpose().lazyProduct(b);  // A⁻¹ b
+    dirty_ = true;
+    return true;
+  }
+  /// Sets frame p from a core TaskFrame.
+  template <int FrameDim>
+  bool set_frame(int p, const TaskFrame<Scalar, FrameDim>& f) noexcept {
+    return set_frame(p, f.A, f.b);
+  }
+
+  /// True when a frame changed since the last update().
+  bool dirty() const noexcept { return dirty_; }
+
+  /// Recomputes the product if a frame changed (Eq. 4). Returns degenerate if a component's product
+  /// precision is not positive definite (it is then marked inactive, prior 0).
+  ProductStatus update() noexcept {
+    if (!dirty_) return last_status_;
+    last_status_ = ProductStatus::ok;
+    for (int i = 0; i < k_; ++i) {
+      acc_.setZero();
+      vacc_.setZero();
+      for (int p = 0; p < p_; ++p) {
+        const std::size_t s = idx(i, p);
+        const Matrix& bt = bt_[static_cast<std::size_t>(p)];
+        vtmp_ = eta_[s];
+        // coefficient-based products: vectorised for fixed sizes, never allocating for dynamic ones
+        work_.noalias() = bt.lazyProduct(lambda_[s]);
+        acc_.noalias() += work_.lazyProduct(bt.transpose());
+        vtmp_.noalias() += lambda_[s].lazyProduct(c_[static_cast<std::size_t>(p)]);
+        vacc_.noalias() += bt.lazyProduct(vtmp_);
+      }
+      const std::size_t si = static_cast<std::size_t>(i);
+      work_ = acc_;
+      if (!detail::cholesky_in_place(work_)) {
+        valid_[si] = false;
+        last_status_ = ProductStatus::degenerate;
+        continue;
+      }
+      detail::spd_inverse_from_cholesky(work_, work2_, product_.covariances[si]);
+      product_.means[si].noalias() = product_.covariances[si].lazyProduct(vacc_);
+      valid_[si] = true;
+    }
+    dirty_ = false;
+    ++version_;
+    return last_status_;
+  }
+
+  /// The product mixture of the last update() (world frame).
+  const GaussianMixture<Scalar, Dim>& product() const noexcept { return product_; }
+  /// Whether component i's product is valid.
+  bool component_valid(int i) const noexcept { return valid_[static_cast<std::size_t>(i)]; }
+  /// Incremented by every recomputation (lets consumers refresh caches).
+  unsigned long version() const noexcept { return version_; }
+  const Matrix& frame_A(int p) const noexcept { return a_[static_cast<std::size_t>(p)]; }
+  const Vector& frame_b(int p) const noexcept { return b_[static_cast<std::size_t>(p)]; }
+
+ private:
+  std::size_t idx(int i, int p) const noexcept { return static_cast<std::size_t>(i * p_ + p); }
+  int k_ = 0, p_ = 0, d_ = 0;
+  bool orthogonal_ = false;
+  std::vector<Matrix> lambda_, a_, bt_;
+  std::vector<Vector> eta_, b_, c_;
+  GaussianMixture<Scalar, Dim> product_;
+  std::vector<bool> valid_;
+  Matrix work_, work2_, acc_;
+  Vector vacc_, vtmp_;
+  bool dirty_ = true;
+  ProductStatus last_status_ = ProductStatus::ok;
+  unsigned long version_ = 0;
+};
+
+/// Product of the frame Gaussians for given frames (offline convenience, allocates): the world-frame mixture
+/// of Eq. (4). `frames[p]` has members A and b (e.g. TaskFrame). Throws std::invalid_argument on a wrong
+/// frame count, an invalid frame or a degenerate product.
+template <typename Scalar, typename Frame>
+GaussianMixture<Scalar> product_of_frames(const TaskParameterizedGmm<Scalar>& model, const std::vector<Frame>& frames) {
+  if (static_cast<int>(frames.size()) != model.num_frames())
+    throw std::invalid_argument("product_of_frames: " + std::to_string(frames.size()) + " frames given, the model has " +
+                                std::to_string(model.num_frames()));
+  TpgmmProduct<Scalar> prod(model);
+  for (std::size_t p = 0; p < frames.size(); ++p)
+    if (!prod.set_frame(static_cast<int>(p), frames[p].A, frames[p].b))
+      throw std::invalid_argument("product_of_frames: frame " + std::to_string(p) + " is invalid (size, non-finite or singular A)");
+  if (prod.update() != ProductStatus::ok) throw std::runtime_error("product_of_frames: a product covariance is not positive definite");
+  return prod.product();
+}
+
+/// Online TP-GMR, the paper's reproduction: product of the frame Gaussians for the current frames (Eq. 4,
+/// cached while frames are still), then GMR from the input dimensions (time) to the output dimensions.
+/// Dim is the model dimension (8 for the paper), InDim/OutDim the GMR split (1 and 7).
+template <typename Scalar, int Dim = Eigen::Dynamic, int InDim = Eigen::Dynamic, int OutDim = Eigen::Dynamic>
+class TpGmr {
+ public:
+  using GmrType = Gmr<Scalar, InDim, OutDim>;
+  using InVector = typename GmrType::InVector;
+  using OutVector = typename GmrType::OutVector;
+  using OutMatrix = typename GmrType::OutMatrix;
+  using Jacobian = typename GmrType::Jacobian;
+  using Workspace = typename GmrType::Workspace;
+
+  /// Setup (allocates): precisions, GMR over the current (identity) frames. Throws std::invalid_argument.
+  TpGmr(const TaskParameterizedGmm<Scalar>& model, const std::vector<int>& input_dims, const std::vector<int>& output_dims,
+        const TpReproductionOptions<Scalar>& options = {})
+      : product_(model, options.orthogonal_frames), gmr_(initial_mixture(model), input_dims, output_dims, options.gmr) {
+    refresh();
+  }
+
+  /// Sets frame p (see TpgmmProduct::set_frame). noexcept.
+  template <typename DerivedA, typename DerivedB>
+  bool set_frame(int p, const Eigen::MatrixBase<DerivedA>& a, const Eigen::MatrixBase<DerivedB>& b) noexcept {
+    return product_.set_frame(p, a, b);
+  }
+  template <int FrameDim>
+  bool set_frame(int p, const TaskFrame<Scalar, FrameDim>& f) noexcept {
+    return product_.set_frame(p, f.A, f.b);
+  }
+
+  /// Brings the product and the regression up to date (no work while the frames are still). noexcept.
+  ProductStatus update() noexcept {
+    if (!product_.dirty()) return status_;
+    status_ = product_.update();
+    refresh();
+    return status_;
+  }
+
+  /// Updates if needed, then GMR at x. noexcept, allocation-free.
+  GmrStatus predict(const InVector& x, OutVector& mean, OutMatrix& covariance, Workspace& ws) noexcept {
+    update();
+    return gmr_.predict(x, mean, covariance, ws);
+  }
+  /// As predict, with the derivative of the mean with respect to x.
+  GmrStatus predict(const InVector& x, OutVector& mean, OutMatrix& covariance, Jacobian& dmean_dx, Workspace& ws) noexcept {
+    update();
+    return gmr_.predict(x, mean, covariance, dmean_dx, ws);
+  }
+
+  Workspace make_workspace() const { return gmr_.make_workspace(); }
+  const TpgmmProduct<Scalar, Dim>& product() const noexcept { return product_; }
+  const GmrType& gmr() const noexcept { return gmr_; }
+  ProductStatus status() const noexcept { return status_; }
+
+ private:
+  static GaussianMixture<Scalar, Dim> initial_mixture(const TaskParameterizedGmm<Scalar>& model) {
+    TpgmmProduct<Scalar, Dim> p(model);
+    p.update();
+    return p.product();
+  }
+  void refresh() noexcept {
+    const auto& m = product_.product();
+    for (int i = 0; i < product_.num_components(); ++i) {
+      const std::size_t s = static_cast<std::size_t>(i);
+      if (!product_.component_valid(i) || !gmr_.set_component(i, m.priors(i), m.means[s], m.covariances[s]))
+        gmr_.set_component(i, Scalar(0), m.means[s], m.covariances[s]);
+    }
+  }
+
+  TpgmmProduct<Scalar, Dim> product_;
+  GmrType gmr_;
+  ProductStatus status_ = ProductStatus::ok;
+};
+
+/// TP-GMR by GMR in each frame, then the product of the per-frame outputs mapped into the world
+/// (pbdlib's demo_TPGMR01): for frame p, (μ_p, Σ_p) = GMR_p(x) in frame coordinates,
+/// μ'_p = A_p^OO μ_p + b_p^O, Σ'_p = A_p^OO Σ_p A_p^OOᵀ, output = ∏_p N(μ'_p, Σ'_p).
+/// The frame's input block must not mix with its output block (A_p^IO = A_p^OI = 0); the input is mapped
+/// into the frame as (A_p^II)⁻¹ (x − b_p^I). noexcept and allocation-free after setup.
+template <typename Scalar, int InDim = Eigen::Dynamic, int OutDim = Eigen::Dynamic>
+class TpGmrPerFrame {
+ public:
+  using GmrType = Gmr<Scalar, InDim, OutDim>;
+  using InVector = typename GmrType::InVector;
+  using OutVector = typename GmrType::OutVector;
+  using OutMatrix = typename GmrType::OutMatrix;
+  using InMatrix = Eigen::Matrix<Scalar, InDim, InDim>;
+
+  /// Per-call scratch.
+  struct Workspace {
+    std::vector<typename GmrType::Workspace> gmr;
+    InVector x_local, x_shift;
+    OutVector mu, eta, tmp;
+    OutMatrix sigma, lam, acc, work, work2;
+  };
+
+  /// Setup (allocates): one GMR per frame on the frame marginals; frames start as identities.
+  /// `options.gmr.output_regularization` is added to each frame's GMR covariance (pbdlib: 1e-4);
+  /// the quaternion block, if any, is re-normalised after the product.
+  TpGmrPerFrame(const TaskParameterizedGmm<Scalar>& model, const std::vector<int>& input_dims,
+                const std::vector<int>& output_dims, const TpReproductionOptions<Scalar>& options = {})
+      : in_idx_(input_dims), out_idx_(output_dims), quaternion_output_(options.gmr.quaternion_output) {
+    model.validate("TpGmrPerFrame");
+    GmrOptions<Scalar> go = options.gmr;
+    go.quaternion_output = -1;
+    for (int p = 0; p < model.num_frames(); ++p) gmrs_.emplace_back(model.frame_mixture(p), input_dims, output_dims, go);
+    const Eigen::Index ni = static_cast<Eigen::Index>(in_idx_.size()), no = static_cast<Eigen::Index>(out_idx_.size());
+    a_in_inv_.assign(static_cast<std::size_t>(model.num_frames()), InMatrix::Identity(ni, ni));
+    b_in_.assign(static_cast<std::size_t>(model.num_frames()), InVector::Zero(ni));
+    a_out_.assign(static_cast<std::size_t>(model.num_frames()), OutMatrix::Identity(no, no));
+    b_out_.assign(static_cast<std::size_t>(model.num_frames()), OutVector::Zero(no));
+    scratch_in_.setZero(ni, ni);
+    scratch_in2_.setZero(ni, ni);
+    a_in_.setZero(ni, ni);
+  }
+
+  int num_frames() const noexcept { return static_cast<int>(gmrs_.size()); }
+
+  /// Sets frame p {A, b} (full model dimension). Returns false (frame kept) on a bad index, non-finite
+  /// values, a singular input block, or an A that mixes input and output dimensions.
+  template <typename DerivedA, typename DerivedB>
+  bool set_frame(int p, const Eigen::MatrixBase<DerivedA>& a, const Eigen::MatrixBase<DerivedB>& b) noexcept {
+    using std::abs;
+    if (p < 0 || p >= num_frames() || !detail::all_finite(a) || !detail::all_finite(b)) return false;
+    const std::size_t s = static_cast<std::size_t>(p);
+    const Eigen::Index ni = static_cast<Eigen::Index>(in_idx_.size()), no = static_cast<Eigen::Index>(out_idx_.size());
+    for (Eigen::Index r = 0; r < ni; ++r)
+      for (Eigen::Index c = 0; c < no; ++c)
+        if (a(in_idx_[static_cast<std::size_t>(r)], out_idx_[static_cast<std::size_t>(c)]) != Scalar(0) ||
+            a(out_idx_[static_cast<std::size_t>(c)], in_idx_[static_cast<std::size_t>(r)]) != Scalar(0))
+          return false;
+    for (Eigen::Index r = 0; r < ni; ++r)
+      for (Eigen::Index c = 0; c < ni; ++c) a_in_(r, c) = a(in_idx_[static_cast<std::size_t>(r)], in_idx_[static_cast<std::size_t>(c)]);
+    if (!detail::invert_gauss_jordan(a_in_, scratch_in_, scratch_in2_)) return false;
+    a_in_inv_[s] = scratch_in2_;
+    for (Eigen::Index r = 0; r < ni; ++r) b_in_[s](r) = b(in_idx_[static_cast<std::size_t>(r)]);
+    for (Eigen::Index r = 0; r < no; ++r) {
+      b_out_[s](r) = b(out_idx_[static_cast<std::size_t>(r)]);
+      for (Eigen::Index c = 0; c < no; ++c) a_out_[s](r, c) = a(out_idx_[static_cast<std::size_t>(r)], out_idx_[static_cast<std::size_t>(c)]);
+    }
+    return true;
+  }
+  template <int FrameDim>
+  bool set_frame(int p, const TaskFrame<Scalar, FrameDim>& f) noexcept {
+    return set_frame(p, f.A, f.b);
+  }
+
+  Workspace make_workspace() const {
+    Workspace ws;
+    for (const auto& g : gmrs_) ws.gmr.push_back(g.make_workspace());
+    const Eigen::Index ni = static_cast<Eigen::Index>(in_idx_.size()), no = static_cast<Eigen::Index>(out_idx_.size());
+    ws.x_local.setZero(ni);
+    ws.x_shift.setZero(ni);
+    ws.mu.setZero(no);
+    ws.eta.setZero(no);
+    ws.tmp.setZero(no);
+    ws.sigma.setZero(no, no);
+    ws.lam.setZero(no, no);
+    ws.acc.setZero(no, no);
+    ws.work.setZero(no, no);
+    ws.work2.setZero(no, no);
+    return ws;
+  }
+
+  /// GMR in every frame at x, mapped to the world, multiplied. noexcept, allocation-free. A frame GMR that
+  /// falls back (non-finite input, no active component) passes its status on; a product that is not
+  /// positive definite returns no_component_active with the outputs left unspecified but finite-safe
+  /// callers should not use them.
+  GmrStatus predict(const InVector& x, OutVector& mean, OutMatrix& covariance, Workspace& ws) const noexcept {
+    GmrStatus status = GmrStatus::ok;
+    ws.acc.setZero();
+    ws.eta.setZero();
+    for (int p = 0; p < num_frames(); ++p) {
+      const std::size_t s = static_cast<std::size_t>(p);
+      ws.x_shift = x - b_in_[s];
+      ws.x_local.noalias() = a_in_inv_[s].lazyProduct(ws.x_shift);
+      const GmrStatus st = gmrs_[s].predict(ws.x_local, ws.mu, ws.sigma, ws.gmr[s]);
+      if (st != GmrStatus::ok) status = st;
+      // world: μ' = A μ + b, Σ' = A Σ Aᵀ; then accumulate Σ'⁻¹ and Σ'⁻¹ μ'
+      ws.tmp.noalias() = a_out_[s].lazyProduct(ws.mu);
+      ws.tmp += b_out_[s];
+      ws.work.noalias() = a_out_[s].lazyProduct(ws.sigma);
+      ws.lam.noalias() = ws.work.lazyProduct(a_out_[s].transpose());
+      if (!detail::cholesky_in_place(ws.lam)) return GmrStatus::no_component_active;
+      detail::forward_substitute(ws.lam, ws.tmp);
+      detail::backward_substitute_transposed(ws.lam, ws.tmp);  // Σ'⁻¹ μ'
+      ws.eta += ws.tmp;
+      detail::spd_inverse_from_cholesky(ws.lam, ws.work, ws.work2);
+      ws.acc += ws.work2;
+    }
+    if (!detail::cholesky_in_place(ws.acc)) return GmrStatus::no_component_active;
+    detail::spd_inverse_from_cholesky(ws.acc, ws.work, covariance);
+    mean.noalias() = covariance.lazyProduct(ws.eta);
+    if constexpr (OutDim == Eigen::Dynamic || OutDim >= 4) {
+      if (quaternion_output_ >= 0 && quaternion_output_ + 4 <= mean.size()) {
+        using std::sqrt;
+        Scalar n2(0);
+        for (Eigen::Index r = 0; r < 4; ++r) n2 += mean(quaternion_output_ + r) * mean(quaternion_output_ + r);
+        const Scalar n = sqrt(n2);
+        if (!(n > Scalar(64) * std::numeric_limits<Scalar>::epsilon())) return GmrStatus::degenerate_quaternion;
+        for (Eigen::Index r = 0; r < 4; ++r) mean(quaternion_output_ + r) /= n;
+      }
+    }
+    return status;
+  }
+
+ private:
+  std::vector<int> in_idx_, out_idx_;
+  int quaternion_output_ = -1;
+  std::vector<GmrType> gmrs_;
+  std::vector<InMatrix> a_in_inv_;
+  std::vector<InVector> b_in_;
+  std::vector<OutMatrix> a_out_;
+  std::vector<OutVector> b_out_;
+  InMatrix a_in_, scratch_in_, scratch_in2_;
+};
+
+}  // namespace rlfd
