@@ -5,6 +5,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -56,6 +57,27 @@ void BM_PoseDtwPath(benchmark::State& state) {
   for (auto _ : state) {
     benchmark::DoNotOptimize(rlfd::dtw_path<S>(cost, rlfd::DtwOptions{}, ws, path));
     benchmark::DoNotOptimize(path.data());
+  }
+  state.counters["cells/s"] =
+      benchmark::Counter(static_cast<double>(n * n), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// The pose local cost alone (detail::dtw_pose_strip over every anti-diagonal strip of an N × N pair,
+// no recursion): the kernel's share of a DTW.
+template <typename S>
+void BM_PoseCostStripsOnly(benchmark::State& state) {
+  const Index n = state.range(0);
+  const auto a = random_walk_poses<S>(n, 1), b = random_walk_poses<S>(n, 2);
+  const Eigen::Matrix<S, Eigen::Dynamic, 1> alpha = Eigen::Matrix<S, Eigen::Dynamic, 1>::Constant(n, S(0.5));
+  const rlfd::PoseDtwCost<S> cost(a, b, alpha, alpha);
+  std::vector<S> strip(static_cast<std::size_t>(n));
+  for (auto _ : state) {
+    for (Index k = 0; k < 2 * n - 1; ++k) {
+      const Index lo = std::max<Index>(0, k - n + 1), hi = std::min(n - 1, k);
+      cost.fill_antidiagonal(lo, k, hi - lo + 1, strip.data());
+      benchmark::DoNotOptimize(strip.data());
+    }
+    benchmark::ClobberMemory();
   }
   state.counters["cells/s"] =
       benchmark::Counter(static_cast<double>(n * n), benchmark::Counter::kIsIterationInvariantRate);
@@ -198,6 +220,8 @@ BENCHMARK_TEMPLATE(BM_PoseDtwCostOnly, double)->Arg(200)->Arg(1000)->Arg(2000)->
 BENCHMARK_TEMPLATE(BM_PoseDtwPath, double)->Arg(200)->Arg(1000)->Arg(2000)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_PoseDtwCostOnly, float)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_PoseDtwPath, float)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_PoseCostStripsOnly, double)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_PoseCostStripsOnly, float)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PoseDtwPathWithSetup)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PoseDtwPlainLoop)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DtwSweepOnly)->Args({1000, 0})->Args({1000, 1})->ArgNames({"N", "path"})->Unit(benchmark::kMillisecond);

@@ -240,7 +240,8 @@ constexpr int kPoseQuaternionRow = 4;
 /// θ the sign-invariant rotation angle in [0, π]; alpha_i, beta_i are the weights at reference time i
 /// (Eq. 2). The time row is not part of the cost.
 /// θ is computed as 4·asin(‖q_i − s q_j‖ / 2), s = sign(q_i·q_j), on unit quaternions: exact (no acos
-/// near 1, no cancellation at small angles) and, with detail::dtw_asin_small, branch-free.
+/// near 1, no cancellation at small angles) and branch-free (detail::dtw_pose_strip: a vectorised
+/// two-pass kernel over structure-of-arrays strips for float and double).
 /// Quaternions are normalised when assigned (a zero or non-finite quaternion throws).
 template <typename Scalar>
 class PoseDtwCost {
@@ -277,13 +278,15 @@ class PoseDtwCost {
         throw std::invalid_argument(os.str());
       }
     }
-    a_.resize(static_cast<std::size_t>(9 * n_));
+    a_.resize(static_cast<std::size_t>(10 * n_));
     b_.resize(static_cast<std::size_t>(7 * m_));
     store(reference, a_.data(), n_, false);
     store(query, b_.data(), m_, true);
     for (Eigen::Index s = 0; s < n_; ++s) {
       a_[static_cast<std::size_t>(7 * n_ + s)] = alpha(s);
       a_[static_cast<std::size_t>(8 * n_ + s)] = beta(s);
+      // 2·beta for the fast kernel: the factor 2 is exact in binary floating point (see dtw_pose_strip).
+      a_[static_cast<std::size_t>(9 * n_ + s)] = Scalar(2) * beta(s);
     }
   }
 
@@ -342,7 +345,7 @@ class PoseDtwCost {
 
   Eigen::Index n_ = 0;
   Eigen::Index m_ = 0;
-  std::vector<Scalar> a_;  // 9 × n_
+  std::vector<Scalar> a_;  // 10 × n_: x, y, z, qw, qx, qy, qz, alpha, beta, 2·beta
   std::vector<Scalar> b_;  // 7 × m_, reversed
 };
 

@@ -73,27 +73,159 @@ inline Scalar dtw_asin_small(Scalar x, Scalar z) noexcept {
   return x * (e + z * o);
 }
 
-/// Pose local cost, Eq. (1), along a strip. `a` points at reference sample i_begin of a 9-row
-/// structure of arrays with row stride na (x, y, z, qw, qx, qy, qz unit, alpha, beta); `b` at the
-/// matching query sample of a 7-row reversed structure of arrays with row stride nb.
-/// θ = 4·asin(‖q_a − s q_b‖ / 2), s = sign(q_a·q_b), is the rotation angle of Eq. (1).
+/// The polynomial p(z) of dtw_asin_small for double (same coefficients c_0..c_18 of z^k), evaluated by
+/// Estrin's scheme: pairs c_2k + c_2k+1 z, then combined with z², z⁴, z⁸, z¹⁶. The dependency chain
+/// is 5 multiply-adds deep instead of 10, so the pose-cost loop is no longer latency-bound.
+/// Worst relative error of x·p(x²) against asin on [0, 0.7072]: 5.9e-16 (dense check against long double;
+/// the Horner form has 3.4e-16). Both are far below the 1e-12 the tests require of the DTW cost.
+inline double dtw_asin_poly_estrin(double z) noexcept {
+  const double z2 = z * z;
+  const double z4 = z2 * z2;
+  const double z8 = z4 * z4;
+  const double z16 = z8 * z8;
+  const double p01 = 1.0 + 0.1666666666666497 * z;
+  const double p23 = 0.075000000004057196 + 0.04464285675907486 * z;
+  const double p45 = 0.030381963565484827 + 0.02237157990068922 * z;
+  const double p67 = 0.017364374557432543 + 0.013802207247292439 * z;
+  const double p89 = 0.013202906833121586 - 0.0026862034129028472 * z;
+  const double p1011 = 0.079168459763407792 - 0.29869977683041082 * z;
+  const double p1213 = 1.0138034222522634 - 2.503779241424219 * z;
+  const double p1415 = 4.6640272633227848 - 6.2560905273032983 * z;
+  const double p1617 = 5.7800858272069497 - 3.2900368993903819 * z;
+  const double p1618 = p1617 + 0.89183951706264319 * z2;
+  const double q0 = p01 + p23 * z2;
+  const double q1 = p45 + p67 * z2;
+  const double q2 = p89 + p1011 * z2;
+  const double q3 = p1213 + p1415 * z2;
+  const double r0 = q0 + q1 * z4;
+  const double r1 = q2 + q3 * z4;
+  return (r0 + r1 * z8) + p1618 * z16;
+}
+
+/// P(q) = p(q / 4), the polynomial of dtw_asin_poly_estrin in the squared chord q = ‖q_a − s q_b‖² = 4x²,
+/// so that θ = 4·asin(x) = 4·(√q / 2)·p(q / 4) = 2·√q·P(q). The coefficients are c_k / 4^k: scaling by a
+/// power of two is exact, so every partial result is the same value as in dtw_asin_poly_estrin(q / 4)
+/// times an exact power of two, and the rounding is bitwise the same (barring underflow of terms that
+/// are negligible anyway). This saves the multiplications by 1/2, 1/4 and 4 per cell.
+inline double dtw_angle_poly_estrin(double q) noexcept {
+  const double q2 = q * q;
+  const double q4 = q2 * q2;
+  const double q8 = q4 * q4;
+  const double q16 = q8 * q8;
+  const double p01 = 1.0 + (0.1666666666666497 / 4) * q;
+  const double p23 = (0.075000000004057196 / 16) + (0.04464285675907486 / 64) * q;
+  const double p45 = (0.030381963565484827 / 256) + (0.02237157990068922 / 1024) * q;
+  const double p67 = (0.017364374557432543 / 4096) + (0.013802207247292439 / 16384) * q;
+  const double p89 = (0.013202906833121586 / 65536) - (0.0026862034129028472 / 262144) * q;
+  const double p1011 = (0.079168459763407792 / 1048576) - (0.29869977683041082 / 4194304) * q;
+  const double p1213 = (1.0138034222522634 / 16777216) - (2.503779241424219 / 67108864) * q;
+  const double p1415 = (4.6640272633227848 / 268435456) - (6.2560905273032983 / 1073741824) * q;
+  const double p1617 = (5.7800858272069497 / 4294967296.0) - (3.2900368993903819 / 17179869184.0) * q;
+  const double p1618 = p1617 + (0.89183951706264319 / 68719476736.0) * q2;
+  const double s0 = p01 + p23 * q2;
+  const double s1 = p45 + p67 * q2;
+  const double s2 = p89 + p1011 * q2;
+  const double s3 = p1213 + p1415 * q2;
+  const double r0 = s0 + s1 * q4;
+  const double r1 = s2 + s3 * q4;
+  return (r0 + r1 * q8) + p1618 * q16;
+}
+
+/// Strip length of the two-pass pose kernel: its scratch array lives on the stack (2 KiB for double).
+constexpr Eigen::Index kDtwPoseChunk = 256;
+
+/// Pass 1 of the pose cost: pos[t] = alpha·‖p_a − p_b‖ and chord2[t] = ‖q_a − s q_b‖², s = sign(q_a·q_b).
+/// Layout as in dtw_pose_strip. The sign choice is a select (a blend), no branch: since s = ±1,
+/// ‖q_a − s q_b‖ is the shorter of the two chords, exactly as in the one-pass form.
 template <typename Scalar>
-void dtw_pose_strip(const Scalar* RLFD_DTW_RESTRICT a, Eigen::Index na, const Scalar* RLFD_DTW_RESTRICT b,
-                    Eigen::Index nb, Scalar* RLFD_DTW_RESTRICT out, Eigen::Index count) noexcept {
+void dtw_pose_chords(const Scalar* RLFD_DTW_RESTRICT a, Eigen::Index na, const Scalar* RLFD_DTW_RESTRICT b,
+                     Eigen::Index nb, Scalar* RLFD_DTW_RESTRICT pos, Scalar* RLFD_DTW_RESTRICT chord2,
+                     Eigen::Index count) noexcept {
   using std::sqrt;
   for (Eigen::Index t = 0; t < count; ++t) {
     const Scalar dx = a[t] - b[t];
     const Scalar dy = a[na + t] - b[nb + t];
     const Scalar dz = a[2 * na + t] - b[2 * nb + t];
-    const Scalar dp = sqrt(dx * dx + dy * dy + dz * dz);
+    pos[t] = a[7 * na + t] * sqrt(dx * dx + dy * dy + dz * dz);
     const Scalar aw = a[3 * na + t], ax = a[4 * na + t], ay = a[5 * na + t], az = a[6 * na + t];
     const Scalar bw = b[3 * nb + t], bx = b[4 * nb + t], by = b[5 * nb + t], bz = b[6 * nb + t];
     const Scalar dot = aw * bw + ax * bx + ay * by + az * bz;
     const Scalar s = dot < Scalar(0) ? Scalar(-1) : Scalar(1);
     const Scalar ew = aw - s * bw, ex = ax - s * bx, ey = ay - s * by, ez = az - s * bz;
-    const Scalar q2 = ew * ew + ex * ex + ey * ey + ez * ez;  // ‖q_a − s q_b‖² = 4 sin²(θ/4)
-    const Scalar theta = Scalar(4) * dtw_asin_small<Scalar>(Scalar(0.5) * sqrt(q2), Scalar(0.25) * q2);
-    out[t] = a[7 * na + t] * dp + a[8 * na + t] * theta;
+    chord2[t] = ew * ew + ex * ex + ey * ey + ez * ez;  // ‖q_a − s q_b‖² = 4 sin²(θ/4), no cancellation
+  }
+}
+
+/// Pass 2 of the pose cost: out[t] += beta[t]·θ with θ = 4·asin(‖chord‖ / 2) from chord2 = ‖chord‖².
+/// `beta2` holds 2·beta and θ·beta = (2·beta)·√q·P(q) with P(q) = p(q/4) (double:
+/// dtw_angle_poly_estrin): the same value as beta·(4·x·p(x²)), x = √q / 2, since only exact
+/// power-of-two factors moved.
+template <typename Scalar>
+void dtw_pose_add_angles(const Scalar* RLFD_DTW_RESTRICT beta, const Scalar* RLFD_DTW_RESTRICT beta2,
+                         const Scalar* RLFD_DTW_RESTRICT chord2, Scalar* RLFD_DTW_RESTRICT out,
+                         Eigen::Index count) noexcept {
+  using std::sqrt;
+  for (Eigen::Index t = 0; t < count; ++t) {
+    const Scalar q2 = chord2[t];
+    if constexpr (std::is_same<Scalar, double>::value) {
+      out[t] += beta2[t] * (sqrt(q2) * dtw_angle_poly_estrin(q2));
+    } else if constexpr (std::is_same<Scalar, float>::value) {
+      // dtw_asin_small's float polynomial in q = 4z (coefficients c_k / 4^k, exact): Horner on the
+      // rescaled coefficients gives every partial result times an exact power of two, so
+      // (2·beta)·√q·r is bitwise beta·4·asin(x).
+      float r = 0.12406470636078001f / 65536;
+      r = r * q2 - 0.13619706308046992f / 16384;
+      r = r * q2 + 0.10761063445760564f / 4096;
+      r = r * q2 - 0.00710229167624546f / 1024;
+      r = r * q2 + 0.03583166480858418f / 256;
+      r = r * q2 + 0.04408961748811548f / 64;
+      r = r * q2 + 0.07502768454501518f / 16;
+      r = r * q2 + 0.1666661400467301f / 4;
+      r = r * q2 + 1.000000001630493f;
+      out[t] += beta2[t] * (sqrt(q2) * r);
+    } else {
+      const Scalar x = Scalar(0.5) * sqrt(q2);  // sin(θ/4) in [0, 0.7072]
+      out[t] += beta[t] * (Scalar(4) * dtw_asin_small<Scalar>(x, Scalar(0.25) * q2));
+    }
+  }
+}
+
+/// Pose local cost, Eq. (1), along a strip. `a` points at reference sample i_begin of a 10-row
+/// structure of arrays with row stride na (x, y, z, qw, qx, qy, qz unit, alpha, beta, 2·beta); `b` at the
+/// matching query sample of a 7-row reversed structure of arrays with row stride nb.
+/// θ = 4·asin(‖q_a − s q_b‖ / 2), s = sign(q_a·q_b), is the rotation angle of Eq. (1).
+/// For float and double the strip runs in chunks of kDtwPoseChunk cells and two passes (chords and
+/// positions, then the arcsine polynomial): the fused loop is bound by the latency of the polynomial
+/// and by the sqrt unit at once; split, each loop keeps enough independent iterations in flight.
+/// Same arithmetic per cell as the fused form except the polynomial's evaluation order (double):
+/// Estrin instead of two Horner chains, worst relative error 5.9e-16 instead of 3.4e-16.
+template <typename Scalar>
+void dtw_pose_strip(const Scalar* RLFD_DTW_RESTRICT a, Eigen::Index na, const Scalar* RLFD_DTW_RESTRICT b,
+                    Eigen::Index nb, Scalar* RLFD_DTW_RESTRICT out, Eigen::Index count) noexcept {
+  using std::sqrt;
+  if constexpr (std::is_floating_point<Scalar>::value) {
+    Scalar chord2[kDtwPoseChunk];
+    for (Eigen::Index t0 = 0; t0 < count; t0 += kDtwPoseChunk) {
+      const Eigen::Index len = count - t0 < kDtwPoseChunk ? count - t0 : kDtwPoseChunk;
+      dtw_pose_chords(a + t0, na, b + t0, nb, out + t0, chord2, len);
+      dtw_pose_add_angles(a + 8 * na + t0, a + 9 * na + t0, chord2, out + t0, len);
+    }
+  } else {
+    // Generic (e.g. autodiff) scalars: one fused loop, no scratch array of Scalar.
+    for (Eigen::Index t = 0; t < count; ++t) {
+      const Scalar dx = a[t] - b[t];
+      const Scalar dy = a[na + t] - b[nb + t];
+      const Scalar dz = a[2 * na + t] - b[2 * nb + t];
+      const Scalar dp = sqrt(dx * dx + dy * dy + dz * dz);
+      const Scalar aw = a[3 * na + t], ax = a[4 * na + t], ay = a[5 * na + t], az = a[6 * na + t];
+      const Scalar bw = b[3 * nb + t], bx = b[4 * nb + t], by = b[5 * nb + t], bz = b[6 * nb + t];
+      const Scalar dot = aw * bw + ax * bx + ay * by + az * bz;
+      const Scalar s = dot < Scalar(0) ? Scalar(-1) : Scalar(1);
+      const Scalar ew = aw - s * bw, ex = ax - s * bx, ey = ay - s * by, ez = az - s * bz;
+      const Scalar q2 = ew * ew + ex * ex + ey * ey + ez * ez;  // ‖q_a − s q_b‖² = 4 sin²(θ/4)
+      const Scalar theta = Scalar(4) * dtw_asin_small<Scalar>(Scalar(0.5) * sqrt(q2), Scalar(0.25) * q2);
+      out[t] = a[7 * na + t] * dp + a[8 * na + t] * theta;
+    }
   }
 }
 

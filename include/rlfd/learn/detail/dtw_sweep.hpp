@@ -119,16 +119,23 @@ template <typename Scalar>
 }
 
 /// One anti-diagonal of the recursion: out[t] = local[t] + min(diag[t], prev[t], prev[t+1]).
+/// Returns true when every local[t] is finite and >= 0 (checked in the same pass: one load of each
+/// local cost instead of two; the caller throws before the values are used further).
 template <typename Scalar>
-void dtw_recurse(const Scalar* RLFD_DTW_RESTRICT diag, const Scalar* RLFD_DTW_RESTRICT prev,
+bool dtw_recurse(const Scalar* RLFD_DTW_RESTRICT diag, const Scalar* RLFD_DTW_RESTRICT prev,
                  const Scalar* RLFD_DTW_RESTRICT local, Scalar* RLFD_DTW_RESTRICT out, Eigen::Index count) noexcept {
+  const Scalar largest = std::numeric_limits<Scalar>::max();
+  int ok = 1;
   for (Eigen::Index t = 0; t < count; ++t) {
+    const Scalar c = local[t];
     const Scalar d = diag[t];
     const Scalar v = prev[t];
     const Scalar h = prev[t + 1];
     const Scalar b1 = v < d ? v : d;
-    out[t] = local[t] + (h < b1 ? h : b1);
+    out[t] = c + (h < b1 ? h : b1);
+    ok &= static_cast<int>(c >= Scalar(0)) & static_cast<int>(c <= largest);
   }
+  return ok != 0;
 }
 
 /// Signed integer of the same width as an IEEE scalar (void otherwise).
@@ -164,10 +171,12 @@ inline Scalar dtw_from_bits(Bits b) noexcept {
 /// values the integer order is the numeric order. GCC then vectorises the loop, which it does not do
 /// with floating-point selects that also produce an integer code.
 template <typename Scalar>
-void dtw_recurse_with_steps(const Scalar* RLFD_DTW_RESTRICT diag, const Scalar* RLFD_DTW_RESTRICT prev,
+bool dtw_recurse_with_steps(const Scalar* RLFD_DTW_RESTRICT diag, const Scalar* RLFD_DTW_RESTRICT prev,
                             const Scalar* RLFD_DTW_RESTRICT local, Scalar* RLFD_DTW_RESTRICT out,
                             std::uint8_t* RLFD_DTW_RESTRICT step, Eigen::Index count) noexcept {
   using Bits = typename DtwBitsOf<Scalar>::type;
+  const Scalar largest = std::numeric_limits<Scalar>::max();
+  int ok = 1;
   if constexpr (!std::is_void<Bits>::value) {
     for (Eigen::Index t = 0; t < count; ++t) {
       const Bits d = dtw_to_bits<Bits>(diag[t]);
@@ -177,8 +186,10 @@ void dtw_recurse_with_steps(const Scalar* RLFD_DTW_RESTRICT diag, const Scalar* 
       const Bits b1 = v < d ? v : d;
       const Bits b2 = h < b1 ? h : b1;
       const Bits code = h < b1 ? Bits(kDtwFromPreviousJ) : code_v;
-      out[t] = local[t] + dtw_from_bits<Scalar>(b2);
+      const Scalar c = local[t];
+      out[t] = c + dtw_from_bits<Scalar>(b2);
       step[t] = static_cast<std::uint8_t>(code);
+      ok &= static_cast<int>(c >= Scalar(0)) & static_cast<int>(c <= largest);
     }
   } else {
     for (Eigen::Index t = 0; t < count; ++t) {
@@ -188,19 +199,13 @@ void dtw_recurse_with_steps(const Scalar* RLFD_DTW_RESTRICT diag, const Scalar* 
       const bool take_v = v < d;
       const Scalar b1 = take_v ? v : d;
       const bool take_h = h < b1;
-      out[t] = local[t] + (take_h ? h : b1);
+      const Scalar c = local[t];
+      out[t] = c + (take_h ? h : b1);
       step[t] = take_h ? std::uint8_t(kDtwFromPreviousJ)
                        : (take_v ? std::uint8_t(kDtwFromPreviousI) : std::uint8_t(kDtwDiagonal));
+      ok &= static_cast<int>(c >= Scalar(0)) & static_cast<int>(c <= largest);
     }
   }
-}
-
-/// True when every local cost of the strip is finite and >= 0.
-template <typename Scalar>
-bool dtw_costs_valid(const Scalar* RLFD_DTW_RESTRICT c, Eigen::Index count) noexcept {
-  const Scalar largest = std::numeric_limits<Scalar>::max();
-  int ok = 1;
-  for (Eigen::Index t = 0; t < count; ++t) ok &= static_cast<int>(c[t] >= Scalar(0)) & static_cast<int>(c[t] <= largest);
   return ok != 0;
 }
 
@@ -244,22 +249,23 @@ Scalar dtw_sweep(const Cost& cost, Eigen::Index n, Eigen::Index m, Eigen::Index 
     const Index count = r.hi - r.lo + 1;
     if (count > 0) {
       fill_cost_strip<Scalar>(cost, r.lo, k, count, c);
-      if (!dtw_costs_valid(c, count)) {
+      // Predecessors of (i, j): (i-1, j-1) on k-2 at i-1; (i-1, j) on k-1 at i-1; (i, j-1) on k-1 at i.
+      const Scalar* from_diag = prev2 + (r.lo - base2);
+      const Scalar* from_prev = prev1 + (r.lo - base1);
+      Scalar* out = cur + (r.lo - r.base + 1);
+      bool valid;
+      if constexpr (kWithPath) {
+        valid = dtw_recurse_with_steps(from_diag, from_prev, c, out,
+                                       ws.steps.data() + ws.step_offset[static_cast<std::size_t>(k)], count);
+      } else {
+        valid = dtw_recurse(from_diag, from_prev, c, out, count);
+      }
+      if (!valid) {
         for (Index t = 0; t < count; ++t) {
           if (!(c[t] >= Scalar(0) && c[t] <= largest)) {
             throw_bad_local_cost(who, r.lo + t, k - r.lo - t, c[t]);
           }
         }
-      }
-      // Predecessors of (i, j): (i-1, j-1) on k-2 at i-1; (i-1, j) on k-1 at i-1; (i, j-1) on k-1 at i.
-      const Scalar* from_diag = prev2 + (r.lo - base2);
-      const Scalar* from_prev = prev1 + (r.lo - base1);
-      Scalar* out = cur + (r.lo - r.base + 1);
-      if constexpr (kWithPath) {
-        dtw_recurse_with_steps(from_diag, from_prev, c, out,
-                               ws.steps.data() + ws.step_offset[static_cast<std::size_t>(k)], count);
-      } else {
-        dtw_recurse(from_diag, from_prev, c, out, count);
       }
     }
     // Sentinels on both sides of the computed range: the next two anti-diagonals read only
