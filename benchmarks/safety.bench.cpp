@@ -2,6 +2,9 @@
 // avoidance step (FK, frame velocities, 8 capsules x M obstacles, ESF_min, q̇0 of Eqs. 12–14).
 //
 //   rlfd_bench_safety --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+//
+// BM_whole_arm includes the arm's FK and frame velocities (evaluate(chain, q, qdot, ...));
+// BM_whole_arm_data is the controller's use: kinematics computed once per cycle, evaluate(chain, data, ...).
 #include "rlfd/robot/yumi.hpp"
 #include "rlfd/safety/avoidance.hpp"
 #include "rlfd/safety/esf.hpp"
@@ -167,6 +170,58 @@ void BM_whole_arm(benchmark::State& state) {
   state.SetLabel(std::string(sparse ? "sparse, " : "cluttered, ") + (exact_all ? "every pair exact" : "certified culling"));
 }
 
+/// The real use in a controller: the kinematics (FK and frame velocities) are computed once per
+/// cycle by the controller, outside this measurement, and the avoidance runs on that Data.
+/// Same scenes and arguments as BM_whole_arm.
+template <typename Scalar>
+void BM_whole_arm_data(benchmark::State& state) {
+  using Chain = rlfd::SerialChain<Model, Scalar>;
+  const int m = static_cast<int>(state.range(0));
+  const bool exact_all = state.range(1) != 0;
+  const bool sparse = state.range(2) != 0;
+  const Chain chain;
+  rlfd::AvoidanceParams<Scalar> params;
+  params.exact_all_pairs = exact_all;
+  rlfd::WholeArmAvoidance<Model, Scalar> avoidance(params, m);
+  const auto scenes_d = yumi_scenes(m, sparse);
+  struct S {
+    typename Chain::Data data;
+    std::vector<rlfd::Obstacle<Scalar>> obstacles;
+  };
+  std::vector<S> scenes(kScenes);
+  double active = 0, evaluated = 0;
+  for (std::size_t k = 0; k < kScenes; ++k) {
+    const auto& sd = scenes_d[k];
+    S& s = scenes[k];
+    const typename Chain::JointVector q = sd.q.cast<Scalar>(), qdot = sd.qdot.cast<Scalar>();
+    chain.forward_kinematics(q, s.data);
+    chain.frame_velocities(qdot, s.data);
+    for (const auto& o : sd.obstacles) {
+      rlfd::Obstacle<Scalar> x;
+      x.center = o.center.cast<Scalar>();
+      x.radius = Scalar(o.radius);
+      x.velocity = o.velocity.cast<Scalar>();
+      s.obstacles.push_back(x);
+    }
+    avoidance.evaluate(chain, s.data, s.obstacles.data(), m);
+    active += avoidance.result().active_pairs;
+    evaluated += avoidance.result().evaluated_pairs;
+  }
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const S& s = scenes[i];
+    const auto status = avoidance.evaluate(chain, s.data, s.obstacles.data(), m);
+    benchmark::DoNotOptimize(status);
+    benchmark::DoNotOptimize(avoidance.result());
+    i = (i + 1) & (kScenes - 1);
+  }
+  state.counters["pairs"] = static_cast<double>(m * Chain::num_capsules);
+  state.counters["active"] = active / static_cast<double>(kScenes);
+  state.counters["exact"] = evaluated / static_cast<double>(kScenes);
+  state.SetLabel(std::string("kinematics given, ") + (sparse ? "sparse, " : "cluttered, ") +
+                 (exact_all ? "every pair exact" : "certified culling"));
+}
+
 }  // namespace
 
 BENCHMARK_TEMPLATE(BM_link_esf, double)->Arg(1)->Arg(0);
@@ -185,3 +240,13 @@ BENCHMARK_TEMPLATE(BM_whole_arm, double)
     ->Args({64, 0, 1})
     ->Args({8, 1, 1});
 BENCHMARK_TEMPLATE(BM_whole_arm, float)->Args({8, 0, 0})->Args({8, 0, 1});
+BENCHMARK_TEMPLATE(BM_whole_arm_data, double)
+    ->Args({0, 0, 0})
+    ->Args({1, 0, 0})
+    ->Args({8, 0, 0})
+    ->Args({64, 0, 0})
+    ->Args({8, 1, 0})
+    ->Args({1, 0, 1})
+    ->Args({8, 0, 1})
+    ->Args({64, 0, 1});
+BENCHMARK_TEMPLATE(BM_whole_arm_data, float)->Args({8, 0, 0})->Args({8, 0, 1});

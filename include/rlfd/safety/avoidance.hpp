@@ -116,6 +116,7 @@ class WholeArmAvoidance {
     const auto n = static_cast<std::size_t>(obstacle_capacity);
     pairs_.resize(n * static_cast<std::size_t>(num_capsules));
     pair_evaluated_.assign(n * static_cast<std::size_t>(num_capsules), 0);
+    eval_list_.assign(n * static_cast<std::size_t>(num_capsules), 0);
     pair_d2_.assign(n * static_cast<std::size_t>(num_capsules), Scalar(0));
     pair_bound_.assign(n * static_cast<std::size_t>(num_capsules), Scalar(0));
     ox_.assign(n, Scalar(0));
@@ -174,33 +175,50 @@ class WholeArmAvoidance {
       const Scalar b2 = o.z() + (R(2, 0) * p1.x() + R(2, 1) * p1.y() + R(2, 2) * p1.z());
       const Vector3& w = data.w[k];
       const Scalar rx = a0 - o.x(), ry = a1 - o.y(), rz = a2 - o.z();
-      MovingCapsule<Scalar> cap;
-      cap.a = Vector3(a0, a1, a2);
-      cap.b = Vector3(b0, b1, b2);
+      // Written in place, field by field (scalar stores, no temporary copied as vectors).
+      MovingCapsule<Scalar>& cap = capsules_[ci];
+      cap.a.x() = a0;
+      cap.a.y() = a1;
+      cap.a.z() = a2;
+      cap.b.x() = b0;
+      cap.b.y() = b1;
+      cap.b.z() = b2;
       cap.radius = cap_radius_[ci];
-      cap.omega = w;
-      cap.velocity_a = Vector3(data.v[k].x() + (w.y() * rz - w.z() * ry), data.v[k].y() + (w.z() * rx - w.x() * rz),
-                               data.v[k].z() + (w.x() * ry - w.y() * rx));
-      capsules_[ci] = cap;
-      // Per-capsule part of the certified lower bound of every pair's ESF: for a point P of the
-      // axis, |P - o| >= |m - o| - L/2 (m the midpoint) and |v_O - v_P| <= |v_O| + max(|v_a|, |v_b|)
-      // (v_P is affine in s, its norm convex), so ESF >= |m - o| - (reach_c + reach_o) with
-      // reach_c = L/2 + radius + alpha max|v_P| and reach_o = radius_o + alpha |v_O|.
-      const CapsuleAxis<Scalar> axis = prepare_capsule(cap);
-      axes_[ci] = axis;
-      const Scalar half = Scalar(0.5) * axis.length;
-      const Scalar mx = cap.a.x() + half * axis.u.x(), my = cap.a.y() + half * axis.u.y(),
-                   mz = cap.a.z() + half * axis.u.z();
-      const Scalar bx = cap.velocity_a.x() + axis.length * axis.c.x(),
-                   by = cap.velocity_a.y() + axis.length * axis.c.y(),
-                   bz = cap.velocity_a.z() + axis.length * axis.c.z();
-      const Scalar va2 = cap.velocity_a.x() * cap.velocity_a.x() + cap.velocity_a.y() * cap.velocity_a.y() +
-                         cap.velocity_a.z() * cap.velocity_a.z();
+      const Scalar wx = w.x(), wy = w.y(), wz = w.z();
+      cap.omega.x() = wx;
+      cap.omega.y() = wy;
+      cap.omega.z() = wz;
+      const Scalar vax = data.v[k].x() + (wy * rz - wz * ry), vay = data.v[k].y() + (wz * rx - wx * rz),
+                   vaz = data.v[k].z() + (wx * ry - wy * rx);
+      cap.velocity_a.x() = vax;
+      cap.velocity_a.y() = vay;
+      cap.velocity_a.z() = vaz;
+      // Per-capsule part of the certified lower bound of every pair's ESF: for the axis point
+      // P(s) = a + s u, s in [0, L], |P - o| >= d_seg (the distance of o to the axis segment) and
+      // |v_O - v_P| <= |v_O| + max(|v_a|, |v_b|) (v_P is affine in s, its norm convex), so
+      // ESF >= d_seg - (reach_c + reach_o) with reach_c = radius + alpha max|v_P| and
+      // reach_o = radius_o + alpha |v_O| (the geometric distance obeys the same bound).
+      CapsuleAxis<Scalar>& axis = axes_[ci];
+      detail::prepare_capsule_into(cap, axis);  // exactly prepare_capsule(capsule(c))
+      const Scalar length = axis.length;
+      const Scalar ux = axis.u.x(), uy = axis.u.y(), uz = axis.u.z();
+      // v_b = v_a + omega x (b - a), from b - a directly (not via u = (b - a)/L), so that this
+      // square root does not wait for the axis' square root and division. The bound's rounding is
+      // covered by the slack of phase 1.
+      const Scalar ex = b0 - a0, ey = b1 - a1, ez = b2 - a2;
+      const Scalar bx = vax + (wy * ez - wz * ey), by = vay + (wz * ex - wx * ez), bz = vaz + (wx * ey - wy * ex);
+      const Scalar va2 = vax * vax + vay * vay + vaz * vaz;
       const Scalar vb2 = bx * bx + by * by + bz * bz;
-      mid_[ci] = Vector3(mx, my, mz);
-      capsule_reach_[ci] = half + cap.radius + params_.alpha * sqrt(va2 < vb2 ? vb2 : va2);
-      if (!axes_[ci].valid) check = Eigen::NumTraits<Scalar>::quiet_NaN();
-      check += capsule_reach_[ci] + (mx + my + mz);
+      capsule_reach_[ci] = cap_radius_[ci] + params_.alpha * sqrt(va2 < vb2 ? vb2 : va2);
+      cax_[ci] = a0;
+      cay_[ci] = a1;
+      caz_[ci] = a2;
+      cux_[ci] = ux;
+      cuy_[ci] = uy;
+      cuz_[ci] = uz;
+      clength_[ci] = length;
+      if (!axis.valid) check = Eigen::NumTraits<Scalar>::quiet_NaN();
+      check += capsule_reach_[ci] + (a0 + a1 + a2) + (b0 + b1 + b2);
     }
     for (int j = 0; j < num_obstacles; ++j) {
       const auto jj = static_cast<std::size_t>(j);
@@ -215,54 +233,66 @@ class WholeArmAvoidance {
     if (!detail::esf_is_finite(check)) return fail(AvoidanceStatus::kInvalidInput);
 
     // Phase 1: every pair whose lower bound does not exceed ρ0 is evaluated exactly; the others
-    // have ESF > ρ0 for certain (no Δp) and keep their squared centre distance for phase 2.
+    // have ESF > ρ0 for certain (no Δp) and keep their bound for phase 2. Pairs are stored
+    // obstacle-major (index j * num_capsules + c), so that the bound of one obstacle against every
+    // capsule is one fixed-length, branch-free loop over the capsules' structure of arrays, which
+    // the compiler vectorises.
     const Scalar rho0 = params_.rho0;
     const Scalar slack = Scalar(64) * Eigen::NumTraits<Scalar>::epsilon();
-    bool have_best = false;
-    Scalar best = Eigen::NumTraits<Scalar>::highest();
-    int best_c = -1, best_j = -1;
+    const Scalar one_slack = Scalar(1) + slack;
+    for (int j = 0; j < num_obstacles; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      const Scalar ox = ox_[jj], oy = oy_[jj], oz = oz_[jj], reach_o = obstacle_reach_[jj];
+      Scalar* const d2_row = pair_d2_.data() + jj * static_cast<std::size_t>(num_capsules);
+      Scalar* const bound_row = pair_bound_.data() + jj * static_cast<std::size_t>(num_capsules);
+      for (std::size_t c = 0; c < static_cast<std::size_t>(num_capsules); ++c) {
+        const Scalar rx = ox - cax_[c], ry = oy - cay_[c], rz = oz - caz_[c];
+        const Scalar ux = cux_[c], uy = cuy_[c], uz = cuz_[c], length = clength_[c];
+        const Scalar sigma = rx * ux + ry * uy + rz * uz;
+        const Scalar t = detail::esf_min(detail::esf_max(sigma, Scalar(0)), length);
+        const Scalar px = rx - t * ux, py = ry - t * uy, pz = rz - t * uz;
+        const Scalar r2 = rx * rx + ry * ry + rz * rz;
+        // d2: a certified lower bound of d_seg^2, the computed value less its rounding error (a
+        // few eps of |r|^2 + L^2), so that rounding can never cull a pair wrongly.
+        d2_row[c] = (px * px + py * py + pz * pz) - slack * (Scalar(1) + r2 + length * length);
+        bound_row[c] = (capsule_reach_[c] + reach_o) * one_slack;
+      }
+    }
+    // The pairs to evaluate, compacted branch-free into a list (j-major order), so that selecting
+    // them costs no mispredicted branch; the q̇0 pass below walks the same list.
+    const bool exact_all = params_.exact_all_pairs;
+    const int num_pairs = num_obstacles * num_capsules;
     int evaluated = 0;
-    for (int c = 0; c < num_capsules; ++c) {
-      const auto ci = static_cast<std::size_t>(c);
-      const Scalar mx = mid_[ci].x(), my = mid_[ci].y(), mz = mid_[ci].z();
-      const Scalar reach_c = capsule_reach_[ci];
-      const std::size_t row = ci * static_cast<std::size_t>(capacity_);
-      for (int j = 0; j < num_obstacles; ++j) {
-        const auto jj = static_cast<std::size_t>(j);
-        const Scalar dx = ox_[jj] - mx, dy = oy_[jj] - my, dz = oz_[jj] - mz;
-        const Scalar d2 = dx * dx + dy * dy + dz * dz;
-        // Inflate the bound a little so that rounding can never cull a pair wrongly.
-        const Scalar bound = (reach_c + obstacle_reach_[jj]) * (Scalar(1) + slack) + slack * (Scalar(1) + d2);
-        pair_d2_[row + jj] = d2;
-        pair_bound_[row + jj] = bound;
-        const Scalar limit = rho0 + bound;
-        pair_evaluated_[row + jj] = (params_.exact_all_pairs || !(d2 > limit * limit)) ? 1 : 0;
-      }
+    for (int idx = 0; idx < num_pairs; ++idx) {
+      const auto i = static_cast<std::size_t>(idx);
+      const Scalar limit = (rho0 + pair_bound_[i]) * one_slack;
+      const bool needed = exact_all || !(pair_d2_[i] > limit * limit);
+      pair_evaluated_[i] = static_cast<unsigned char>(needed);
+      eval_list_[static_cast<std::size_t>(evaluated)] = idx;
+      evaluated += needed ? 1 : 0;
     }
-    for (int c = 0; c < num_capsules; ++c) {
-      const std::size_t row = static_cast<std::size_t>(c) * static_cast<std::size_t>(capacity_);
-      for (int j = 0; j < num_obstacles; ++j) {
-        const std::size_t idx = row + static_cast<std::size_t>(j);
-        if (!pair_evaluated_[idx]) continue;
-        pairs_[idx] = link_esf(axes_[static_cast<std::size_t>(c)], obstacles[j], params_.alpha);
-        ++evaluated;
-        if (!have_best || pairs_[idx].esf < best) {
-          have_best = true;
-          best = pairs_[idx].esf;
-          best_c = c;
-          best_j = j;
-        }
-      }
+    bool have_best = evaluated > 0;
+    Scalar best = Eigen::NumTraits<Scalar>::highest();
+    int best_idx = -1;
+    for (int k = 0; k < evaluated; ++k) {
+      const int idx = eval_list_[static_cast<std::size_t>(k)];
+      const int c = idx % num_capsules, j = idx / num_capsules;
+      LinkEsf<Scalar>& e = pairs_[static_cast<std::size_t>(idx)];
+      detail::link_esf_into(axes_[static_cast<std::size_t>(c)], obstacles[j], params_.alpha, e);
+      const bool better = best_idx < 0 || e.esf < best;
+      best = better ? e.esf : best;
+      best_idx = better ? idx : best_idx;
     }
+    int best_c = best_idx < 0 ? -1 : best_idx % num_capsules;
+    int best_j = best_idx < 0 ? -1 : best_idx / num_capsules;
     // Phase 2 (only when nothing is within ρ0): the exact minimum among the skipped pairs, by
-    // branch and bound: a pair can only beat `best` when |o − m| − bound < best.
+    // branch and bound: a pair can only beat `best` when d_seg − bound < best.
     if (num_obstacles > 0 && !(have_best && best <= rho0)) {
       if (!have_best) {  // seed with the pair of smallest bounded margin
         Scalar margin_best = Scalar(0);
-        for (int c = 0; c < num_capsules; ++c) {
-          const std::size_t row = static_cast<std::size_t>(c) * static_cast<std::size_t>(capacity_);
-          for (int j = 0; j < num_obstacles; ++j) {
-            const std::size_t idx = row + static_cast<std::size_t>(j);
+        for (int j = 0; j < num_obstacles; ++j) {
+          for (int c = 0; c < num_capsules; ++c) {
+            const std::size_t idx = pair_index(c, j);
             const Scalar margin = pair_d2_[idx] - pair_bound_[idx] * pair_bound_[idx];
             if (best_c < 0 || margin < margin_best) {
               margin_best = margin;
@@ -271,24 +301,23 @@ class WholeArmAvoidance {
             }
           }
         }
-        const std::size_t idx =
-            static_cast<std::size_t>(best_c) * static_cast<std::size_t>(capacity_) + static_cast<std::size_t>(best_j);
-        pairs_[idx] = link_esf(axes_[static_cast<std::size_t>(best_c)], obstacles[best_j], params_.alpha);
+        const std::size_t idx = pair_index(best_c, best_j);
+        detail::link_esf_into(axes_[static_cast<std::size_t>(best_c)], obstacles[best_j], params_.alpha, pairs_[idx]);
         pair_evaluated_[idx] = 1;
-        ++evaluated;
+        eval_list_[static_cast<std::size_t>(evaluated++)] = static_cast<int>(idx);
         best = pairs_[idx].esf;
         have_best = true;
       }
-      for (int c = 0; c < num_capsules; ++c) {
-        const std::size_t row = static_cast<std::size_t>(c) * static_cast<std::size_t>(capacity_);
-        for (int j = 0; j < num_obstacles; ++j) {
-          const std::size_t idx = row + static_cast<std::size_t>(j);
+      for (int j = 0; j < num_obstacles; ++j) {
+        for (int c = 0; c < num_capsules; ++c) {
+          const std::size_t idx = pair_index(c, j);
           if (pair_evaluated_[idx]) continue;
-          const Scalar reach = best + pair_bound_[idx];  // lower bound < best  <=>  d < best + bound
+          // lower bound < best  <=>  d_seg < best + bound (pair_d2_ is a lower bound of d_seg^2)
+          const Scalar reach = (best + pair_bound_[idx]) * one_slack;
           if (!(reach > Scalar(0)) || !(pair_d2_[idx] < reach * reach)) continue;
-          pairs_[idx] = link_esf(axes_[static_cast<std::size_t>(c)], obstacles[j], params_.alpha);
+          detail::link_esf_into(axes_[static_cast<std::size_t>(c)], obstacles[j], params_.alpha, pairs_[idx]);
           pair_evaluated_[idx] = 1;
-          ++evaluated;
+          eval_list_[static_cast<std::size_t>(evaluated++)] = static_cast<int>(idx);
           if (pairs_[idx].esf < best) {
             best = pairs_[idx].esf;
             best_c = c;
@@ -305,20 +334,17 @@ class WholeArmAvoidance {
     for (auto& m : moment_) m.setZero();
     int active = 0;
     bool invalid = false;
-    for (int c = 0; c < num_capsules; ++c) {
-      const std::size_t row = static_cast<std::size_t>(c) * static_cast<std::size_t>(capacity_);
-      const auto k = static_cast<std::size_t>(chain.capsule_frame(c));
-      for (int j = 0; j < num_obstacles; ++j) {
-        const std::size_t idx = row + static_cast<std::size_t>(j);
-        if (!pair_evaluated_[idx]) continue;
-        const LinkEsf<Scalar>& e = pairs_[idx];
-        if (e.status == EsfStatus::kInvalidInput) invalid = true;
-        if (!(e.esf <= rho0)) continue;
-        ++active;
-        const Vector3 dp = repulsive_displacement(e.esf, e.gradient, rho0, params_.eta);
-        force_[k] += dp;
-        moment_[k] += e.point.cross(dp);
-      }
+    // Phase 2 appended only pairs certified > ρ0, so the active pairs are met in (j, c) order.
+    for (int n = 0; n < evaluated; ++n) {
+      const int idx = eval_list_[static_cast<std::size_t>(n)];
+      const auto k = static_cast<std::size_t>(cap_frame_[static_cast<std::size_t>(idx % num_capsules)]);
+      const LinkEsf<Scalar>& e = pairs_[static_cast<std::size_t>(idx)];
+      if (e.status == EsfStatus::kInvalidInput) invalid = true;
+      if (!(e.esf <= rho0)) continue;
+      ++active;
+      const Vector3 dp = repulsive_displacement(e.esf, e.gradient, rho0, params_.eta);
+      force_[k] += dp;
+      moment_[k] += e.point.cross(dp);
     }
     if (invalid) return fail(AvoidanceStatus::kInvalidInput);
     Vector3 f_sum = Vector3::Zero();
@@ -334,8 +360,7 @@ class WholeArmAvoidance {
     result_.active_pairs = active;
     result_.evaluated_pairs = evaluated;
     if (have_best) {
-      const std::size_t idx =
-          static_cast<std::size_t>(best_c) * static_cast<std::size_t>(capacity_) + static_cast<std::size_t>(best_j);
+      const std::size_t idx = pair_index(best_c, best_j);
       result_.esf_min = best;
       result_.closest_capsule = best_c;
       result_.closest_frame = chain.capsule_frame(best_c);
@@ -398,8 +423,8 @@ class WholeArmAvoidance {
     return capsule >= 0 && capsule < num_capsules && obstacle >= 0 && obstacle < num_obstacles_;
   }
   std::size_t pair_index(int capsule, int obstacle) const noexcept {
-    return static_cast<std::size_t>(capsule) * static_cast<std::size_t>(capacity_) +
-           static_cast<std::size_t>(obstacle);
+    return static_cast<std::size_t>(obstacle) * static_cast<std::size_t>(num_capsules) +
+           static_cast<std::size_t>(capsule);
   }
   /// Safe output: no avoidance motion and ESF_min = 0, which a controller treats as a stop.
   AvoidanceStatus fail(AvoidanceStatus status) noexcept {
@@ -429,12 +454,14 @@ class WholeArmAvoidance {
   std::array<Scalar, static_cast<std::size_t>(num_capsules)> cap_radius_;
   std::array<Vector3, static_cast<std::size_t>(num_capsules)> cap_p0_, cap_p1_;
   std::array<CapsuleAxis<Scalar>, static_cast<std::size_t>(num_capsules)> axes_;
-  std::array<Vector3, static_cast<std::size_t>(num_capsules)> mid_;
+  // Per-capsule terms of the culling bound, structure of arrays (axis start, direction, length).
   std::array<Scalar, static_cast<std::size_t>(num_capsules)> capsule_reach_;
+  std::array<Scalar, static_cast<std::size_t>(num_capsules)> cax_, cay_, caz_, cux_, cuy_, cuz_, clength_;
   std::array<Vector3, static_cast<std::size_t>(dof + 1)> force_;
   std::array<Vector3, static_cast<std::size_t>(dof + 1)> moment_;
   std::vector<LinkEsf<Scalar>> pairs_;
   std::vector<unsigned char> pair_evaluated_;
+  std::vector<int> eval_list_;  ///< indices of the exactly evaluated pairs, in evaluation order
   std::vector<Scalar> pair_d2_, pair_bound_;
   std::vector<Scalar> ox_, oy_, oz_, obstacle_reach_;
 };

@@ -152,58 +152,83 @@ struct CapsuleAxis {
   bool valid = false;                    ///< false for NaN/inf input or a negative radius
 };
 
-/// Prepares a moving capsule for link_esf() against many obstacles (one sqrt, one division).
+namespace detail {
+
+/// prepare_capsule() writing into `out` field by field (scalar stores only: a vector reload of a
+/// temporary written as scalars would stall store-to-load forwarding in the whole-arm loop).
 template <typename Scalar>
-RLFD_ESF_INLINE CapsuleAxis<Scalar> prepare_capsule(const MovingCapsule<Scalar>& link) noexcept {
+RLFD_ESF_INLINE void prepare_capsule_into(const MovingCapsule<Scalar>& link, CapsuleAxis<Scalar>& out) noexcept {
   using std::sqrt;
-  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
   // Component loads into scalars (a vector load of freshly stored scalars stalls store forwarding).
   const Scalar a0 = link.a.x(), a1 = link.a.y(), a2 = link.a.z();
   const Scalar b0 = link.b.x(), b1 = link.b.y(), b2 = link.b.z();
   const Scalar v0 = link.velocity_a.x(), v1 = link.velocity_a.y(), v2 = link.velocity_a.z();
   const Scalar ox = link.omega.x(), oy = link.omega.y(), oz = link.omega.z();
-  CapsuleAxis<Scalar> out;
-  out.a = Vector3(a0, a1, a2);
-  out.velocity_a = Vector3(v0, v1, v2);
-  out.radius = link.radius;
-  const Scalar check = ((a0 + a1) + (a2 + b0)) + ((b1 + b2) + (v0 + v1)) + ((v2 + ox) + (oy + oz)) + link.radius;
-  if (!detail::esf_is_finite(check) || !(link.radius >= Scalar(0))) return out;
+  const Scalar radius = link.radius;
+  out.a.x() = a0;
+  out.a.y() = a1;
+  out.a.z() = a2;
+  out.velocity_a.x() = v0;
+  out.velocity_a.y() = v1;
+  out.velocity_a.z() = v2;
+  out.radius = radius;
+  out.u.x() = out.u.y() = out.u.z() = Scalar(0);
+  out.c.x() = out.c.y() = out.c.z() = Scalar(0);
+  out.length = Scalar(0);
+  out.valid = false;
+  const Scalar check = ((a0 + a1) + (a2 + b0)) + ((b1 + b2) + (v0 + v1)) + ((v2 + ox) + (oy + oz)) + radius;
+  if (!esf_is_finite(check) || !(radius >= Scalar(0))) return;
   out.valid = true;
   const Scalar ax = b0 - a0, ay = b1 - a1, az = b2 - a2;
   const Scalar length2 = ax * ax + ay * ay + az * az;
   const Scalar eps = Eigen::NumTraits<Scalar>::epsilon();
   const Scalar scale2 = Scalar(1) + (a0 * a0 + a1 * a1 + a2 * a2) + (b0 * b0 + b1 * b1 + b2 * b2);
-  if (!(length2 > Scalar(256) * eps * eps * scale2)) return out;
-  out.length = sqrt(length2);
-  const Scalar inv_length = Scalar(1) / out.length;
+  if (!(length2 > Scalar(256) * eps * eps * scale2)) return;
+  // 1/L = L * (1/L^2): the square root and the division run side by side (one rounding more).
+  const Scalar length = sqrt(length2);
+  const Scalar inv_length = length * (Scalar(1) / length2);
   const Scalar ux = ax * inv_length, uy = ay * inv_length, uz = az * inv_length;
-  out.u = Vector3(ux, uy, uz);
-  out.c = Vector3(oy * uz - oz * uy, oz * ux - ox * uz, ox * uy - oy * ux);
+  out.length = length;
+  out.u.x() = ux;
+  out.u.y() = uy;
+  out.u.z() = uz;
+  out.c.x() = oy * uz - oz * uy;  // omega x u
+  out.c.y() = oz * ux - ox * uz;
+  out.c.z() = ox * uy - oy * ux;
+}
+
+}  // namespace detail
+
+/// Prepares a moving capsule for link_esf() against many obstacles (one sqrt, one division, side by side).
+template <typename Scalar>
+RLFD_ESF_INLINE CapsuleAxis<Scalar> prepare_capsule(const MovingCapsule<Scalar>& link) noexcept {
+  CapsuleAxis<Scalar> out;
+  detail::prepare_capsule_into(link, out);
   return out;
 }
 
-/// Link ESF, Eqs. (8)–(11) generalised: the exact minimum over s in [0, L] of the point ESF of the
-/// axis point a + s u (u = (b - a)/L), which moves with velocity_a + omega x (s u), against the
-/// obstacle, with both radii subtracted. Covers both of the paper's link cases: omega x u = 0 (the
-/// joint motion does not change the velocity along the axis, Eqs. (9)–(10)) and omega x u != 0 (the
-/// velocity varies linearly along the axis, Eq. (11)). The minimum solves dESF/ds = 0 exactly: the
-/// relative approach rate (d_P - d_O).v is linear in s (u . (omega x u) = 0), so dESF/ds has the
-/// sign of a depressed cubic whose roots are found by certified Newton steps (docs/theory.md, §5).
-/// Returns S, its ESF, dESF/dx at S (position of S, velocities fixed) and the geometric distance.
-// Guards: a degenerate segment (a = b) is the point field at a; an obstacle centre on the axis
-// segment -> esf = -radii, gradient 0, kCoincident; a penetrating obstacle -> esf = min(field min,
-// distance) < 0, kPenetration; bad input -> esf 0, gradient 0, kInvalidInput.
+namespace detail {
+
+/// link_esf() writing its result into `out` in place (the whole-arm loop stores each pair's
+/// result directly where it is kept, instead of copying a temporary that was written as scalars
+/// and would stall store-to-load forwarding when reloaded as vectors). Every field is written.
 template <typename Scalar>
-LinkEsf<Scalar> link_esf(const CapsuleAxis<Scalar>& link, const Obstacle<Scalar>& obstacle,
-                         const Scalar& alpha) noexcept {
+inline void link_esf_into(const CapsuleAxis<Scalar>& link, const Obstacle<Scalar>& obstacle, const Scalar& alpha,
+                          LinkEsf<Scalar>& out) noexcept {
   using std::sqrt;
   using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
-  LinkEsf<Scalar> out;
+  out.esf = Scalar(0);
+  out.s = Scalar(0);
+  out.point.setZero();
+  out.point_velocity.setZero();
+  out.gradient.setZero();
+  out.distance = Scalar(0);
+  out.status = EsfStatus::kOk;
   const Scalar check = obstacle.center.sum() + obstacle.radius + obstacle.velocity.sum() + alpha;
-  if (!link.valid || !detail::esf_is_finite(check) || obstacle.radius < Scalar(0) || alpha < Scalar(0)) {
+  if (!link.valid || !esf_is_finite(check) || obstacle.radius < Scalar(0) || alpha < Scalar(0)) {
     out.status = EsfStatus::kInvalidInput;
-    out.point = detail::esf_is_finite(link.a.sum()) ? link.a : Vector3::Zero();
-    return out;
+    out.point = esf_is_finite(link.a.sum()) ? link.a : Vector3::Zero();
+    return;
   }
   // Plain scalar arithmetic on the components (faster than 3-vector expressions here).
   const Scalar radii = link.radius + obstacle.radius;
@@ -240,11 +265,11 @@ LinkEsf<Scalar> link_esf(const CapsuleAxis<Scalar>& link, const Obstacle<Scalar>
       out.distance = -radii;
       out.esf = -radii;
       out.status = EsfStatus::kCoincident;
-      return out;
+      return;
     }
     Scalar f_best;
-    const Scalar t_best = detail::esf_axis_minimum(ta, tb, h2, m0, n1, alpha, radii, f_best, inv_rho);
-    s = detail::esf_min(detail::esf_max(Scalar(t_best - sigma), Scalar(0)), length);
+    const Scalar t_best = esf_axis_minimum(ta, tb, h2, m0, n1, alpha, radii, f_best, inv_rho);
+    s = esf_min(esf_max(Scalar(t_best - sigma), Scalar(0)), length);
     out.esf = f_best;
     if (t_best == t_near) {
       out.distance = rho_near2 * inv_rho - radii;  // reuse the minimiser's 1/rho
@@ -264,7 +289,7 @@ LinkEsf<Scalar> link_esf(const CapsuleAxis<Scalar>& link, const Obstacle<Scalar>
       out.distance = -radii;
       out.esf = -radii;
       out.status = EsfStatus::kCoincident;
-      return out;
+      return;
     }
     const Scalar rho = sqrt(r02);
     inv_rho = Scalar(1) / rho;
@@ -286,6 +311,26 @@ LinkEsf<Scalar> link_esf(const CapsuleAxis<Scalar>& link, const Obstacle<Scalar>
     out.status = EsfStatus::kPenetration;
     if (out.distance < out.esf) out.esf = out.distance;
   }
+}
+
+}  // namespace detail
+
+/// Link ESF, Eqs. (8)–(11) generalised: the exact minimum over s in [0, L] of the point ESF of the
+/// axis point a + s u (u = (b - a)/L), which moves with velocity_a + omega x (s u), against the
+/// obstacle, with both radii subtracted. Covers both of the paper's link cases: omega x u = 0 (the
+/// joint motion does not change the velocity along the axis, Eqs. (9)–(10)) and omega x u != 0 (the
+/// velocity varies linearly along the axis, Eq. (11)). The minimum solves dESF/ds = 0 exactly: the
+/// relative approach rate (d_P - d_O).v is linear in s (u . (omega x u) = 0), so dESF/ds has the
+/// sign of a depressed cubic whose roots are found by certified Newton steps (docs/theory.md, §5).
+/// Returns S, its ESF, dESF/dx at S (position of S, velocities fixed) and the geometric distance.
+// Guards: a degenerate segment (a = b) is the point field at a; an obstacle centre on the axis
+// segment -> esf = -radii, gradient 0, kCoincident; a penetrating obstacle -> esf = min(field min,
+// distance) < 0, kPenetration; bad input -> esf 0, gradient 0, kInvalidInput.
+template <typename Scalar>
+LinkEsf<Scalar> link_esf(const CapsuleAxis<Scalar>& link, const Obstacle<Scalar>& obstacle,
+                         const Scalar& alpha) noexcept {
+  LinkEsf<Scalar> out;
+  detail::link_esf_into(link, obstacle, alpha, out);
   return out;
 }
 

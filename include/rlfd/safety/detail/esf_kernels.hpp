@@ -88,12 +88,16 @@ RLFD_ESF_INLINE Scalar esf_convex_cubic_root(const Scalar& p, const Scalar& q, c
 }
 
 /// f(t) = rho - radii - alpha (m0 + n1 t) / rho, rho = sqrt(t^2 + h2) > 0; also returns 1/rho.
+/// 1/rho = rho * (1/rho^2): the square root and the division both start from rho^2 and run side
+/// by side, instead of the division waiting for the square root (one rounding more, < 2 ulp).
 template <typename Scalar>
 RLFD_ESF_INLINE Scalar esf_axis_value(const Scalar& t, const Scalar& h2, const Scalar& m0, const Scalar& n1,
                              const Scalar& alpha, const Scalar& radii, Scalar& inv_rho) noexcept {
   using std::sqrt;
-  const Scalar rho = sqrt(t * t + h2);
-  inv_rho = Scalar(1) / rho;
+  const Scalar rho2 = t * t + h2;
+  const Scalar rho = sqrt(rho2);
+  const Scalar inv_rho2 = Scalar(1) / rho2;
+  inv_rho = rho * inv_rho2;
   return rho - radii - alpha * (m0 + n1 * t) * inv_rho;
 }
 

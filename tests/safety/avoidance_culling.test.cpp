@@ -1,0 +1,110 @@
+// Tests of the certified pair culling of safety/avoidance.hpp (the segment-distance lower bound
+// and the branch and bound for ESF_min). Oracles: the same arm evaluated with every pair exact
+// (exact_all_pairs), and the direct link_esf() of every pair that was culled, on scenes built to
+// put many pairs right at the culling threshold: obstacles at gaps around rho0, beside the links'
+// end caps (where the distance to the segment is not the distance to its line), moving fast.
+#include "rlfd/safety/avoidance.hpp"
+
+#include "rlfd/robot/yumi.hpp"
+#include "support/approx.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+namespace {
+
+template <typename Scalar>
+using Chain = rlfd::SerialChain<rlfd::YumiLeftArm, Scalar>;
+template <typename Scalar>
+using Joints = typename Chain<Scalar>::JointVector;
+
+/// Obstacles whose surface is `gap` from a capsule's surface, measured from a point on the axis
+/// line that may lie beyond the segment's ends (t in [-0.5, 1.5] of the segment), at up to `speed`.
+template <typename Scalar>
+std::vector<rlfd::Obstacle<Scalar>> threshold_obstacles(const Chain<Scalar>& chain, const Joints<Scalar>& q, int count,
+                                                        double gap_lo, double gap_hi, double speed,
+                                                        std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  typename Chain<Scalar>::Data data;
+  chain.forward_kinematics(q, data);
+  std::vector<rlfd::Obstacle<Scalar>> out;
+  for (int j = 0; j < count; ++j) {
+    const int c = static_cast<int>(unit(rng) * Chain<Scalar>::num_capsules) % Chain<Scalar>::num_capsules;
+    Eigen::Matrix<Scalar, 3, 1> a, b;
+    chain.capsule_segment(data, c, a, b);
+    const Eigen::Vector3d ad = a.template cast<double>(), bd = b.template cast<double>();
+    const Eigen::Vector3d p = ad + (-0.5 + 2.0 * unit(rng)) * (bd - ad);
+    const Eigen::Vector3d dir = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
+    const double radius = 0.01 + 0.06 * unit(rng);
+    const double gap = gap_lo + (gap_hi - gap_lo) * unit(rng);
+    rlfd::Obstacle<Scalar> o;
+    o.radius = static_cast<Scalar>(radius);
+    o.center = (p + dir * (static_cast<double>(chain.capsule_radius(c)) + radius + gap)).cast<Scalar>();
+    o.velocity = (Eigen::Vector3d(normal(rng), normal(rng), normal(rng)) * speed / std::sqrt(3.0)).cast<Scalar>();
+    out.push_back(o);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("whole arm: culled evaluation equals every-pair-exact evaluation", "[safety][avoidance][culling]",
+                   float, double) {
+  using Scalar = TestType;
+  const Chain<Scalar> chain;
+  std::mt19937_64 rng(2718);
+  rlfd::AvoidanceParams<Scalar> params;
+  params.alpha = Scalar(0.05);
+  params.rho0 = Scalar(0.1);
+  rlfd::AvoidanceParams<Scalar> exact_params = params;
+  exact_params.exact_all_pairs = true;
+  rlfd::WholeArmAvoidance<rlfd::YumiLeftArm, Scalar> culled(params, 32), exact(exact_params, 32);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int culled_pairs = 0, near_threshold = 0, clear_scenes = 0;
+  for (int scene = 0; scene < 300; ++scene) {
+    Joints<Scalar> q;
+    for (int i = 0; i < Chain<Scalar>::dof; ++i) {
+      const double lo = static_cast<double>(chain.position_lower()(i));
+      const double hi = static_cast<double>(chain.position_upper()(i));
+      q(i) = static_cast<Scalar>(lo + (hi - lo) * (0.05 + 0.9 * unit(rng)));
+    }
+    const Joints<Scalar> qdot = (Joints<Scalar>::Random() * Scalar(1.5)).eval();
+    const int count = 1 + scene % 32;
+    // Some scenes entirely beyond rho0 (the branch and bound finds ESF_min), most around it.
+    const double gap_lo = scene % 5 == 0 ? 0.25 : 0.0;
+    const double speed = scene % 3 == 0 ? 2.0 : 0.5;
+    const auto obstacles = threshold_obstacles(chain, q, count, gap_lo, gap_lo + 0.3, speed, rng);
+    const auto status_c = culled.evaluate(chain, q, qdot, obstacles);
+    const auto status_e = exact.evaluate(chain, q, qdot, obstacles);
+    INFO("scene " << scene);
+    REQUIRE(status_c == status_e);
+    const auto& rc = culled.result();
+    const auto& re = exact.result();
+    // The evaluated pairs run the same code in the same order: the answers are identical.
+    CHECK(rc.esf_min == re.esf_min);
+    CHECK(rc.closest_capsule == re.closest_capsule);
+    CHECK(rc.closest_obstacle == re.closest_obstacle);
+    CHECK(rc.active_pairs == re.active_pairs);
+    CHECK(rc.qdot0 == re.qdot0);
+    CHECK(rc.evaluated_pairs <= re.evaluated_pairs);
+    if (re.active_pairs == 0) ++clear_scenes;
+    // Every culled pair is certified: its exact ESF exceeds rho0 and ESF_min.
+    for (int c = 0; c < Chain<Scalar>::num_capsules; ++c)
+      for (int j = 0; j < count; ++j) {
+        const Scalar e = exact.pair(c, j).esf;
+        if (std::abs(e - params.rho0) < Scalar(0.05)) ++near_threshold;
+        if (culled.pair_evaluated(c, j)) continue;
+        ++culled_pairs;
+        CHECK(e > params.rho0);
+        CHECK(e >= rc.esf_min);
+        CHECK(exact.pair(c, j).distance > Scalar(0));
+      }
+  }
+  CHECK(culled_pairs > 1000);    // the culling is exercised...
+  CHECK(near_threshold > 1000);  // ...close to its threshold
+  CHECK(clear_scenes > 20);      // and the branch and bound too
+}
