@@ -1,5 +1,6 @@
 // Learning-stage benchmarks: GMM EM (K = 10, 12 demos x 200 samples x 8 dims), the BIC sweep K = 1..15,
-// TP-GMM EM with P = 3, the product of Gaussians for new frames (K = 10, P = 3, D = 8) and one GMR step.
+// TP-GMM EM with P = 3, the product of Gaussians for new frames (K = 10, P = 3, D = 8; fixed Dim = 8 and
+// dynamic), one GMR step, and the online TP-GMR step with still and with moving frames.
 
 #include "rlfd/learn/gmm.hpp"
 #include "rlfd/learn/gmr.hpp"
@@ -169,6 +170,51 @@ void BM_ProductNewFramesK10P3(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ProductNewFramesK10P3)->ArgName("orthogonal")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// The same with the dynamic-size instantiation TpgmmProduct<double> (Eigen::Dynamic), for comparison.
+void BM_ProductNewFramesK10P3Dynamic(benchmark::State& state) {
+  rlfd::TpgmmProduct<double> prod(learned_tpgmm(), state.range(0) != 0);
+  Eigen::Matrix<double, 8, 8> a[2][3];
+  Eigen::Matrix<double, 8, 1> b[2][3];
+  for (int s = 0; s < 2; ++s)
+    for (int p = 0; p < 3; ++p)
+      rigid_frame(0.3 * (s + 1) + p, Eigen::Vector3d(1.0, 0.2 * p, 0.5 * s), Eigen::Vector3d(0.1 * p, s, 0.3), a[s][p], b[s][p]);
+  int s = 0;
+  for (auto _ : state) {
+    for (int p = 0; p < 3; ++p) prod.set_frame(p, a[s][p], b[s][p]);
+    benchmark::DoNotOptimize(prod.update());
+    s ^= 1;
+  }
+}
+BENCHMARK(BM_ProductNewFramesK10P3Dynamic)->ArgName("orthogonal")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// Online TP-GMR step when all three frames move every cycle: product (Eq. 4), GMR refresh, GMR at t.
+void BM_TpGmrMovingFramesStepK10P3(benchmark::State& state) {
+  rlfd::TpReproductionOptions<double> ro;
+  ro.orthogonal_frames = true;
+  ro.gmr.quaternion_output = 3;
+  rlfd::TpGmr<double, 8, 1, 7> tpgmr(learned_tpgmm(), {0}, {1, 2, 3, 4, 5, 6, 7}, ro);
+  auto ws = tpgmr.make_workspace();
+  Eigen::Matrix<double, 8, 8> a[2][3];
+  Eigen::Matrix<double, 8, 1> b[2][3];
+  for (int s = 0; s < 2; ++s)
+    for (int p = 0; p < 3; ++p)
+      rigid_frame(0.3 * (s + 1) + p, Eigen::Vector3d(1.0, 0.2 * p, 0.5 * s), Eigen::Vector3d(0.1 * p, s, 0.3), a[s][p], b[s][p]);
+  Eigen::Matrix<double, 1, 1> t;
+  Eigen::Matrix<double, 7, 1> mean;
+  Eigen::Matrix<double, 7, 7> cov;
+  double tt = 0.0;
+  int s = 0;
+  for (auto _ : state) {
+    for (int p = 0; p < 3; ++p) tpgmr.set_frame(p, a[s][p], b[s][p]);
+    t(0) = tt;
+    benchmark::DoNotOptimize(tpgmr.predict(t, mean, cov, ws));
+    tt += 0.001;
+    if (tt > 1.0) tt = 0.0;
+    s ^= 1;
+  }
+}
+BENCHMARK(BM_TpGmrMovingFramesStepK10P3)->Unit(benchmark::kMicrosecond);
 
 // GMR at one time step: t -> 7-D pose on the product mixture (K = 10).
 void BM_GmrStepK10(benchmark::State& state) {

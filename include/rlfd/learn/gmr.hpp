@@ -150,8 +150,8 @@ class Gmr {
         cond_[k](r, c) -= s;
       }
     detail::backward_substitute_transposed(chol_in_[k], reg_t_[k]);
-    log_c_[k] = (prior > Scalar(0) ? log(prior) : -std::numeric_limits<Scalar>::infinity()) -
-                Scalar(0.5) * static_cast<Scalar>(ni) * detail::ln_2pi<Scalar>() -
+    log_c_[k] = (prior > Scalar(0) ? Scalar(log(prior)) : -std::numeric_limits<Scalar>::infinity()) -
+                Scalar(0.5) * static_cast<Scalar>(static_cast<int>(ni)) * detail::ln_2pi<Scalar>() -
                 Scalar(0.5) * detail::log_det_from_cholesky(chol_in_[k]);
     valid_[k] = true;
     return true;
@@ -291,7 +291,7 @@ class Gmr {
     // Deviation: activations by log-sum-exp (pbdlib divides densities plus realmin; identical unless they underflow).
     Scalar sum(0);
     using std::log;
-    const Scalar cut = log(std::numeric_limits<Scalar>::epsilon() / static_cast<Scalar>(k));
+    const Scalar cut = log(std::numeric_limits<Scalar>::epsilon() / static_cast<Scalar>(static_cast<int>(k)));
     for (Eigen::Index i = 0; i < k; ++i) {
       const Scalar diff = ws.log_h(i) - max_log;
       ws.h(i) = diff < cut ? Scalar(0) : exp(diff);  // no exp on the (slow) underflow path
@@ -300,7 +300,7 @@ class Gmr {
     ws.h /= sum;
     // Components with a negligible activation (below ε/K of the total) are skipped: the outputs change by
     // less than a rounding error, and usually only a few of the K components matter at one input.
-    const Scalar negligible = std::numeric_limits<Scalar>::epsilon() / static_cast<Scalar>(k);
+    const Scalar negligible = std::numeric_limits<Scalar>::epsilon() / static_cast<Scalar>(static_cast<int>(k));
     for (Eigen::Index i = 0; i < k; ++i)
       if (ws.h(i) < negligible) ws.h(i) = Scalar(0);
     mean.setZero();

@@ -275,6 +275,10 @@ struct TpReproductionOptions {
 /// Precisions Λ_i^p = (Σ_i^p)⁻¹ and η_i^p = Λ_i^p μ_i^p are stored at setup; with B_p = A_p⁻ᵀ and
 /// c_p = A_p⁻¹ b_p a frame costs Λ += B_p Λ_i^p B_pᵀ, η += B_p (η_i^p + Λ_i^p c_p). The product is cached
 /// while the frames are still. set_frame and update are noexcept and allocation-free.
+/// Speed: set_frame detects the contiguous block-diagonal structure of B_p (exact zeros, e.g. the paper's
+/// rigid frames blockdiag(1, R, L(q)) give blocks {0}, {1..3}, {4..7}) and update skips the zero blocks;
+/// all kernels are whole-column axpys (vectorised for a fixed Dim such as 8) with one Cholesky per component.
+/// With orthogonal_frames, B_p = A_p (no inversion). The result equals the dense formula up to rounding.
 template <typename Scalar, int Dim = Eigen::Dynamic>
 class TpgmmProduct {
  public:
@@ -316,8 +320,14 @@ class TpgmmProduct {
     work_.setZero(d_, d_);
     work2_.setZero(d_, d_);
     acc_.setZero(d_, d_);
+    v_.setZero(d_, d_);
+    vr_.setZero(d_, d_);
     vacc_.setZero(d_);
     vtmp_.setZero(d_);
+    const std::size_t pd = static_cast<std::size_t>(p_) * static_cast<std::size_t>(d_);
+    blk_first_.assign(pd, 0);
+    blk_last_.assign(pd, 0);
+    for (int p = 0; p < p_; ++p) detail::contiguous_blocks(bt_[static_cast<std::size_t>(p)], block_first(p), block_last(p));
     dirty_ = true;
   }
 
@@ -342,6 +352,7 @@ class TpgmmProduct {
     a_[s] = a;
     b_[s] = b;
     c_[s].noalias() = bt_[s].transpose().lazyProduct(b);  // A⁻¹ b
+    detail::contiguous_blocks(bt_[s], block_first(p), block_last(p));
     dirty_ = true;
     return true;
   }
@@ -365,21 +376,50 @@ class TpgmmProduct {
       for (int p = 0; p < p_; ++p) {
         const std::size_t s = idx(i, p);
         const Matrix& bt = bt_[static_cast<std::size_t>(p)];
+        const Matrix& lam = lambda_[s];
+        const int* first = block_first(p);
+        const int* last = block_last(p);
+        // V = Λ Bᵀ by whole-column axpys, only over the non-zero block of B's row j (block-diagonal frames
+        // such as blockdiag(1, R, L(q)) skip the zero blocks; a dense frame is one block).
+        for (Eigen::Index j = 0; j < d_; ++j) {
+          const Eigen::Index k0 = first[j], k1 = last[j];
+          if constexpr (Dim != Eigen::Dynamic) {
+            Vector col = bt(j, k0) * lam.col(k0);  // accumulated in registers
+            for (Eigen::Index k = k0 + 1; k <= k1; ++k) col.noalias() += bt(j, k) * lam.col(k);
+            v_.col(j) = col;
+          } else {
+            v_.col(j).noalias() = bt(j, k0) * lam.col(k0);
+            for (Eigen::Index k = k0 + 1; k <= k1; ++k) v_.col(j).noalias() += bt(j, k) * lam.col(k);
+          }
+        }
+        // η += B (η_i^p + Λ c_p), B block by block.
         vtmp_ = eta_[s];
-        // coefficient-based products: vectorised for fixed sizes, never allocating for dynamic ones
-        work_.noalias() = bt.lazyProduct(lambda_[s]);
-        acc_.noalias() += work_.lazyProduct(bt.transpose());
-        vtmp_.noalias() += lambda_[s].lazyProduct(c_[static_cast<std::size_t>(p)]);
-        vacc_.noalias() += bt.lazyProduct(vtmp_);
+        vtmp_.noalias() += lam.lazyProduct(c_[static_cast<std::size_t>(p)]);
+        for (Eigen::Index j = 0; j < d_; ++j) {
+          Scalar acc_j(0);
+          for (Eigen::Index k = first[j]; k <= last[j]; ++k) acc_j += bt(j, k) * vtmp_(k);
+          vacc_(j) += acc_j;
+        }
+        // Λ += B V: with Vᵀ = B Λ (Λ symmetric), column j of B Λ Bᵀ is Σ_k B_jk (row k of V)ᵀ; the rows of V
+        // are made contiguous by one row-major copy so that these are whole-column axpys too.
+        vr_ = v_;
+        for (Eigen::Index j = 0; j < d_; ++j) {
+          if constexpr (Dim != Eigen::Dynamic) {
+            Vector col = acc_.col(j);
+            for (Eigen::Index k = first[j]; k <= last[j]; ++k) col.noalias() += bt(j, k) * vr_.row(k).transpose();
+            acc_.col(j) = col;
+          } else {
+            for (Eigen::Index k = first[j]; k <= last[j]; ++k) acc_.col(j).noalias() += bt(j, k) * vr_.row(k).transpose();
+          }
+        }
       }
       const std::size_t si = static_cast<std::size_t>(i);
-      work_ = acc_;
-      if (!detail::cholesky_in_place(work_)) {
+      if (!detail::cholesky_in_place(acc_)) {  // one Cholesky per component; reads the lower triangle
         valid_[si] = false;
         last_status_ = ProductStatus::degenerate;
         continue;
       }
-      detail::spd_inverse_from_cholesky(work_, work2_, product_.covariances[si]);
+      detail::spd_inverse_from_cholesky(acc_, work2_, product_.covariances[si]);
       product_.means[si].noalias() = product_.covariances[si].lazyProduct(vacc_);
       valid_[si] = true;
     }
@@ -399,14 +439,19 @@ class TpgmmProduct {
 
  private:
   std::size_t idx(int i, int p) const noexcept { return static_cast<std::size_t>(i * p_ + p); }
+  int* block_first(int p) noexcept { return blk_first_.data() + static_cast<std::size_t>(p) * static_cast<std::size_t>(d_); }
+  int* block_last(int p) noexcept { return blk_last_.data() + static_cast<std::size_t>(p) * static_cast<std::size_t>(d_); }
   int k_ = 0, p_ = 0, d_ = 0;
   bool orthogonal_ = false;
   std::vector<Matrix> lambda_, a_, bt_;
   std::vector<Vector> eta_, b_, c_;
   GaussianMixture<Scalar, Dim> product_;
   std::vector<bool> valid_;
-  Matrix work_, work2_, acc_;
+  using RowMajorMatrix = Eigen::Matrix<Scalar, Dim, Dim, (Dim == 1 ? Eigen::ColMajor : Eigen::RowMajor)>;
+  Matrix work_, work2_, acc_, v_;
+  RowMajorMatrix vr_;
   Vector vacc_, vtmp_;
+  std::vector<int> blk_first_, blk_last_;  ///< per frame p and index j: the block of B_p holding j
   bool dirty_ = true;
   ProductStatus last_status_ = ProductStatus::ok;
   unsigned long version_ = 0;

@@ -13,25 +13,36 @@ namespace detail {
 
 /// Lower Cholesky factor in place: on success `a` holds L (upper triangle zeroed) with a = L Lᵀ.
 /// Reads only the lower triangle. Returns false (a left partly overwritten) if a is not positive
-/// definite or holds a non-finite value.
+/// definite or holds a non-finite value. Left-looking by columns: column j receives the axpys
+/// −L_jk L_:k over whole columns (vectorised for fixed sizes; the rows above j are scratch, zeroed after).
 template <typename Derived>
 bool cholesky_in_place(Eigen::MatrixBase<Derived>& a) noexcept {
   using Scalar = typename Derived::Scalar;
   using std::sqrt;
+  constexpr int kRows = Derived::RowsAtCompileTime;
   const Eigen::Index n = a.rows();
   for (Eigen::Index j = 0; j < n; ++j) {
-    Scalar d = a(j, j);
-    for (Eigen::Index k = 0; k < j; ++k) d -= a(j, k) * a(j, k);
-    if (!(d > Scalar(0)) || !(d < Eigen::NumTraits<Scalar>::highest())) return false;
-    d = sqrt(d);
-    a(j, j) = d;
-    const Scalar inv_d = Scalar(1) / d;
-    for (Eigen::Index i = j + 1; i < n; ++i) {
-      Scalar s = a(i, j);
-      for (Eigen::Index k = 0; k < j; ++k) s -= a(i, k) * a(j, k);
-      a(i, j) = s * inv_d;
+    Scalar d;
+    if constexpr (kRows != Eigen::Dynamic) {
+      // fixed size: the column is accumulated in registers
+      Eigen::Matrix<Scalar, kRows, 1> col = a.col(j);
+      for (Eigen::Index k = 0; k < j; ++k) col -= a(j, k) * a.col(k);
+      d = col(j);
+      if (!(d > Scalar(0)) || !(d < Eigen::NumTraits<Scalar>::highest())) return false;
+      d = sqrt(d);
+      a.col(j) = col * (Scalar(1) / d);
+    } else {
+      for (Eigen::Index k = 0; k < j; ++k) {
+        const Scalar f = a(j, k);
+        a.col(j) -= f * a.col(k);
+      }
+      d = a(j, j);
+      if (!(d > Scalar(0)) || !(d < Eigen::NumTraits<Scalar>::highest())) return false;
+      d = sqrt(d);
+      a.col(j) *= Scalar(1) / d;
     }
-    for (Eigen::Index i = 0; i < j; ++i) a(i, j) = Scalar(0);
+    a(j, j) = d;
+    a.col(j).head(j).setZero();
   }
   return true;
 }
@@ -82,19 +93,37 @@ void lower_triangular_inverse(const Eigen::MatrixBase<DerivedL>& l, Eigen::Matri
 }
 
 /// Inverse of a symmetric positive definite matrix from its lower Cholesky factor L: (L Lᵀ)⁻¹ = L⁻ᵀ L⁻¹.
-/// `linv` is scratch of the same size (receives L⁻¹).
+/// `work` is scratch of the same size: it receives Z = L⁻ᵀ (upper triangular), column i of which is
+/// (e_i − Σ_{k<i} L_ik Z_:k) / L_ii — whole-column axpys with independent columns, vectorised for fixed
+/// sizes; then column c of the inverse is Σ_{k≥c} Z_ck Z_:k. Only L's lower triangle is read.
 template <typename DerivedL, typename DerivedW, typename DerivedI>
-void spd_inverse_from_cholesky(const Eigen::MatrixBase<DerivedL>& l, Eigen::MatrixBase<DerivedW>& linv,
+void spd_inverse_from_cholesky(const Eigen::MatrixBase<DerivedL>& l, Eigen::MatrixBase<DerivedW>& work,
                                Eigen::MatrixBase<DerivedI>& inv) noexcept {
   using Scalar = typename DerivedI::Scalar;
-  lower_triangular_inverse(l, linv);
+  constexpr int kRows = DerivedW::RowsAtCompileTime;
   const Eigen::Index n = l.rows();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Scalar inv_d = Scalar(1) / l(i, i);
+    if constexpr (kRows != Eigen::Dynamic) {
+      Eigen::Matrix<Scalar, kRows, 1> z = Eigen::Matrix<Scalar, kRows, 1>::Zero();
+      for (Eigen::Index k = 0; k < i; ++k) z -= l(i, k) * work.col(k);
+      z(i) = Scalar(1);
+      work.col(i) = z * inv_d;
+    } else {
+      work.col(i).setZero();
+      for (Eigen::Index k = 0; k < i; ++k) work.col(i) -= l(i, k) * work.col(k);
+      work(i, i) = Scalar(1);
+      work.col(i) *= inv_d;
+    }
+  }
   for (Eigen::Index c = 0; c < n; ++c) {
-    for (Eigen::Index r = c; r < n; ++r) {
-      Scalar s(0);
-      for (Eigen::Index k = r; k < n; ++k) s += linv(k, r) * linv(k, c);
-      inv(r, c) = s;
-      inv(c, r) = s;
+    if constexpr (kRows != Eigen::Dynamic) {
+      Eigen::Matrix<Scalar, kRows, 1> s = work(c, c) * work.col(c);
+      for (Eigen::Index k = c + 1; k < n; ++k) s += work(c, k) * work.col(k);
+      inv.col(c) = s;
+    } else {
+      inv.col(c) = work(c, c) * work.col(c);
+      for (Eigen::Index k = c + 1; k < n; ++k) inv.col(c) += work(c, k) * work.col(k);
     }
   }
 }
@@ -145,6 +174,31 @@ bool invert_gauss_jordan(const Eigen::MatrixBase<DerivedA>& a, Eigen::MatrixBase
     }
   }
   return true;
+}
+
+/// The finest partition of {0..n−1} into contiguous blocks that makes the square matrix m block diagonal
+/// (every non-zero m(r, c) has r and c in the same block): index j belongs to [first[j], last[j]].
+/// A dense matrix is one block; a diagonal one n blocks. O(n²), allocation-free.
+template <typename Derived>
+void contiguous_blocks(const Eigen::MatrixBase<Derived>& m, int* first, int* last) noexcept {
+  using Scalar = typename Derived::Scalar;
+  const Eigen::Index n = m.rows();
+  Eigen::Index start = 0, end = 0;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    for (Eigen::Index q = n - 1; q > end; --q)
+      if (m(j, q) != Scalar(0) || m(q, j) != Scalar(0)) {
+        end = q;
+        break;
+      }
+    if (j == end) {
+      for (Eigen::Index q = start; q <= j; ++q) {
+        first[q] = static_cast<int>(start);
+        last[q] = static_cast<int>(j);
+      }
+      start = j + 1;
+      end = j + 1;
+    }
+  }
 }
 
 /// True when every coefficient is finite (no NaN, no infinity).
