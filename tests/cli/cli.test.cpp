@@ -221,10 +221,11 @@ TEST_CASE("rlfd gmm-fit with pbdlib's time init reproduces pbdlib's EM (gmr01)",
   CHECK(model.settings.columns == std::vector<std::string>{"t", "x1", "x2"});
   for (int i = 0; i < 4; ++i) {
     CHECK(model.priors(i) == Approx(expected.values(i, 1)).epsilon(1e-8));
-    for (int d = 0; d < 3; ++d) CHECK(model.means[i][0](d) == Approx(expected.values(i, 2 + d)).epsilon(1e-8));
+    const auto ui = static_cast<std::size_t>(i);
+    for (int d = 0; d < 3; ++d) CHECK(model.means[ui][0](d) == Approx(expected.values(i, 2 + d)).epsilon(1e-8));
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c)
-        CHECK(model.covariances[i][0](r, c) == Approx(expected.values(i, 5 + 3 * r + c)).epsilon(1e-8).margin(1e-12));
+        CHECK(model.covariances[ui][0](r, c) == Approx(expected.values(i, 5 + 3 * r + c)).epsilon(1e-8).margin(1e-12));
   }
   // BIC by hand from the printed log-likelihood: n_params = (K-1) + K (D + D(D+1)/2) = 3 + 4*9.
   CHECK(run.number("bic") == Approx(-2 * run.number("log_likelihood") + 39 * std::log(1000.0)).epsilon(1e-12));

@@ -75,8 +75,8 @@ TEST_CASE("model files round-trip bit for bit", "[io][model_io]") {
     CHECK(back.settings.regularization == m.settings.regularization);
     REQUIRE(back.num_components() == K);
     CHECK(bit_identical(back.priors, m.priors));
-    for (int i = 0; i < K; ++i) {
-      for (int p = 0; p < P; ++p) {
+    for (std::size_t i = 0; i < static_cast<std::size_t>(K); ++i) {
+      for (std::size_t p = 0; p < static_cast<std::size_t>(P); ++p) {
         CHECK(bit_identical(back.means[i][p], m.means[i][p]));
         CHECK(bit_identical(back.covariances[i][p], m.covariances[i][p]));
       }
