@@ -119,7 +119,7 @@ class Gaussian {
   using Cholesky = Eigen::LLT<Matrix>;
   static constexpr int kDim = Dim;
 
-  /// Standard normal N(0, I) for a fixed Dim; an empty (0-dimensional) placeholder for Dynamic.
+  /// Standard normal N(0, I) for a fixed Dim; an empty (0-dimensional) Gaussian for Dynamic, to be assigned.
   Gaussian() : Gaussian(Dim == Eigen::Dynamic ? Eigen::Index(0) : Eigen::Index(Dim)) {}
 
   /// Standard normal N(0, I) of dimension `dim` (must equal Dim when Dim is fixed).
