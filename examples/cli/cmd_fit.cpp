@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace rlfd_cli {
@@ -95,6 +96,21 @@ void add_curve(Summary& s, const rlfd::BicCurve<double>& curve) {
   }
 }
 
+/// Fits with the given K, or sweeps K and keeps the lowest BIC; returns the BIC of the kept fit.
+/// `fit_k(K)` fits one K, `select(kmin, kmax)` sweeps, `n_params(K)` counts free parameters, n samples.
+template <typename Fit, typename FitK, typename Select, typename Params>
+double fit_or_select(const ComponentChoice& choice, FitK&& fit_k, Select&& select, Params&& n_params, Eigen::Index n,
+                     Fit& fit, rlfd::BicCurve<double>& curve) {
+  if (choice.automatic) {
+    auto selection = select(choice.k_min, choice.k_max);
+    fit = std::move(selection.best);
+    curve = std::move(selection.curve);
+    return curve.bic[curve.best_index];
+  }
+  fit = fit_k(choice.k_min);
+  return rlfd::bic(fit.result.log_likelihood, n_params(choice.k_min), n);
+}
+
 const std::set<std::string> kFitOptions = {"components", "init", "seed", "reg", "init-reg", "tol",
                                            "max-iterations", "min-iterations", "out", "columns", "frames"};
 
@@ -115,18 +131,11 @@ int run_gmm_fit(const std::vector<std::string>& tokens, std::ostream& out) {
   }
   Summary s;
   rlfd::GmmFit<double> fit;
-  double bic = 0;
   rlfd::BicCurve<double> curve;
-  if (choice.automatic) {
-    const auto selection = rlfd::select_gmm_components(data, choice.k_min, choice.k_max, options);
-    fit = selection.best;
-    curve = selection.curve;
-    bic = curve.bic[curve.best_index];
-  } else {
-    fit = rlfd::fit_gmm(data, choice.k_min, options);
-    bic = rlfd::bic(fit.result.log_likelihood,
-                            rlfd::mixture_num_parameters(choice.k_min, static_cast<int>(data.rows())), data.cols());
-  }
+  const double bic = fit_or_select(
+      choice, [&](int k) { return rlfd::fit_gmm(data, k, options); },
+      [&](int kmin, int kmax) { return rlfd::select_gmm_components(data, kmin, kmax, options); },
+      [&](int k) { return rlfd::mixture_num_parameters(k, static_cast<int>(data.rows())); }, data.cols(), fit, curve);
   add_fit_summary(s, fit.model.num_components(), fit.result, bic);
   if (choice.automatic) add_curve(s, curve);
   if (args.has("out")) {
@@ -182,17 +191,10 @@ int run_tpgmm_fit(const std::vector<std::string>& tokens, std::ostream& out) {
   }
   rlfd::TpgmmFit<double> fit;
   rlfd::BicCurve<double> curve;
-  double bic = 0;
-  if (choice.automatic) {
-    const auto selection = rlfd::select_tpgmm_components(frame_data, choice.k_min, choice.k_max, options);
-    fit = selection.best;
-    curve = selection.curve;
-    bic = curve.bic[curve.best_index];
-  } else {
-    fit = rlfd::fit_tpgmm(frame_data, choice.k_min, options);
-    bic = rlfd::bic(fit.result.log_likelihood,
-                            rlfd::mixture_num_parameters(choice.k_min, dim, static_cast<int>(P)), total);
-  }
+  const double bic = fit_or_select(
+      choice, [&](int k) { return rlfd::fit_tpgmm(frame_data, k, options); },
+      [&](int kmin, int kmax) { return rlfd::select_tpgmm_components(frame_data, kmin, kmax, options); },
+      [&](int k) { return rlfd::mixture_num_parameters(k, dim, static_cast<int>(P)); }, total, fit, curve);
   Summary s;
   add_fit_summary(s, fit.model.num_components(), fit.result, bic);
   s.add("frames", static_cast<int>(P));
