@@ -1,6 +1,9 @@
 // DTW benchmarks (learn/dtw.hpp): 8-D pose DTW in cells per second, cost only and with the path, the
 // reference choice (Eq. 3) for 12 demonstrations × 200 samples, and the full learned-weights loop.
-// A plain row-by-row full-matrix loop with std::acos is measured alongside as the baseline.
+// A plain row-by-row full-matrix loop with std::acos is measured alongside as the baseline, the
+// session-1 pose kernel (the "before" of session 2) alongside the current one, and roofline kernels that
+// bound what this core can do: square-root, division and multiply-add throughput over an array, and
+// "two square roots per cell" over the same strips as a DTW.
 #include "rlfd/learn/dtw.hpp"
 
 #include <benchmark/benchmark.h>
@@ -9,6 +12,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <type_traits>
 #include <vector>
 
 namespace {
@@ -83,6 +87,182 @@ void BM_PoseCostStripsOnly(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(n * n), benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// The session-1 pose kernel, kept here verbatim in behaviour as the "before" of the session-2 kernel
+// (pass 1: positions and the sign-selected chord; pass 2: the degree-18 arcsine in Estrin order).
+namespace legacy {
+template <typename S>
+void chords(const S* RLFD_DTW_RESTRICT a, Index na, const S* RLFD_DTW_RESTRICT b, Index nb, S* RLFD_DTW_RESTRICT pos,
+            S* RLFD_DTW_RESTRICT chord2, Index count) {
+  for (Index t = 0; t < count; ++t) {
+    const S dx = a[t] - b[t], dy = a[na + t] - b[nb + t], dz = a[2 * na + t] - b[2 * nb + t];
+    pos[t] = a[7 * na + t] * std::sqrt(dx * dx + dy * dy + dz * dz);
+    const S aw = a[3 * na + t], ax = a[4 * na + t], ay = a[5 * na + t], az = a[6 * na + t];
+    const S bw = b[3 * nb + t], bx = b[4 * nb + t], by = b[5 * nb + t], bz = b[6 * nb + t];
+    const S dot = aw * bw + ax * bx + ay * by + az * bz;
+    const S s = dot < S(0) ? S(-1) : S(1);
+    const S ew = aw - s * bw, ex = ax - s * bx, ey = ay - s * by, ez = az - s * bz;
+    chord2[t] = ew * ew + ex * ex + ey * ey + ez * ez;
+  }
+}
+template <typename S>
+void angles(const S* RLFD_DTW_RESTRICT beta2, const S* RLFD_DTW_RESTRICT chord2, S* RLFD_DTW_RESTRICT out, Index count) {
+  for (Index t = 0; t < count; ++t) {
+    const S q2 = chord2[t];
+    if constexpr (std::is_same<S, double>::value) {
+      out[t] += beta2[t] * (std::sqrt(q2) * rlfd::detail::dtw_angle_poly_estrin(q2));
+    } else {
+      float r = 0.12406470636078001f / 65536;
+      r = r * q2 - 0.13619706308046992f / 16384;
+      r = r * q2 + 0.10761063445760564f / 4096;
+      r = r * q2 - 0.00710229167624546f / 1024;
+      r = r * q2 + 0.03583166480858418f / 256;
+      r = r * q2 + 0.04408961748811548f / 64;
+      r = r * q2 + 0.07502768454501518f / 16;
+      r = r * q2 + 0.1666661400467301f / 4;
+      r = r * q2 + 1.000000001630493f;
+      out[t] += beta2[t] * (std::sqrt(q2) * r);
+    }
+  }
+}
+template <typename S>
+void strip(const S* a, Index na, const S* b, Index nb, S* out, Index count) {
+  S chord2[rlfd::detail::kDtwPoseChunk];
+  for (Index t0 = 0; t0 < count; t0 += rlfd::detail::kDtwPoseChunk) {
+    const Index len = std::min(count - t0, rlfd::detail::kDtwPoseChunk);
+    chords(a + t0, na, b + t0, nb, out + t0, chord2, len);
+    angles(a + 9 * na + t0, chord2, out + t0, len);
+  }
+}
+// The same 10-row / 7-row structure of arrays as PoseDtwCost builds (constant weights 1/2).
+template <typename S>
+struct PoseSoa {
+  Index n;
+  std::vector<S> a, b;
+  explicit PoseSoa(Index n_) : n(n_), a(static_cast<std::size_t>(10 * n_)), b(static_cast<std::size_t>(7 * n_)) {
+    const auto x = random_walk_poses<S>(n, 1), y = random_walk_poses<S>(n, 2);
+    for (Index r = 0; r < 7; ++r) {
+      for (Index k = 0; k < n; ++k) {
+        a[static_cast<std::size_t>(r * n + k)] = x(r + 1, k);
+        b[static_cast<std::size_t>(r * n + (n - 1 - k))] = y(r + 1, k);
+      }
+    }
+    for (Index k = 0; k < n; ++k) {
+      a[static_cast<std::size_t>(7 * n + k)] = S(0.5);
+      a[static_cast<std::size_t>(8 * n + k)] = S(0.5);
+      a[static_cast<std::size_t>(9 * n + k)] = S(1);
+    }
+  }
+};
+}  // namespace legacy
+
+// The session-1 kernel over every anti-diagonal strip (compare BM_PoseCostStripsOnly).
+template <typename S>
+void BM_PoseCostStripsLegacy(benchmark::State& state) {
+  const Index n = state.range(0);
+  const legacy::PoseSoa<S> soa(n);
+  std::vector<S> strip(static_cast<std::size_t>(n));
+  for (auto _ : state) {
+    for (Index k = 0; k < 2 * n - 1; ++k) {
+      const Index lo = std::max<Index>(0, k - n + 1), hi = std::min(n - 1, k);
+      legacy::strip(soa.a.data() + lo, n, soa.b.data() + (n - 1 - (k - lo)), n, strip.data(), hi - lo + 1);
+      benchmark::DoNotOptimize(strip.data());
+    }
+    benchmark::ClobberMemory();
+  }
+  state.counters["cells/s"] =
+      benchmark::Counter(static_cast<double>(n * n), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// Roofline 1: square-root throughput over a 1024-element array in L1 (vectorised vsqrtpd / vsqrtps).
+// "time/elem" is CPU time per element.
+template <typename S>
+void BM_RooflineSqrt(benchmark::State& state) {
+  const Index n = 1024;
+  std::vector<S> x(static_cast<std::size_t>(n)), y(static_cast<std::size_t>(n));
+  for (Index t = 0; t < n; ++t) x[static_cast<std::size_t>(t)] = S(0.001) * static_cast<S>(t + 1);
+  for (auto _ : state) {
+    const S* RLFD_DTW_RESTRICT in = x.data();
+    S* RLFD_DTW_RESTRICT out = y.data();
+    for (Index t = 0; t < n; ++t) out[t] = std::sqrt(in[t]);
+    benchmark::DoNotOptimize(y.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["time/elem"] = benchmark::Counter(static_cast<double>(n),
+                                                   benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+// Roofline 2: division throughput (vdivpd / vdivps) over the same array.
+template <typename S>
+void BM_RooflineDiv(benchmark::State& state) {
+  const Index n = 1024;
+  std::vector<S> x(static_cast<std::size_t>(n)), y(static_cast<std::size_t>(n));
+  for (Index t = 0; t < n; ++t) x[static_cast<std::size_t>(t)] = S(0.001) * static_cast<S>(t + 1);
+  for (auto _ : state) {
+    const S* RLFD_DTW_RESTRICT in = x.data();
+    S* RLFD_DTW_RESTRICT out = y.data();
+    for (Index t = 0; t < n; ++t) out[t] = S(1) / (in[t] + S(1));
+    benchmark::DoNotOptimize(y.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["time/elem"] = benchmark::Counter(static_cast<double>(n),
+                                                   benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+// Roofline 3: floating-point operation throughput: 16 independent multiply-adds plus 3 adds per element
+// in registers (19 lane-operations per element). "time/elem" / 19 = time per lane-operation.
+template <typename S>
+void BM_RooflineFma(benchmark::State& state) {
+  const Index n = 1024;
+  std::vector<S> x(static_cast<std::size_t>(n)), y(static_cast<std::size_t>(n));
+  for (Index t = 0; t < n; ++t) x[static_cast<std::size_t>(t)] = S(0.0005) * static_cast<S>(t + 1);
+  for (auto _ : state) {
+    const S* RLFD_DTW_RESTRICT in = x.data();
+    S* RLFD_DTW_RESTRICT out = y.data();
+    for (Index t = 0; t < n; ++t) {
+      const S v = in[t];
+      S c0 = v * S(0.99) + S(0.1), c1 = v * S(0.98) + S(0.2), c2 = v * S(0.97) + S(0.3), c3 = v * S(0.96) + S(0.4);
+      for (int k = 0; k < 3; ++k) {
+        c0 = c0 * v + S(0.1);
+        c1 = c1 * v + S(0.2);
+        c2 = c2 * v + S(0.3);
+        c3 = c3 * v + S(0.4);
+      }
+      out[t] = (c0 + c1) + (c2 + c3);
+    }
+    benchmark::DoNotOptimize(y.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["time/elem"] = benchmark::Counter(static_cast<double>(n),
+                                                   benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+// Roofline 4: the lower-bound kernel "two square roots per cell" over every anti-diagonal strip of an
+// N × N pair, reading the same structure of arrays as the pose kernel: out = α·√(Δx²) + β·√(qw_a·qw_b)
+// (the minimum data movement plus the two roots; no polynomial, no chord). No exact pose cost can run
+// faster than this on a core whose square-root unit is the bound.
+template <typename S>
+void BM_RooflineTwoSqrtPerCell(benchmark::State& state) {
+  const Index n = state.range(0);
+  const legacy::PoseSoa<S> soa(n);
+  std::vector<S> strip(static_cast<std::size_t>(n));
+  for (auto _ : state) {
+    for (Index k = 0; k < 2 * n - 1; ++k) {
+      const Index lo = std::max<Index>(0, k - n + 1), hi = std::min(n - 1, k), count = hi - lo + 1;
+      const S* RLFD_DTW_RESTRICT a = soa.a.data() + lo;
+      const S* RLFD_DTW_RESTRICT b = soa.b.data() + (n - 1 - (k - lo));
+      S* RLFD_DTW_RESTRICT out = strip.data();
+      for (Index t = 0; t < count; ++t) {
+        const S dx = a[t] - b[t];
+        out[t] = a[7 * n + t] * std::sqrt(dx * dx) + a[9 * n + t] * std::sqrt(a[3 * n + t] * b[3 * n + t] + S(1));
+      }
+      benchmark::DoNotOptimize(strip.data());
+    }
+    benchmark::ClobberMemory();
+  }
+  state.counters["cells/s"] =
+      benchmark::Counter(static_cast<double>(n * n), benchmark::Counter::kIsIterationInvariantRate);
+}
+
 // Including the structure-of-arrays set-up of the cost (what one DTW of two fresh sequences costs).
 void BM_PoseDtwPathWithSetup(benchmark::State& state) {
   const Index n = state.range(0);
@@ -124,27 +304,29 @@ void BM_PoseDtwPlainLoop(benchmark::State& state) {
 
 // The sweep alone (anti-diagonal recursion, step codes, backtrack) with a trivial local cost: the
 // upper bound of the cell rate, and what remains when the local cost is cheap.
+template <typename S>
 struct UnitCost {
   Index n;
   Index rows() const { return n; }
   Index cols() const { return n; }
-  void fill_antidiagonal(Index i_begin, Index k, Index count, double* out) const {
-    for (Index t = 0; t < count; ++t) out[t] = static_cast<double>((i_begin + 2 * t + k) & 3);
+  void fill_antidiagonal(Index i_begin, Index k, Index count, S* out) const {
+    for (Index t = 0; t < count; ++t) out[t] = static_cast<S>((i_begin + 2 * t + k) & 3);
   }
 };
 
+template <typename S>
 void BM_DtwSweepOnly(benchmark::State& state) {
   const Index n = state.range(0);
   const bool with_path = state.range(1) != 0;
-  const UnitCost cost{n};
-  rlfd::DtwWorkspace<double> ws(n, n, with_path);
+  const UnitCost<S> cost{n};
+  rlfd::DtwWorkspace<S> ws(n, n, with_path);
   std::vector<rlfd::DtwPair> path;
   path.reserve(static_cast<std::size_t>(2 * n));
   for (auto _ : state) {
     if (with_path) {
-      benchmark::DoNotOptimize(rlfd::dtw_path<double>(cost, rlfd::DtwOptions{}, ws, path));
+      benchmark::DoNotOptimize(rlfd::dtw_path<S>(cost, rlfd::DtwOptions{}, ws, path));
     } else {
-      benchmark::DoNotOptimize(rlfd::dtw_cost<double>(cost, rlfd::DtwOptions{}, ws));
+      benchmark::DoNotOptimize(rlfd::dtw_cost<S>(cost, rlfd::DtwOptions{}, ws));
     }
   }
   state.counters["cells/s"] =
@@ -222,9 +404,20 @@ BENCHMARK_TEMPLATE(BM_PoseDtwCostOnly, float)->Arg(1000)->Unit(benchmark::kMilli
 BENCHMARK_TEMPLATE(BM_PoseDtwPath, float)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_PoseCostStripsOnly, double)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_PoseCostStripsOnly, float)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_PoseCostStripsLegacy, double)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_PoseCostStripsLegacy, float)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_RooflineTwoSqrtPerCell, double)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_RooflineTwoSqrtPerCell, float)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_RooflineSqrt, double);
+BENCHMARK_TEMPLATE(BM_RooflineSqrt, float);
+BENCHMARK_TEMPLATE(BM_RooflineDiv, double);
+BENCHMARK_TEMPLATE(BM_RooflineDiv, float);
+BENCHMARK_TEMPLATE(BM_RooflineFma, double);
+BENCHMARK_TEMPLATE(BM_RooflineFma, float);
 BENCHMARK(BM_PoseDtwPathWithSetup)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PoseDtwPlainLoop)->Arg(1000)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_DtwSweepOnly)->Args({1000, 0})->Args({1000, 1})->ArgNames({"N", "path"})->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_DtwSweepOnly, double)->Args({1000, 0})->Args({1000, 1})->ArgNames({"N", "path"})->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_DtwSweepOnly, float)->Args({1000, 0})->Args({1000, 1})->ArgNames({"N", "path"})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EuclideanDtw2D)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ReferenceChoice12x200)
     ->Args({1, 1})

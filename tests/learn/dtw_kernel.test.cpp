@@ -212,3 +212,78 @@ TEMPLATE_TEST_CASE("long pose DTW (strips across chunks) equals the naive recurs
     }
   }
 }
+
+TEST_CASE("the session-2 angle polynomials match 4 asin(sqrt(q)/2) densely on (0, 2]", "[learn][dtw][kernel]") {
+  // θ = 2·√q·P(q) with q the squared chord, against long double asin: the double kernel's degree-17
+  // polynomial to 1e-15 relative, the float kernel's degree-6 polynomial (evaluated in float) to a few
+  // float epsilons.
+  double worst_double = 0.0, worst_float = 0.0;
+  const int samples = 200000;
+  const double eps_f = static_cast<double>(std::numeric_limits<float>::epsilon());
+  for (int k = 1; k <= samples; ++k) {
+    const double q = 2.0 * static_cast<double>(k) / samples;
+    const long double theta = 4.0L * std::asin(std::sqrt(static_cast<long double>(q)) / 2.0L);
+    const double got = 2.0 * std::sqrt(q) * rlfd::detail::dtw_angle_poly17(q);
+    worst_double = std::max(worst_double, static_cast<double>(std::fabs((got - theta) / theta)));
+    const float qf = static_cast<float>(q);
+    const long double theta_f = 4.0L * std::asin(std::sqrt(static_cast<long double>(qf)) / 2.0L);
+    const float got_f = 2.0f * std::sqrt(qf) * rlfd::detail::dtw_angle_poly_float(qf);
+    worst_float = std::max(worst_float, static_cast<double>(std::fabs((got_f - theta_f) / theta_f)));
+  }
+  // Tiny chords: P(q) → 1, so θ → 2√q with full relative accuracy.
+  for (int e = -40; e <= -2; ++e) {
+    const double q = std::pow(10.0, e);
+    const long double theta = 4.0L * std::asin(std::sqrt(static_cast<long double>(q)) / 2.0L);
+    const double got = 2.0 * std::sqrt(q) * rlfd::detail::dtw_angle_poly17(q);
+    worst_double = std::max(worst_double, static_cast<double>(std::fabs((got - theta) / theta)));
+  }
+  INFO("double " << worst_double << ", float " << worst_float);
+  CHECK(worst_double < 1e-15);
+  CHECK(worst_float < 4.0 * eps_f);
+}
+
+TEMPLATE_TEST_CASE("the chord pass equals the sign-selected chord, small angles and flipped signs included",
+                   "[learn][dtw][kernel]", float, double) {
+  // Oracle: s = sign(q_a·q_b) and ‖q_a − s q_b‖² in long double from the same (rounded) inputs. The kernel
+  // takes min(‖q_a − q_b‖², ‖q_a + q_b‖²) instead: it must agree to a few ulps, also at θ → 0 where
+  // 2 − 2|q_a·q_b| would cancel.
+  using S = TestType;
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const Index n = 3 * rlfd::detail::kDtwPoseChunk + 5;
+  std::vector<S> a(static_cast<std::size_t>(7 * n)), b(static_cast<std::size_t>(7 * n)), chord(static_cast<std::size_t>(n));
+  for (Index t = 0; t < n; ++t) {
+    const Eigen::Quaterniond qa = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized();
+    const double th = (t % 3 == 0) ? std::pow(10.0, -6.0 * static_cast<double>(t) / static_cast<double>(n))
+                                   : 3.0 * static_cast<double>(t) / static_cast<double>(n);
+    const Eigen::Quaterniond r(Eigen::AngleAxisd(th, Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized()));
+    Eigen::Quaterniond qb = qa * r;
+    if (t % 2 == 1) qb.coeffs() = -qb.coeffs();
+    const double va[4] = {qa.w(), qa.x(), qa.y(), qa.z()}, vb[4] = {qb.w(), qb.x(), qb.y(), qb.z()};
+    for (int c = 0; c < 4; ++c) {
+      a[static_cast<std::size_t>((3 + c) * n + t)] = static_cast<S>(va[c]);
+      b[static_cast<std::size_t>((3 + c) * n + t)] = static_cast<S>(vb[c]);
+    }
+  }
+  rlfd::detail::dtw_pose_chords(a.data(), n, b.data(), n, chord.data(), n);
+  const double eps = static_cast<double>(std::numeric_limits<S>::epsilon());
+  double worst = 0.0;
+  for (Index t = 0; t < n; ++t) {
+    long double dot = 0.0L;
+    for (int c = 0; c < 4; ++c) {
+      dot += static_cast<long double>(a[static_cast<std::size_t>((3 + c) * n + t)]) *
+             static_cast<long double>(b[static_cast<std::size_t>((3 + c) * n + t)]);
+    }
+    const long double s = dot < 0.0L ? -1.0L : 1.0L;
+    long double expected = 0.0L;
+    for (int c = 0; c < 4; ++c) {
+      const long double e = static_cast<long double>(a[static_cast<std::size_t>((3 + c) * n + t)]) -
+                            s * static_cast<long double>(b[static_cast<std::size_t>((3 + c) * n + t)]);
+      expected += e * e;
+    }
+    const double got = static_cast<double>(chord[static_cast<std::size_t>(t)]);
+    worst = std::max(worst, static_cast<double>(std::fabs((static_cast<long double>(got) - expected) / expected)));
+  }
+  INFO("worst relative error " << worst);
+  CHECK(worst < 8.0 * eps);
+}

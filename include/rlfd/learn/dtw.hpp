@@ -97,8 +97,8 @@ Scalar dtw_cost(const Cost& cost, Eigen::Index n, Eigen::Index m, const DtwOptio
                                           "dtw_cost");
 }
 
-/// DTW cost and optimal warping path (written to `path`, from (0,0) to (n-1,m-1)); N·M bytes of step
-/// codes in the workspace. Same cost forms and errors as dtw_cost.
+/// DTW cost and optimal warping path (written to `path`, from (0,0) to (n-1,m-1)); two step bits per
+/// cell (N·M/4 bytes) in the workspace. Same cost forms and errors as dtw_cost.
 template <typename Scalar, typename Cost>
 Scalar dtw_path(const Cost& cost, Eigen::Index n, Eigen::Index m, const DtwOptions& options,
                 DtwWorkspace<Scalar>& workspace, std::vector<DtwPair>& path) {

@@ -12,8 +12,12 @@
 
 #include <Eigen/Core>
 
+#if (defined(__SSE2__) || defined(_M_X64)) && !defined(RLFD_DTW_HAVE_SSE2)
+#include <emmintrin.h>
+#define RLFD_DTW_HAVE_SSE2 1
+#endif
+
 #include <algorithm>
-#include <cstring>
 #include <cstdint>
 #include <limits>
 #include <sstream>
@@ -24,9 +28,6 @@
 
 namespace rlfd {
 namespace detail {
-
-/// Step codes stored per cell for the backtrack: which predecessor the cell's minimum came from.
-enum DtwStepCode : std::uint8_t { kDtwDiagonal = 0, kDtwFromPreviousI = 1, kDtwFromPreviousJ = 2 };
 
 /// True when `Cost` offers the strip form fill_antidiagonal(i_begin, k, count, out).
 template <typename Cost, typename Scalar, typename = void>
@@ -89,13 +90,21 @@ inline Eigen::Index dtw_effective_band(Eigen::Index n, Eigen::Index m, Eigen::In
   return std::min(band, no_band);
 }
 
+/// Words of 64 step bits for an anti-diagonal of `count` cells (one bit plane).
+inline Eigen::Index dtw_step_words(Eigen::Index count) noexcept { return count > 0 ? (count + 63) / 64 : 0; }
+
 /// Reusable buffers of the sweep (see DtwWorkspace in learn/dtw.hpp).
+/// Path form: the step of each band cell is kept as two bits in two bit planes per anti-diagonal,
+/// "from (i-1, j)" and "from (i, j-1)" (neither: diagonal), 64 cells per word; anti-diagonal k owns
+/// words [step_offset[k], step_offset[k] + 2 W_k) with W_k = dtw_step_words(count_k), plane "i" first.
+/// Two bits instead of a byte per cell: 4× less memory traffic, and the bits come straight from the
+/// vector compare masks (movemask) instead of a narrowing of 64-bit lanes to bytes.
 template <typename Scalar>
 struct DtwBuffers {
   std::vector<Scalar> diagonal[3];
   std::vector<Scalar> cost;
-  std::vector<std::uint8_t> steps;          // path form: one step code per band cell
-  std::vector<Eigen::Index> step_offset;    // path form: first cell of each anti-diagonal in `steps`
+  std::vector<std::uint64_t> step_bits;     // path form: the two bit planes of every anti-diagonal
+  std::vector<Eigen::Index> step_offset;    // path form: first word of each anti-diagonal in `step_bits`
   std::vector<Eigen::Index> step_lo;        // path form: lowest i of each anti-diagonal
 
   void reserve(Eigen::Index n, Eigen::Index m, bool with_path) {
@@ -103,9 +112,11 @@ struct DtwBuffers {
     for (auto& d : diagonal) d.reserve(len);
     cost.reserve(len);
     if (with_path) {
-      steps.reserve(static_cast<std::size_t>(n) * static_cast<std::size_t>(m));
-      step_offset.reserve(static_cast<std::size_t>(n + m - 1));
-      step_lo.reserve(static_cast<std::size_t>(n + m - 1));
+      // Upper bound of the words of all anti-diagonals: every cell once, plus one partial word per plane.
+      const auto diagonals = static_cast<std::size_t>(n + m - 1);
+      step_bits.reserve(2 * ((static_cast<std::size_t>(n) * static_cast<std::size_t>(m)) / 64 + diagonals));
+      step_offset.reserve(diagonals);
+      step_lo.reserve(diagonals);
     }
   }
 };
@@ -138,61 +149,68 @@ bool dtw_recurse(const Scalar* RLFD_DTW_RESTRICT diag, const Scalar* RLFD_DTW_RE
   return ok != 0;
 }
 
-/// Signed integer of the same width as an IEEE scalar (void otherwise).
+/// dtw_recurse that also records the step of each cell as two bits (see DtwBuffers): bit t of
+/// from_i (word t / 64) is set when the minimum came from (i-1, j), bit t of from_j when it came from
+/// (i, j-1); ties: diagonal, then (i-1, j), then (i, j-1), a later candidate only when strictly smaller.
+/// Each of the dtw_step_words(count) words of both planes is written exactly once (no clearing pass).
+/// For float and double on x86 (SSE2, the x86-64 baseline) the loop runs on two or four lanes with
+/// _mm_min / _mm_cmplt and takes the bits from _mm_movemask. Why it is exact: min(a, b) of SSE is
+/// "a < b ? a : b", the very select of the scalar recursion, so values, ties and bits are the same.
 template <typename Scalar>
-struct DtwBitsOf {
-  using type = void;
-};
-template <>
-struct DtwBitsOf<double> {
-  using type = std::int64_t;
-};
-template <>
-struct DtwBitsOf<float> {
-  using type = std::int32_t;
-};
-
-template <typename Bits, typename Scalar>
-inline Bits dtw_to_bits(Scalar x) noexcept {
-  Bits b;
-  std::memcpy(&b, &x, sizeof(Bits));
-  return b;
-}
-template <typename Scalar, typename Bits>
-inline Scalar dtw_from_bits(Bits b) noexcept {
-  Scalar x;
-  std::memcpy(&x, &b, sizeof(Scalar));
-  return x;
-}
-
-/// dtw_recurse that also records the step code of each cell (ties: diagonal, then (i-1,j), then (i,j-1)).
-/// For float and double the comparisons run on the IEEE bit patterns as signed integers: accumulated
-/// costs are never negative, NaN or -0 (D starts at +0 and adds local costs >= 0), and for such
-/// values the integer order is the numeric order. GCC then vectorises the loop, which it does not do
-/// with floating-point selects that also produce an integer code.
-template <typename Scalar>
-bool dtw_recurse_with_steps(const Scalar* RLFD_DTW_RESTRICT diag, const Scalar* RLFD_DTW_RESTRICT prev,
-                            const Scalar* RLFD_DTW_RESTRICT local, Scalar* RLFD_DTW_RESTRICT out,
-                            std::uint8_t* RLFD_DTW_RESTRICT step, Eigen::Index count) noexcept {
-  using Bits = typename DtwBitsOf<Scalar>::type;
+bool dtw_recurse_with_step_bits(const Scalar* RLFD_DTW_RESTRICT diag, const Scalar* RLFD_DTW_RESTRICT prev,
+                                const Scalar* RLFD_DTW_RESTRICT local, Scalar* RLFD_DTW_RESTRICT out,
+                                std::uint64_t* RLFD_DTW_RESTRICT from_i, std::uint64_t* RLFD_DTW_RESTRICT from_j,
+                                Eigen::Index count) noexcept {
   const Scalar largest = std::numeric_limits<Scalar>::max();
   int ok = 1;
-  if constexpr (!std::is_void<Bits>::value) {
-    for (Eigen::Index t = 0; t < count; ++t) {
-      const Bits d = dtw_to_bits<Bits>(diag[t]);
-      const Bits v = dtw_to_bits<Bits>(prev[t]);
-      const Bits h = dtw_to_bits<Bits>(prev[t + 1]);
-      const Bits code_v = v < d ? Bits(kDtwFromPreviousI) : Bits(kDtwDiagonal);
-      const Bits b1 = v < d ? v : d;
-      const Bits b2 = h < b1 ? h : b1;
-      const Bits code = h < b1 ? Bits(kDtwFromPreviousJ) : code_v;
-      const Scalar c = local[t];
-      out[t] = c + dtw_from_bits<Scalar>(b2);
-      step[t] = static_cast<std::uint8_t>(code);
-      ok &= static_cast<int>(c >= Scalar(0)) & static_cast<int>(c <= largest);
+  for (Eigen::Index t0 = 0, w = 0; t0 < count; t0 += 64, ++w) {
+    const Eigen::Index len = count - t0 < 64 ? count - t0 : 64;
+    std::uint64_t bits_i = 0;
+    std::uint64_t bits_j = 0;
+    Eigen::Index s = 0;
+#if defined(RLFD_DTW_HAVE_SSE2)
+    if constexpr (std::is_same<Scalar, double>::value) {
+      __m128d good = _mm_castsi128_pd(_mm_set1_epi32(-1));
+      const __m128d zero = _mm_setzero_pd();
+      const __m128d top = _mm_set1_pd(largest);
+      for (; s + 2 <= len; s += 2) {
+        const Eigen::Index t = t0 + s;
+        const __m128d d = _mm_loadu_pd(diag + t);
+        const __m128d v = _mm_loadu_pd(prev + t);
+        const __m128d h = _mm_loadu_pd(prev + t + 1);
+        const __m128d c = _mm_loadu_pd(local + t);
+        const __m128d take_v = _mm_cmplt_pd(v, d);
+        const __m128d b1 = _mm_min_pd(v, d);  // v < d ? v : d
+        const __m128d take_h = _mm_cmplt_pd(h, b1);
+        _mm_storeu_pd(out + t, _mm_add_pd(c, _mm_min_pd(h, b1)));
+        bits_i |= static_cast<std::uint64_t>(_mm_movemask_pd(take_v)) << s;
+        bits_j |= static_cast<std::uint64_t>(_mm_movemask_pd(take_h)) << s;
+        good = _mm_and_pd(good, _mm_and_pd(_mm_cmpge_pd(c, zero), _mm_cmple_pd(c, top)));
+      }
+      ok &= static_cast<int>(_mm_movemask_pd(good) == 3);
+    } else if constexpr (std::is_same<Scalar, float>::value) {
+      __m128 good = _mm_castsi128_ps(_mm_set1_epi32(-1));
+      const __m128 zero = _mm_setzero_ps();
+      const __m128 top = _mm_set1_ps(largest);
+      for (; s + 4 <= len; s += 4) {
+        const Eigen::Index t = t0 + s;
+        const __m128 d = _mm_loadu_ps(diag + t);
+        const __m128 v = _mm_loadu_ps(prev + t);
+        const __m128 h = _mm_loadu_ps(prev + t + 1);
+        const __m128 c = _mm_loadu_ps(local + t);
+        const __m128 take_v = _mm_cmplt_ps(v, d);
+        const __m128 b1 = _mm_min_ps(v, d);  // v < d ? v : d
+        const __m128 take_h = _mm_cmplt_ps(h, b1);
+        _mm_storeu_ps(out + t, _mm_add_ps(c, _mm_min_ps(h, b1)));
+        bits_i |= static_cast<std::uint64_t>(_mm_movemask_ps(take_v)) << s;
+        bits_j |= static_cast<std::uint64_t>(_mm_movemask_ps(take_h)) << s;
+        good = _mm_and_ps(good, _mm_and_ps(_mm_cmpge_ps(c, zero), _mm_cmple_ps(c, top)));
+      }
+      ok &= static_cast<int>(_mm_movemask_ps(good) == 15);
     }
-  } else {
-    for (Eigen::Index t = 0; t < count; ++t) {
+#endif
+    for (; s < len; ++s) {
+      const Eigen::Index t = t0 + s;
       const Scalar d = diag[t];
       const Scalar v = prev[t];
       const Scalar h = prev[t + 1];
@@ -201,17 +219,19 @@ bool dtw_recurse_with_steps(const Scalar* RLFD_DTW_RESTRICT diag, const Scalar* 
       const bool take_h = h < b1;
       const Scalar c = local[t];
       out[t] = c + (take_h ? h : b1);
-      step[t] = take_h ? std::uint8_t(kDtwFromPreviousJ)
-                       : (take_v ? std::uint8_t(kDtwFromPreviousI) : std::uint8_t(kDtwDiagonal));
+      bits_i |= static_cast<std::uint64_t>(take_v) << s;
+      bits_j |= static_cast<std::uint64_t>(take_h) << s;
       ok &= static_cast<int>(c >= Scalar(0)) & static_cast<int>(c <= largest);
     }
+    from_i[w] = bits_i;
+    from_j[w] = bits_j;
   }
   return ok != 0;
 }
 
 /// The accumulated-cost recursion D(i,j) = c(i,j) + min(D(i-1,j-1), D(i-1,j), D(i,j-1)), D(0,0) = c(0,0),
 /// swept by anti-diagonals. Ties: the diagonal predecessor wins, then (i-1, j), then (i, j-1).
-/// Returns D(N-1, M-1). With kWithPath the step codes are kept and `path` receives the optimal path.
+/// Returns D(N-1, M-1). With kWithPath the step bits are kept and `path` receives the optimal path.
 template <bool kWithPath, typename Scalar, typename Cost, typename PathPair>
 Scalar dtw_sweep(const Cost& cost, Eigen::Index n, Eigen::Index m, Eigen::Index w, DtwBuffers<Scalar>& ws,
                  std::vector<PathPair>* path, const char* who) {
@@ -231,9 +251,9 @@ Scalar dtw_sweep(const Cost& cost, Eigen::Index n, Eigen::Index m, Eigen::Index 
       const DtwDiagonalRange r = dtw_diagonal_range(k, n, m, w);
       ws.step_offset[static_cast<std::size_t>(k)] = total;
       ws.step_lo[static_cast<std::size_t>(k)] = r.lo;
-      if (r.hi >= r.lo) total += r.hi - r.lo + 1;
+      total += 2 * dtw_step_words(r.hi - r.lo + 1);
     }
-    ws.steps.resize(static_cast<std::size_t>(total));
+    ws.step_bits.resize(static_cast<std::size_t>(total));
   }
 
   Scalar* prev2 = ws.diagonal[0].data();  // anti-diagonal k - 2
@@ -255,8 +275,8 @@ Scalar dtw_sweep(const Cost& cost, Eigen::Index n, Eigen::Index m, Eigen::Index 
       Scalar* out = cur + (r.lo - r.base + 1);
       bool valid;
       if constexpr (kWithPath) {
-        valid = dtw_recurse_with_steps(from_diag, from_prev, c, out,
-                                       ws.steps.data() + ws.step_offset[static_cast<std::size_t>(k)], count);
+        std::uint64_t* const bits = ws.step_bits.data() + ws.step_offset[static_cast<std::size_t>(k)];
+        valid = dtw_recurse_with_step_bits(from_diag, from_prev, c, out, bits, bits + dtw_step_words(count), count);
       } else {
         valid = dtw_recurse(from_diag, from_prev, c, out, count);
       }
@@ -291,15 +311,17 @@ Scalar dtw_sweep(const Cost& cost, Eigen::Index n, Eigen::Index m, Eigen::Index 
     path->push_back(PathPair{i, j});
     while (i > 0 || j > 0) {
       const Index k = i + j;
-      const std::uint8_t s =
-          ws.steps[static_cast<std::size_t>(ws.step_offset[static_cast<std::size_t>(k)] + i -
-                                            ws.step_lo[static_cast<std::size_t>(k)])];
-      if (s == kDtwDiagonal) {
-        --i;
-        --j;
-      } else if (s == kDtwFromPreviousI) {
-        --i;
+      const DtwDiagonalRange r = dtw_diagonal_range(k, n, m, w);
+      const Index t = i - ws.step_lo[static_cast<std::size_t>(k)];
+      const std::uint64_t* const bits = ws.step_bits.data() + ws.step_offset[static_cast<std::size_t>(k)];
+      const std::uint64_t word_i = bits[t / 64];
+      const std::uint64_t word_j = bits[dtw_step_words(r.hi - r.lo + 1) + t / 64];
+      if ((word_j >> (t % 64)) & 1U) {
+        --j;  // from (i, j-1)
+      } else if ((word_i >> (t % 64)) & 1U) {
+        --i;  // from (i-1, j)
       } else {
+        --i;  // diagonal
         --j;
       }
       path->push_back(PathPair{i, j});
