@@ -8,11 +8,13 @@
 #include "rlfd/robot/yumi.hpp"
 #include "rlfd/safety/avoidance.hpp"
 #include "rlfd/safety/esf.hpp"
+#include "rlfd/safety/esf_batch.hpp"
 
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <random>
@@ -84,6 +86,69 @@ void BM_link_esf_prepared(benchmark::State& state) {
     i = (i + 1) & (kPairs - 1);
   }
   state.SetLabel(state.range(0) != 0 ? "moving" : "static");
+}
+
+/// Throughput of the pair kernels over a batch of kPairs independent prepared pairs (the same
+/// pairs as BM_link_esf_prepared): one iteration evaluates all of them; the counter "per_pair" is
+/// the CPU time per pair. Arg 0: the scalar kernel pair by pair; 1: link_esf_batch (SIMD lanes).
+template <typename Scalar>
+void BM_link_esf_throughput(benchmark::State& state) {
+  std::vector<rlfd::MovingCapsule<Scalar>> capsules;
+  std::vector<rlfd::Obstacle<Scalar>> obstacles;
+  random_pairs(capsules, obstacles, true);
+  std::vector<rlfd::CapsuleAxis<Scalar>> prepared;
+  for (const auto& c : capsules) prepared.push_back(rlfd::prepare_capsule(c));
+  std::vector<rlfd::LinkEsf<Scalar>> out(kPairs);
+  const Scalar alpha = Scalar(0.03);
+  const bool batched = state.range(0) != 0;
+  // The two kernels agree (bit for bit without FMA contraction; here to the last ulps).
+  double max_diff = 0;
+  rlfd::link_esf_batch(prepared.data(), obstacles.data(), static_cast<int>(kPairs), alpha, out.data());
+  for (std::size_t i = 0; i < kPairs; ++i)
+    max_diff = std::max(max_diff, std::abs(static_cast<double>(out[i].esf - rlfd::link_esf(prepared[i], obstacles[i], alpha).esf)));
+  for (auto _ : state) {
+    if (batched) {
+      rlfd::link_esf_batch(prepared.data(), obstacles.data(), static_cast<int>(kPairs), alpha, out.data());
+    } else {
+      for (std::size_t i = 0; i < kPairs; ++i) rlfd::detail::link_esf_into(prepared[i], obstacles[i], alpha, out[i]);
+    }
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["per_pair"] = benchmark::Counter(static_cast<double>(kPairs),
+                                                  benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["max_diff"] = max_diff;
+  state.SetLabel(batched ? "link_esf_batch, moving" : "scalar kernel, moving");
+}
+
+/// Roofline of the pair kernel: the throughput of the divide/square-root unit that bounds it. Per
+/// pair the batched kernel issues 5 divisions (x1, 2 Newton steps, 1/rho^2 at both candidates)
+/// and 3 square roots (rho at both candidates and at the nearest point), plus rare extra ones
+/// (sqrt(-p/3) when p < 0, 1/rho when penetrating). Arg 0: sqrt, 1: division; the counter
+/// "per_element" is the CPU time per element over independent, vectorised operations.
+template <typename Scalar>
+void BM_roofline_div_sqrt(benchmark::State& state) {
+  constexpr std::size_t kN = 4096;
+  std::vector<Scalar> x(kN), y(kN), z(kN);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.5, 2.0);
+  for (std::size_t i = 0; i < kN; ++i) x[i] = Scalar(u(rng)), y[i] = Scalar(u(rng));
+  const bool division = state.range(0) != 0;
+  for (auto _ : state) {
+    Scalar* __restrict zp = z.data();
+    const Scalar* __restrict xp = x.data();
+    const Scalar* __restrict yp = y.data();
+    if (division) {
+      for (std::size_t i = 0; i < kN; ++i) zp[i] = xp[i] / yp[i];
+    } else {
+      for (std::size_t i = 0; i < kN; ++i) zp[i] = std::sqrt(xp[i]);
+    }
+    benchmark::DoNotOptimize(z.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["per_element"] = benchmark::Counter(static_cast<double>(kN),
+                                                     benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.SetLabel(division ? "vdivp" : "vsqrtp");
 }
 
 /// YuMi scenes: joint positions inside the limits, joint rates up to 0.5 rad/s, obstacles (radius
@@ -228,6 +293,10 @@ BENCHMARK_TEMPLATE(BM_link_esf, double)->Arg(1)->Arg(0);
 BENCHMARK_TEMPLATE(BM_link_esf, float)->Arg(1);
 BENCHMARK_TEMPLATE(BM_link_esf_prepared, double)->Arg(1)->Arg(0);
 BENCHMARK_TEMPLATE(BM_link_esf_prepared, float)->Arg(1);
+BENCHMARK_TEMPLATE(BM_link_esf_throughput, double)->Arg(0)->Arg(1);
+BENCHMARK_TEMPLATE(BM_link_esf_throughput, float)->Arg(0)->Arg(1);
+BENCHMARK_TEMPLATE(BM_roofline_div_sqrt, double)->Arg(0)->Arg(1);
+BENCHMARK_TEMPLATE(BM_roofline_div_sqrt, float)->Arg(0)->Arg(1);
 // Args: obstacles, every pair exact (0/1), sparse scene (0/1).
 BENCHMARK_TEMPLATE(BM_whole_arm, double)
     ->Args({1, 0, 0})

@@ -18,4 +18,5 @@
 #include "rlfd/robot/link_geometry.hpp"
 #include "rlfd/robot/yumi.hpp"
 #include "rlfd/safety/esf.hpp"
+#include "rlfd/safety/esf_batch.hpp"
 #include "rlfd/safety/avoidance.hpp"

@@ -18,6 +18,7 @@
 #include "rlfd/core/assert.hpp"
 #include "rlfd/robot/dh_chain.hpp"
 #include "rlfd/safety/esf.hpp"
+#include "rlfd/safety/esf_batch.hpp"
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>  // cross()
@@ -26,6 +27,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 namespace rlfd {
@@ -112,13 +114,15 @@ class WholeArmAvoidance {
       cap_radius_[c] = Scalar(spec.radius);
       cap_p0_[c] = Vector3(Scalar(spec.p0[0]), Scalar(spec.p0[1]), Scalar(spec.p0[2]));
       cap_p1_[c] = Vector3(Scalar(spec.p1[0]), Scalar(spec.p1[1]), Scalar(spec.p1[2]));
+      cp0x_[c] = cap_p0_[c].x(), cp0y_[c] = cap_p0_[c].y(), cp0z_[c] = cap_p0_[c].z();
+      cp1x_[c] = cap_p1_[c].x(), cp1y_[c] = cap_p1_[c].y(), cp1z_[c] = cap_p1_[c].z();
     }
     const auto n = static_cast<std::size_t>(obstacle_capacity);
     pairs_.resize(n * static_cast<std::size_t>(num_capsules));
     pair_evaluated_.assign(n * static_cast<std::size_t>(num_capsules), 0);
     eval_list_.assign(n * static_cast<std::size_t>(num_capsules), 0);
-    pair_d2_.assign(n * static_cast<std::size_t>(num_capsules), Scalar(0));
-    pair_bound_.assign(n * static_cast<std::size_t>(num_capsules), Scalar(0));
+    pair_d2_.assign(n * kCapsPadded, Scalar(0));  // rows padded to whole SIMD vectors
+    pair_bound_.assign(n * kCapsPadded, Scalar(0));
     ox_.assign(n, Scalar(0));
     oy_.assign(n, Scalar(0));
     oz_.assign(n, Scalar(0));
@@ -154,71 +158,83 @@ class WholeArmAvoidance {
       return fail(AvoidanceStatus::kCapacityExceeded);
     num_obstacles_ = num_obstacles;
 
-    // Capsules in the base frame with their rigid-body motion (Eq. (5): v = v_k + w_k × (x − o_k)).
+    // Capsules in the base frame with their rigid-body motion (Eq. (5): v = v_k + w_k × (x − o_k)),
+    // for float and double in SIMD lanes, N capsules at a time (prepare_capsules_simd), otherwise
+    // in three scalar passes: (1) the end points and velocities (per frame), (2) the axis, its
+    // length and the velocity reach, (3) the prepared axes.
+    constexpr std::size_t kCaps = static_cast<std::size_t>(num_capsules);
     Scalar check = Scalar(0);
-    for (int c = 0; c < num_capsules; ++c) {
-      const auto ci = static_cast<std::size_t>(c);
-      // The capsule in the base frame, a = o_k + R_k p0, b = o_k + R_k p1 (what
-      // chain.capsule_segment computes, from the same Model::capsules), and v_a = v_k + w_k x (a - o_k),
-      // Eq. (5), in scalars: reading capsule_segment's outputs back from memory as vectors stalls
-      // store-to-load forwarding.
-      const auto k = static_cast<std::size_t>(cap_frame_[ci]);
-      const Matrix3& R = data.R[k];
-      const Vector3& o = data.p[k];
-      const Vector3& p0 = cap_p0_[ci];
-      const Vector3& p1 = cap_p1_[ci];
-      const Scalar a0 = o.x() + (R(0, 0) * p0.x() + R(0, 1) * p0.y() + R(0, 2) * p0.z());
-      const Scalar a1 = o.y() + (R(1, 0) * p0.x() + R(1, 1) * p0.y() + R(1, 2) * p0.z());
-      const Scalar a2 = o.z() + (R(2, 0) * p0.x() + R(2, 1) * p0.y() + R(2, 2) * p0.z());
-      const Scalar b0 = o.x() + (R(0, 0) * p1.x() + R(0, 1) * p1.y() + R(0, 2) * p1.z());
-      const Scalar b1 = o.y() + (R(1, 0) * p1.x() + R(1, 1) * p1.y() + R(1, 2) * p1.z());
-      const Scalar b2 = o.z() + (R(2, 0) * p1.x() + R(2, 1) * p1.y() + R(2, 2) * p1.z());
-      const Vector3& w = data.w[k];
-      const Scalar rx = a0 - o.x(), ry = a1 - o.y(), rz = a2 - o.z();
-      // Written in place, field by field (scalar stores, no temporary copied as vectors).
-      MovingCapsule<Scalar>& cap = capsules_[ci];
-      cap.a.x() = a0;
-      cap.a.y() = a1;
-      cap.a.z() = a2;
-      cap.b.x() = b0;
-      cap.b.y() = b1;
-      cap.b.z() = b2;
-      cap.radius = cap_radius_[ci];
-      const Scalar wx = w.x(), wy = w.y(), wz = w.z();
-      cap.omega.x() = wx;
-      cap.omega.y() = wy;
-      cap.omega.z() = wz;
-      const Scalar vax = data.v[k].x() + (wy * rz - wz * ry), vay = data.v[k].y() + (wz * rx - wx * rz),
-                   vaz = data.v[k].z() + (wx * ry - wy * rx);
-      cap.velocity_a.x() = vax;
-      cap.velocity_a.y() = vay;
-      cap.velocity_a.z() = vaz;
-      // Per-capsule part of the certified lower bound of every pair's ESF: for the axis point
-      // P(s) = a + s u, s in [0, L], |P - o| >= d_seg (the distance of o to the axis segment) and
-      // |v_O - v_P| <= |v_O| + max(|v_a|, |v_b|) (v_P is affine in s, its norm convex), so
-      // ESF >= d_seg - (reach_c + reach_o) with reach_c = radius + alpha max|v_P| and
-      // reach_o = radius_o + alpha |v_O| (the geometric distance obeys the same bound).
-      CapsuleAxis<Scalar>& axis = axes_[ci];
-      detail::prepare_capsule_into(cap, axis);  // exactly prepare_capsule(capsule(c))
-      const Scalar length = axis.length;
-      const Scalar ux = axis.u.x(), uy = axis.u.y(), uz = axis.u.z();
-      // v_b = v_a + omega x (b - a), from b - a directly (not via u = (b - a)/L), so that this
-      // square root does not wait for the axis' square root and division. The bound's rounding is
-      // covered by the slack of phase 1.
-      const Scalar ex = b0 - a0, ey = b1 - a1, ez = b2 - a2;
-      const Scalar bx = vax + (wy * ez - wz * ey), by = vay + (wz * ex - wx * ez), bz = vaz + (wx * ey - wy * ex);
-      const Scalar va2 = vax * vax + vay * vay + vaz * vaz;
-      const Scalar vb2 = bx * bx + by * by + bz * bz;
-      capsule_reach_[ci] = cap_radius_[ci] + params_.alpha * sqrt(va2 < vb2 ? vb2 : va2);
-      cax_[ci] = a0;
-      cay_[ci] = a1;
-      caz_[ci] = a2;
-      cux_[ci] = ux;
-      cuy_[ci] = uy;
-      cuz_[ci] = uz;
-      clength_[ci] = length;
-      if (!axis.valid) check = Eigen::NumTraits<Scalar>::quiet_NaN();
-      check += capsule_reach_[ci] + (a0 + a1 + a2) + (b0 + b1 + b2);
+    if constexpr (detail::EsfSimd<Scalar>::kEnabled) {
+      check = prepare_capsules_simd(data);
+    } else {
+      for (std::size_t ci = 0; ci < kCaps; ++ci) {
+        // a = o_k + R_k p0, b = o_k + R_k p1 (what chain.capsule_segment computes, from the same
+        // Model::capsules), and v_a = v_k + w_k x (a - o_k), Eq. (5), in scalars.
+        const auto k = static_cast<std::size_t>(cap_frame_[ci]);
+        const Matrix3& R = data.R[k];
+        const Vector3& o = data.p[k];
+        const Vector3& p0 = cap_p0_[ci];
+        const Vector3& p1 = cap_p1_[ci];
+        const Scalar a0 = o.x() + (R(0, 0) * p0.x() + R(0, 1) * p0.y() + R(0, 2) * p0.z());
+        const Scalar a1 = o.y() + (R(1, 0) * p0.x() + R(1, 1) * p0.y() + R(1, 2) * p0.z());
+        const Scalar a2 = o.z() + (R(2, 0) * p0.x() + R(2, 1) * p0.y() + R(2, 2) * p0.z());
+        const Scalar b0 = o.x() + (R(0, 0) * p1.x() + R(0, 1) * p1.y() + R(0, 2) * p1.z());
+        const Scalar b1 = o.y() + (R(1, 0) * p1.x() + R(1, 1) * p1.y() + R(1, 2) * p1.z());
+        const Scalar b2 = o.z() + (R(2, 0) * p1.x() + R(2, 1) * p1.y() + R(2, 2) * p1.z());
+        const Vector3& w = data.w[k];
+        const Scalar rx = a0 - o.x(), ry = a1 - o.y(), rz = a2 - o.z();
+        const Scalar wx = w.x(), wy = w.y(), wz = w.z();
+        const Scalar vax = data.v[k].x() + (wy * rz - wz * ry), vay = data.v[k].y() + (wz * rx - wx * rz),
+                     vaz = data.v[k].z() + (wx * ry - wy * rx);
+        cax_[ci] = a0, cay_[ci] = a1, caz_[ci] = a2;
+        cbx_[ci] = b0, cby_[ci] = b1, cbz_[ci] = b2;
+        cwx_[ci] = wx, cwy_[ci] = wy, cwz_[ci] = wz;
+        cvx_[ci] = vax, cvy_[ci] = vay, cvz_[ci] = vaz;
+      }
+      {
+        // detail::prepare_capsule_into's arithmetic with selects for its branches (the same
+        // operations in the same order, so axis(c) is exactly prepare_capsule(capsule(c))), and the
+        // per-capsule part of the certified lower bound of every pair's ESF: for the axis point
+        // P(s) = a + s u, s in [0, L], |P - o| >= d_seg (the distance of o to the axis segment) and
+        // |v_O - v_P| <= |v_O| + max(|v_a|, |v_b|) (v_P is affine in s, its norm convex), so
+        // ESF >= d_seg - (reach_c + reach_o) with reach_c = radius + alpha max|v_P| and
+        // reach_o = radius_o + alpha |v_O| (the geometric distance obeys the same bound).
+        const Scalar eps = Eigen::NumTraits<Scalar>::epsilon();
+        const Scalar alpha = params_.alpha;
+        for (std::size_t ci = 0; ci < kCaps; ++ci) {
+          const Scalar a0 = cax_[ci], a1 = cay_[ci], a2 = caz_[ci], b0 = cbx_[ci], b1 = cby_[ci], b2 = cbz_[ci];
+          const Scalar v0 = cvx_[ci], v1 = cvy_[ci], v2 = cvz_[ci], ox = cwx_[ci], oy = cwy_[ci], oz = cwz_[ci];
+          const Scalar radius = cap_radius_[ci];
+          const Scalar chk = ((a0 + a1) + (a2 + b0)) + ((b1 + b2) + (v0 + v1)) + ((v2 + ox) + (oy + oz)) + radius;
+          const bool valid = ((chk - chk) == Scalar(0)) & (radius >= Scalar(0));  // & not &&: no branch, vectorised
+          const Scalar ax = b0 - a0, ay = b1 - a1, az = b2 - a2;
+          const Scalar length2 = ax * ax + ay * ay + az * az;
+          const Scalar scale2 = Scalar(1) + (a0 * a0 + a1 * a1 + a2 * a2) + (b0 * b0 + b1 * b1 + b2 * b2);
+          const bool axis_ok = valid & (length2 > Scalar(256) * eps * eps * scale2);
+          const Scalar length = sqrt(length2);
+          const Scalar inv_length = length * (Scalar(1) / length2);
+          const Scalar ux = ax * inv_length, uy = ay * inv_length, uz = az * inv_length;
+          const Scalar zero = Scalar(0);
+          cux_[ci] = axis_ok ? ux : zero;
+          cuy_[ci] = axis_ok ? uy : zero;
+          cuz_[ci] = axis_ok ? uz : zero;
+          ccx_[ci] = axis_ok ? Scalar(oy * uz - oz * uy) : zero;  // omega x u
+          ccy_[ci] = axis_ok ? Scalar(oz * ux - ox * uz) : zero;
+          ccz_[ci] = axis_ok ? Scalar(ox * uy - oy * ux) : zero;
+          clength_[ci] = axis_ok ? length : zero;
+          cvalid_[ci] = valid ? Scalar(1) : zero;
+          // v_b = v_a + omega x (b - a), from b - a directly (not via u). The bound's rounding is
+          // covered by the slack of phase 1.
+          const Scalar bx = v0 + (oy * az - oz * ay), by = v1 + (oz * ax - ox * az), bz = v2 + (ox * ay - oy * ax);
+          const Scalar va2 = v0 * v0 + v1 * v1 + v2 * v2;
+          const Scalar vb2 = bx * bx + by * by + bz * bz;
+          capsule_reach_[ci] = radius + alpha * sqrt(va2 < vb2 ? vb2 : va2);
+        }
+    }
+      for (std::size_t ci = 0; ci < kCaps; ++ci) {
+        if (cvalid_[ci] == Scalar(0)) check = Eigen::NumTraits<Scalar>::quiet_NaN();
+        check += capsule_reach_[ci] + (cax_[ci] + cay_[ci] + caz_[ci]) + (cbx_[ci] + cby_[ci] + cbz_[ci]);
+      }
     }
     for (int j = 0; j < num_obstacles; ++j) {
       const auto jj = static_cast<std::size_t>(j);
@@ -240,45 +256,49 @@ class WholeArmAvoidance {
     const Scalar rho0 = params_.rho0;
     const Scalar slack = Scalar(64) * Eigen::NumTraits<Scalar>::epsilon();
     const Scalar one_slack = Scalar(1) + slack;
-    for (int j = 0; j < num_obstacles; ++j) {
-      const auto jj = static_cast<std::size_t>(j);
-      const Scalar ox = ox_[jj], oy = oy_[jj], oz = oz_[jj], reach_o = obstacle_reach_[jj];
-      Scalar* const d2_row = pair_d2_.data() + jj * static_cast<std::size_t>(num_capsules);
-      Scalar* const bound_row = pair_bound_.data() + jj * static_cast<std::size_t>(num_capsules);
-      for (std::size_t c = 0; c < static_cast<std::size_t>(num_capsules); ++c) {
-        const Scalar rx = ox - cax_[c], ry = oy - cay_[c], rz = oz - caz_[c];
-        const Scalar ux = cux_[c], uy = cuy_[c], uz = cuz_[c], length = clength_[c];
-        const Scalar sigma = rx * ux + ry * uy + rz * uz;
-        const Scalar t = detail::esf_min(detail::esf_max(sigma, Scalar(0)), length);
-        const Scalar px = rx - t * ux, py = ry - t * uy, pz = rz - t * uz;
-        const Scalar r2 = rx * rx + ry * ry + rz * rz;
-        // d2: a certified lower bound of d_seg^2, the computed value less its rounding error (a
-        // few eps of |r|^2 + L^2), so that rounding can never cull a pair wrongly.
-        d2_row[c] = (px * px + py * py + pz * pz) - slack * (Scalar(1) + r2 + length * length);
-        bound_row[c] = (capsule_reach_[c] + reach_o) * one_slack;
+    const bool exact_all = params_.exact_all_pairs;
+    int evaluated = 0;
+    if constexpr (detail::EsfSimd<Scalar>::kEnabled) {
+      evaluated = bound_and_select_simd(num_obstacles, slack, exact_all);
+    } else {
+      for (int j = 0; j < num_obstacles; ++j) {
+        const auto jj = static_cast<std::size_t>(j);
+        const Scalar ox = ox_[jj], oy = oy_[jj], oz = oz_[jj], reach_o = obstacle_reach_[jj];
+        Scalar* const d2_row = pair_d2_.data() + jj * kCapsPadded;
+        Scalar* const bound_row = pair_bound_.data() + jj * kCapsPadded;
+        for (std::size_t c = 0; c < static_cast<std::size_t>(num_capsules); ++c) {
+          const Scalar rx = ox - cax_[c], ry = oy - cay_[c], rz = oz - caz_[c];
+          const Scalar ux = cux_[c], uy = cuy_[c], uz = cuz_[c], length = clength_[c];
+          const Scalar sigma = rx * ux + ry * uy + rz * uz;
+          const Scalar t = detail::esf_min(detail::esf_max(sigma, Scalar(0)), length);
+          const Scalar px = rx - t * ux, py = ry - t * uy, pz = rz - t * uz;
+          const Scalar r2 = rx * rx + ry * ry + rz * rz;
+          // d2: a certified lower bound of d_seg^2, the computed value less its rounding error (a
+          // few eps of |r|^2 + L^2), so that rounding can never cull a pair wrongly.
+          d2_row[c] = (px * px + py * py + pz * pz) - slack * (Scalar(1) + r2 + length * length);
+          bound_row[c] = (capsule_reach_[c] + reach_o) * one_slack;
+        }
+      }
+      // The pairs to evaluate, compacted branch-free into a list (j-major order), so that selecting
+      // them costs no mispredicted branch; the q̇0 pass below walks the same list.
+      const int num_pairs = num_obstacles * num_capsules;
+      for (int idx = 0; idx < num_pairs; ++idx) {
+        const auto i = static_cast<std::size_t>(idx);
+        const std::size_t bi = bound_index(idx % num_capsules, idx / num_capsules);
+        const Scalar limit = (rho0 + pair_bound_[bi]) * one_slack;
+        const bool needed = exact_all || !(pair_d2_[bi] > limit * limit);
+        pair_evaluated_[i] = static_cast<unsigned char>(needed);
+        eval_list_[static_cast<std::size_t>(evaluated)] = idx;
+        evaluated += needed ? 1 : 0;
       }
     }
-    // The pairs to evaluate, compacted branch-free into a list (j-major order), so that selecting
-    // them costs no mispredicted branch; the q̇0 pass below walks the same list.
-    const bool exact_all = params_.exact_all_pairs;
-    const int num_pairs = num_obstacles * num_capsules;
-    int evaluated = 0;
-    for (int idx = 0; idx < num_pairs; ++idx) {
-      const auto i = static_cast<std::size_t>(idx);
-      const Scalar limit = (rho0 + pair_bound_[i]) * one_slack;
-      const bool needed = exact_all || !(pair_d2_[i] > limit * limit);
-      pair_evaluated_[i] = static_cast<unsigned char>(needed);
-      eval_list_[static_cast<std::size_t>(evaluated)] = idx;
-      evaluated += needed ? 1 : 0;
-    }
     bool have_best = evaluated > 0;
+    evaluate_listed_pairs(obstacles, 0, evaluated);
     Scalar best = Eigen::NumTraits<Scalar>::highest();
     int best_idx = -1;
     for (int k = 0; k < evaluated; ++k) {
       const int idx = eval_list_[static_cast<std::size_t>(k)];
-      const int c = idx % num_capsules, j = idx / num_capsules;
-      LinkEsf<Scalar>& e = pairs_[static_cast<std::size_t>(idx)];
-      detail::link_esf_into(axes_[static_cast<std::size_t>(c)], obstacles[j], params_.alpha, e);
+      const LinkEsf<Scalar>& e = pairs_[static_cast<std::size_t>(idx)];
       const bool better = best_idx < 0 || e.esf < best;
       best = better ? e.esf : best;
       best_idx = better ? idx : best_idx;
@@ -292,8 +312,8 @@ class WholeArmAvoidance {
         Scalar margin_best = Scalar(0);
         for (int j = 0; j < num_obstacles; ++j) {
           for (int c = 0; c < num_capsules; ++c) {
-            const std::size_t idx = pair_index(c, j);
-            const Scalar margin = pair_d2_[idx] - pair_bound_[idx] * pair_bound_[idx];
+            const std::size_t bi = bound_index(c, j);
+            const Scalar margin = pair_d2_[bi] - pair_bound_[bi] * pair_bound_[bi];
             if (best_c < 0 || margin < margin_best) {
               margin_best = margin;
               best_c = c;
@@ -302,7 +322,7 @@ class WholeArmAvoidance {
           }
         }
         const std::size_t idx = pair_index(best_c, best_j);
-        detail::link_esf_into(axes_[static_cast<std::size_t>(best_c)], obstacles[best_j], params_.alpha, pairs_[idx]);
+        detail::link_esf_into(axis(best_c), obstacles[best_j], params_.alpha, pairs_[idx]);
         pair_evaluated_[idx] = 1;
         eval_list_[static_cast<std::size_t>(evaluated++)] = static_cast<int>(idx);
         best = pairs_[idx].esf;
@@ -313,9 +333,10 @@ class WholeArmAvoidance {
           const std::size_t idx = pair_index(c, j);
           if (pair_evaluated_[idx]) continue;
           // lower bound < best  <=>  d_seg < best + bound (pair_d2_ is a lower bound of d_seg^2)
-          const Scalar reach = (best + pair_bound_[idx]) * one_slack;
-          if (!(reach > Scalar(0)) || !(pair_d2_[idx] < reach * reach)) continue;
-          detail::link_esf_into(axes_[static_cast<std::size_t>(c)], obstacles[j], params_.alpha, pairs_[idx]);
+          const std::size_t bi = bound_index(c, j);
+          const Scalar reach = (best + pair_bound_[bi]) * one_slack;
+          if (!(reach > Scalar(0)) || !(pair_d2_[bi] < reach * reach)) continue;
+          detail::link_esf_into(axis(c), obstacles[j], params_.alpha, pairs_[idx]);
           pair_evaluated_[idx] = 1;
           eval_list_[static_cast<std::size_t>(evaluated++)] = static_cast<int>(idx);
           if (pairs_[idx].esf < best) {
@@ -349,7 +370,8 @@ class WholeArmAvoidance {
     if (invalid) return fail(AvoidanceStatus::kInvalidInput);
     Vector3 f_sum = Vector3::Zero();
     Vector3 m_sum = Vector3::Zero();
-    for (int i = dof; i >= 1; --i) {
+    if (active == 0) result_.qdot0.setZero();  // no pair within rho0: exactly zero (Eq. (12))
+    for (int i = active == 0 ? 0 : dof; i >= 1; --i) {
       const auto k = static_cast<std::size_t>(i);
       f_sum += force_[k];
       m_sum += moment_[k];
@@ -400,8 +422,17 @@ class WholeArmAvoidance {
     return pairs_[pair_index(capsule, obstacle)];
   }
   /// The capsule with its motion as used in the last evaluate() (base frame).
-  const MovingCapsule<Scalar>& capsule(int c) const noexcept {
-    return capsules_[static_cast<std::size_t>(c < 0 ? 0 : (c >= num_capsules ? num_capsules - 1 : c))];
+  // (Returned by value, assembled from the structure of arrays: evaluate() no longer stores every
+  // capsule a second time, field by field, for this accessor.)
+  MovingCapsule<Scalar> capsule(int c) const noexcept {
+    const auto i = static_cast<std::size_t>(c < 0 ? 0 : (c >= num_capsules ? num_capsules - 1 : c));
+    MovingCapsule<Scalar> cap;
+    cap.a = Vector3(cax_[i], cay_[i], caz_[i]);
+    cap.b = Vector3(cbx_[i], cby_[i], cbz_[i]);
+    cap.radius = cap_radius_[i];
+    cap.velocity_a = Vector3(cvx_[i], cvy_[i], cvz_[i]);
+    cap.omega = Vector3(cwx_[i], cwy_[i], cwz_[i]);
+    return cap;
   }
   /// The kinematics computed by the last evaluate(chain, q, qdot, ...).
   const Data& data() const noexcept { return data_; }
@@ -421,6 +452,205 @@ class WholeArmAvoidance {
  private:
   bool valid_pair(int capsule, int obstacle) const noexcept {
     return capsule >= 0 && capsule < num_capsules && obstacle >= 0 && obstacle < num_obstacles_;
+  }
+  /// The capsule passes of evaluate() in SIMD lanes (detail::EsfLanes), N capsules at a time, all
+  /// in registers: the end points and velocities from the frames (gathered), then the same
+  /// operations as the scalar axis pass there (and as detail::prepare_capsule_into), with selects
+  /// for its branches, then the prepared axes and the capsules written out.
+  /// Returns a finiteness check of the capsules (NaN or inf when one is invalid).
+  Scalar prepare_capsules_simd(const Data& data) noexcept {
+    using L = detail::EsfLanes<Scalar>;
+    using V = typename L::V;
+    using M = typename L::M;
+    constexpr int kLanes = L::N;
+    const Scalar eps = Eigen::NumTraits<Scalar>::epsilon();
+    const V zero = L::splat(Scalar(0)), one = L::splat(Scalar(1));
+    const V tiny = L::splat(Scalar(256) * eps * eps), alpha = L::splat(params_.alpha);
+    const auto load = [](const auto& array, int base) {
+      V v;
+      std::memcpy(&v, array.data() + base, sizeof(V));
+      return v;
+    };
+    const auto store = [](auto& array, int base, const V& v) { std::memcpy(array.data() + base, &v, sizeof(V)); };
+    V check = zero;
+    const V nan = L::splat(Eigen::NumTraits<Scalar>::quiet_NaN());
+    for (int base = 0; base < num_capsules; base += kLanes) {
+      // Frame of each lane (padding lanes repeat the last capsule's frame).
+      const auto frame = [&](int l) {
+        const int c = base + l < num_capsules ? base + l : num_capsules - 1;
+        return static_cast<std::size_t>(cap_frame_[static_cast<std::size_t>(c)]);
+      };
+      const auto rot = [&](int i, int j) { return L::gather([&](int l) { return data.R[frame(l)](i, j); }); };
+      const auto pos = [&](int i) { return L::gather([&](int l) { return data.p[frame(l)](i); }); };
+      const auto ang = [&](int i) { return L::gather([&](int l) { return data.w[frame(l)](i); }); };
+      const auto lin = [&](int i) { return L::gather([&](int l) { return data.v[frame(l)](i); }); };
+      const V r00 = rot(0, 0), r01 = rot(0, 1), r02 = rot(0, 2), r10 = rot(1, 0), r11 = rot(1, 1), r12 = rot(1, 2);
+      const V r20 = rot(2, 0), r21 = rot(2, 1), r22 = rot(2, 2);
+      const V o0 = pos(0), o1 = pos(1), o2 = pos(2);
+      const V p0x = load(cp0x_, base), p0y = load(cp0y_, base), p0z = load(cp0z_, base);
+      const V p1x = load(cp1x_, base), p1y = load(cp1y_, base), p1z = load(cp1z_, base);
+      // a = o_k + R_k p0, b = o_k + R_k p1, v_a = v_k + w_k x (a - o_k) (Eq. (5)), as in the scalar pass.
+      const V a0 = o0 + (r00 * p0x + r01 * p0y + r02 * p0z);
+      const V a1 = o1 + (r10 * p0x + r11 * p0y + r12 * p0z);
+      const V a2 = o2 + (r20 * p0x + r21 * p0y + r22 * p0z);
+      const V b0 = o0 + (r00 * p1x + r01 * p1y + r02 * p1z);
+      const V b1 = o1 + (r10 * p1x + r11 * p1y + r12 * p1z);
+      const V b2 = o2 + (r20 * p1x + r21 * p1y + r22 * p1z);
+      const V ox = ang(0), oy = ang(1), oz = ang(2);
+      const V rx = a0 - o0, ry = a1 - o1, rz = a2 - o2;
+      const V v0 = lin(0) + (oy * rz - oz * ry), v1 = lin(1) + (oz * rx - ox * rz), v2 = lin(2) + (ox * ry - oy * rx);
+      const V radius = load(cap_radius_, base);
+      // The axis (prepare_capsule_into) and the velocity reach of the culling bound.
+      const V chk = ((a0 + a1) + (a2 + b0)) + ((b1 + b2) + (v0 + v1)) + ((v2 + ox) + (oy + oz)) + radius;
+      const M valid = L::eq(chk - chk, zero) & L::ge(radius, zero);
+      const V ax = b0 - a0, ay = b1 - a1, az = b2 - a2;
+      const V length2 = ax * ax + ay * ay + az * az;
+      const V scale2 = one + (a0 * a0 + a1 * a1 + a2 * a2) + (b0 * b0 + b1 * b1 + b2 * b2);
+      const M axis_ok = valid & L::gt(length2, tiny * scale2);
+      const V len = L::vsqrt(length2);
+      const V inv_length = len * (one / length2);
+      const V ux = L::sel(axis_ok, ax * inv_length, zero), uy = L::sel(axis_ok, ay * inv_length, zero),
+              uz = L::sel(axis_ok, az * inv_length, zero);
+      const V cx = L::sel(axis_ok, oy * uz - oz * uy, zero), cy = L::sel(axis_ok, oz * ux - ox * uz, zero),
+              cz = L::sel(axis_ok, ox * uy - oy * ux, zero);  // omega x u
+      const V length = L::sel(axis_ok, len, zero);
+      const V bx = v0 + (oy * az - oz * ay), by = v1 + (oz * ax - ox * az), bz = v2 + (ox * ay - oy * ax);
+      const V va2 = v0 * v0 + v1 * v1 + v2 * v2;
+      const V vb2 = bx * bx + by * by + bz * bz;
+      const V reach = radius + alpha * L::vsqrt(L::sel(L::lt(va2, vb2), vb2, va2));
+      store(cax_, base, a0);
+      store(cay_, base, a1);
+      store(caz_, base, a2);
+      store(cbx_, base, b0);
+      store(cby_, base, b1);
+      store(cbz_, base, b2);
+      store(cux_, base, ux);
+      store(cuy_, base, uy);
+      store(cuz_, base, uz);
+      store(ccx_, base, cx);
+      store(ccy_, base, cy);
+      store(ccz_, base, cz);
+      store(clength_, base, length);
+      store(capsule_reach_, base, reach);
+      store(cvalid_, base, L::sel(valid, one, zero));
+      store(cwx_, base, ox);
+      store(cwy_, base, oy);
+      store(cwz_, base, oz);
+      store(cvx_, base, v0);
+      store(cvy_, base, v1);
+      store(cvz_, base, v2);
+      check = check + L::sel(valid, reach + ((a0 + a1) + a2) + ((b0 + b1) + b2), nan);
+    }
+    Scalar sum = Scalar(0);
+    for (int l = 0; l < kLanes; ++l) sum += check[l];
+    return sum;
+  }
+  /// Index of the pair (c, j) in pair_d2_ / pair_bound_ (rows padded to whole SIMD vectors).
+  std::size_t bound_index(int capsule, int obstacle) const noexcept {
+    return static_cast<std::size_t>(obstacle) * kCapsPadded + static_cast<std::size_t>(capsule);
+  }
+  /// Phase 1 of evaluate() in SIMD lanes: the certified lower bound of every pair (the scalar
+  /// loop's formulas, lane by lane), stored for phase 2, and the pairs that need the exact ESF
+  /// compacted into eval_list_ straight from the vector registers (a scalar reload of values just
+  /// stored as vectors would stall store-to-load forwarding). Returns the number of listed pairs.
+  int bound_and_select_simd(int num_obstacles, Scalar slack, bool exact_all) noexcept {
+    using L = detail::EsfLanes<Scalar>;
+    using V = typename L::V;
+    using M = typename L::M;
+    constexpr int kLanes = L::N;
+    const auto load = [](const auto& array, int base) {
+      V v;
+      std::memcpy(&v, array.data() + base, sizeof(V));
+      return v;
+    };
+    const V zero = L::splat(Scalar(0)), one = L::splat(Scalar(1)), vslack = L::splat(slack);
+    const V one_slack = L::splat(Scalar(1) + slack), rho0 = L::splat(params_.rho0);
+    const M all = L::mask(exact_all);
+    int evaluated = 0;
+    for (int j = 0; j < num_obstacles; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      const V ox = L::splat(ox_[jj]), oy = L::splat(oy_[jj]), oz = L::splat(oz_[jj]);
+      const V reach_o = L::splat(obstacle_reach_[jj]);
+      for (int base = 0; base < num_capsules; base += kLanes) {
+        const V rx = ox - load(cax_, base), ry = oy - load(cay_, base), rz = oz - load(caz_, base);
+        const V ux = load(cux_, base), uy = load(cuy_, base), uz = load(cuz_, base), length = load(clength_, base);
+        const V sigma = rx * ux + ry * uy + rz * uz;
+        const V t = L::vmin(L::vmax(sigma, zero), length);
+        const V px = rx - t * ux, py = ry - t * uy, pz = rz - t * uz;
+        const V r2 = rx * rx + ry * ry + rz * rz;
+        const V d2 = (px * px + py * py + pz * pz) - vslack * (one + r2 + length * length);
+        const V bound = (load(capsule_reach_, base) + reach_o) * one_slack;
+        std::memcpy(pair_d2_.data() + bound_index(base, j), &d2, sizeof(V));
+        std::memcpy(pair_bound_.data() + bound_index(base, j), &bound, sizeof(V));
+        const V limit = (rho0 + bound) * one_slack;
+        const M needed = all | ~L::gt(d2, limit * limit);
+        L::each([&](int l) RLFD_ESF_LAMBDA_INLINE {
+          if (base + l >= num_capsules) return;
+          const int idx = j * num_capsules + base + l;
+          const bool take = needed[l] != 0;
+          pair_evaluated_[static_cast<std::size_t>(idx)] = static_cast<unsigned char>(take);
+          eval_list_[static_cast<std::size_t>(evaluated)] = idx;
+          evaluated += take ? 1 : 0;
+        });
+      }
+    }
+    return evaluated;
+  }
+  /// Capsule c prepared (exactly prepare_capsule(capsule(c))), assembled from the structure of arrays.
+  CapsuleAxis<Scalar> axis(int c) const noexcept {
+    const auto i = static_cast<std::size_t>(c);
+    CapsuleAxis<Scalar> out;
+    out.a = Vector3(cax_[i], cay_[i], caz_[i]);
+    out.u = Vector3(cux_[i], cuy_[i], cuz_[i]);
+    out.c = Vector3(ccx_[i], ccy_[i], ccz_[i]);
+    out.velocity_a = Vector3(cvx_[i], cvy_[i], cvz_[i]);
+    out.length = clength_[i];
+    out.radius = cap_radius_[i];
+    out.valid = cvalid_[i] != Scalar(0);
+    return out;
+  }
+  /// The exact link ESF of the listed pairs eval_list_[begin, end) into pairs_: whole batches in
+  /// SIMD lanes (esf_batch.hpp, the same results as link_esf), a short tail pair by pair when
+  /// padding a batch would cost more than the scalar kernel.
+  void evaluate_listed_pairs(const Obstacle<Scalar>* obstacles, int begin, int end) noexcept {
+    int k = begin;
+    if constexpr (detail::EsfSimd<Scalar>::kEnabled) {
+      constexpr int kLanes = detail::EsfLanes<Scalar>::N;
+      for (; k < end; k += kLanes) {
+        const int left = end - k;
+        if (left < kLanes && left * 5 < kLanes * 4) break;  // a short tail: scalar kernel
+        using L = detail::EsfLanes<Scalar>;
+        int cap[kLanes];
+        const Obstacle<Scalar>* ob[kLanes];
+        LinkEsf<Scalar>* res[kLanes];
+        for (int l = 0; l < kLanes; ++l) {
+          const int idx = eval_list_[static_cast<std::size_t>(l < left ? k + l : end - 1)];  // pad: repeat the last
+          cap[l] = idx % num_capsules;
+          ob[l] = obstacles + idx / num_capsules;
+          res[l] = &pairs_[static_cast<std::size_t>(idx)];
+        }
+        // The capsules straight from the structure of arrays (no CapsuleAxis is stored).
+        const auto lane = [&](const auto& array) {
+          return L::gather([&](int l) { return array[static_cast<std::size_t>(cap[l])]; });
+        };
+        detail::EsfBatchCapsules<Scalar> caps;
+        caps.ax = lane(cax_), caps.ay = lane(cay_), caps.az = lane(caz_);
+        caps.ux = lane(cux_), caps.uy = lane(cuy_), caps.uz = lane(cuz_);
+        caps.cx = lane(ccx_), caps.cy = lane(ccy_), caps.cz = lane(ccz_);
+        caps.vax = lane(cvx_), caps.vay = lane(cvy_), caps.vaz = lane(cvz_);
+        caps.length = lane(clength_);
+        caps.radius = lane(cap_radius_);
+        caps.valid = L::gt(lane(cvalid_), L::splat(Scalar(0)));
+        detail::link_esf_batch_core<Scalar>(caps, ob, params_.alpha, res, [&](int l) {
+          detail::link_esf_into(axis(cap[l]), *ob[l], params_.alpha, *res[l]);
+        });
+      }
+    }
+    for (; k < end; ++k) {
+      const int idx = eval_list_[static_cast<std::size_t>(k)];
+      detail::link_esf_into(axis(idx % num_capsules), obstacles[idx / num_capsules], params_.alpha,
+                            pairs_[static_cast<std::size_t>(idx)]);
+    }
   }
   std::size_t pair_index(int capsule, int obstacle) const noexcept {
     return static_cast<std::size_t>(obstacle) * static_cast<std::size_t>(num_capsules) +
@@ -449,14 +679,18 @@ class WholeArmAvoidance {
   Result result_;
   LinkEsf<Scalar> invalid_pair_;
   Data data_;
-  std::array<MovingCapsule<Scalar>, static_cast<std::size_t>(num_capsules)> capsules_;
   std::array<int, static_cast<std::size_t>(num_capsules)> cap_frame_;
-  std::array<Scalar, static_cast<std::size_t>(num_capsules)> cap_radius_;
+  /// Room for the per-capsule structure of arrays, rounded up to whole SIMD vectors (8 lanes).
+  static constexpr std::size_t kCapsPadded = (static_cast<std::size_t>(num_capsules) + 7) / 8 * 8;
+  std::array<Scalar, kCapsPadded> cap_radius_{};
   std::array<Vector3, static_cast<std::size_t>(num_capsules)> cap_p0_, cap_p1_;
-  std::array<CapsuleAxis<Scalar>, static_cast<std::size_t>(num_capsules)> axes_;
   // Per-capsule terms of the culling bound, structure of arrays (axis start, direction, length).
-  std::array<Scalar, static_cast<std::size_t>(num_capsules)> capsule_reach_;
-  std::array<Scalar, static_cast<std::size_t>(num_capsules)> cax_, cay_, caz_, cux_, cuy_, cuz_, clength_;
+  std::array<Scalar, kCapsPadded> capsule_reach_{};
+  std::array<Scalar, kCapsPadded> cax_{}, cay_{}, caz_{}, cux_{}, cuy_{}, cuz_{}, clength_{};
+  // The capsules' end b, angular velocity, v_a, omega x u and validity (structure of arrays).
+  std::array<Scalar, kCapsPadded> cbx_{}, cby_{}, cbz_{}, cwx_{}, cwy_{}, cwz_{}, cvx_{}, cvy_{}, cvz_{};
+  std::array<Scalar, kCapsPadded> ccx_{}, ccy_{}, ccz_{}, cvalid_{};
+  std::array<Scalar, kCapsPadded> cp0x_{}, cp0y_{}, cp0z_{}, cp1x_{}, cp1y_{}, cp1z_{};  // capsule ends, frame coordinates
   std::array<Vector3, static_cast<std::size_t>(dof + 1)> force_;
   std::array<Vector3, static_cast<std::size_t>(dof + 1)> moment_;
   std::vector<LinkEsf<Scalar>> pairs_;

@@ -17,8 +17,10 @@
 
 #if defined(__GNUC__) || defined(__clang__)
 #define RLFD_ESF_INLINE inline __attribute__((always_inline))
+#define RLFD_ESF_LAMBDA_INLINE __attribute__((always_inline))  // after a lambda's parameter list
 #else
 #define RLFD_ESF_INLINE inline
+#define RLFD_ESF_LAMBDA_INLINE
 #endif
 
 namespace rlfd {
