@@ -1,6 +1,7 @@
 // Learning-stage benchmarks: GMM EM (K = 10, 12 demos x 200 samples x 8 dims), the BIC sweep K = 1..15,
 // TP-GMM EM with P = 3, the product of Gaussians for new frames (K = 10, P = 3, D = 8; fixed Dim = 8 and
-// dynamic), one GMR step, and the online TP-GMR step with still and with moving frames.
+// dynamic; the SoA fast path and the generic kernel), one GMR step, the online TP-GMR step with still and
+// with moving frames, and the roofline of the SoA product (lane FMA, sqrt and division throughput).
 
 #include "rlfd/learn/gmm.hpp"
 #include "rlfd/learn/gmr.hpp"
@@ -171,6 +172,24 @@ void BM_ProductNewFramesK10P3(benchmark::State& state) {
 }
 BENCHMARK(BM_ProductNewFramesK10P3)->ArgName("orthogonal")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
+// The same product forced onto the generic kernel (the pre-SoA code path, kept for before/after).
+void BM_ProductNewFramesK10P3Generic(benchmark::State& state) {
+  rlfd::TpgmmProduct<double, 8> prod(learned_tpgmm(), state.range(0) != 0);
+  prod.set_fast_path_enabled(false);
+  Eigen::Matrix<double, 8, 8> a[2][3];
+  Eigen::Matrix<double, 8, 1> b[2][3];
+  for (int s = 0; s < 2; ++s)
+    for (int p = 0; p < 3; ++p)
+      rigid_frame(0.3 * (s + 1) + p, Eigen::Vector3d(1.0, 0.2 * p, 0.5 * s), Eigen::Vector3d(0.1 * p, s, 0.3), a[s][p], b[s][p]);
+  int s = 0;
+  for (auto _ : state) {
+    for (int p = 0; p < 3; ++p) prod.set_frame(p, a[s][p], b[s][p]);
+    benchmark::DoNotOptimize(prod.update());
+    s ^= 1;
+  }
+}
+BENCHMARK(BM_ProductNewFramesK10P3Generic)->ArgName("orthogonal")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
 // The same with the dynamic-size instantiation TpgmmProduct<double> (Eigen::Dynamic), for comparison.
 void BM_ProductNewFramesK10P3Dynamic(benchmark::State& state) {
   rlfd::TpgmmProduct<double> prod(learned_tpgmm(), state.range(0) != 0);
@@ -255,5 +274,56 @@ void BM_TpGmrCachedStepK10P3(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_TpGmrCachedStepK10P3)->Unit(benchmark::kNanosecond);
+
+// Roofline of the SoA product (docs/benchmarks.md): the throughput of the operations that bound it, on the
+// same lane type (4 doubles, one AVX2 register; on znver1 split into two 128-bit halves).
+using RooflineLane = Eigen::Array<double, 4, 1>;
+
+// Independent lane FMAs with register operands (8 chains, more than the FMA latency needs): the peak.
+void BM_RooflineLaneFmaRegister(benchmark::State& state) {
+  RooflineLane acc[8];
+  for (int j = 0; j < 8; ++j) acc[j] = RooflineLane::Constant(1e-3 * j);
+  const RooflineLane x = RooflineLane::Constant(0.999999), y = RooflineLane::Constant(1e-9);
+  for (auto _ : state) {
+    for (int it = 0; it < 64; ++it)
+      for (int j = 0; j < 8; ++j) acc[j] = acc[j] * x + y;
+    benchmark::DoNotOptimize(acc);
+  }
+  state.counters["lane_fma"] = benchmark::Counter(64.0 * 8.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_RooflineLaneFmaRegister);
+
+// Lane FMAs reading one operand from L1 with a broadcast coefficient, the kernel's dominant form
+// (48 lanes = one frame's Λ and η, 8 register accumulators, 8 coefficients).
+void BM_RooflineLaneFmaL1(benchmark::State& state) {
+  RooflineLane data[48];
+  double coef[8];
+  for (int i = 0; i < 48; ++i) data[i] = RooflineLane::Constant(1e-3 * i);
+  for (int j = 0; j < 8; ++j) coef[j] = 1.0 - 1e-4 * j;
+  RooflineLane acc[8];
+  for (int j = 0; j < 8; ++j) acc[j] = RooflineLane::Zero();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(data);
+    for (int r = 0; r < 6; ++r)
+      for (int j = 0; j < 8; ++j) acc[j] += coef[j] * data[8 * r + j];
+    benchmark::DoNotOptimize(acc);
+  }
+  state.counters["lane_fma"] = benchmark::Counter(48.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_RooflineLaneFmaL1);
+
+// One lane pivot of the Cholesky: sqrt then reciprocal (8 independent lanes).
+void BM_RooflineLaneSqrtDiv(benchmark::State& state) {
+  RooflineLane d[8];
+  for (int j = 0; j < 8; ++j) d[j] = RooflineLane::Constant(2.0 + j);
+  const RooflineLane one = RooflineLane::Constant(1.0);
+  for (auto _ : state) {
+    for (int it = 0; it < 16; ++it)
+      for (int j = 0; j < 8; ++j) d[j] = d[j].sqrt().inverse() + one;
+    benchmark::DoNotOptimize(d);
+  }
+  state.counters["lane_sqrt_div"] = benchmark::Counter(16.0 * 8.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_RooflineLaneSqrtDiv);
 
 }  // namespace

@@ -1,5 +1,6 @@
 // k-means: reproducibility from the seed, recovery of separated clusters, the Lloyd fixed point
-// (brute-force oracle), restarts keeping the best inertia, empty-cluster repair, bad input.
+// (brute-force oracle, also in 1..13 dimensions for the vectorised kernels), restarts keeping the best
+// inertia, empty-cluster repair, bad input.
 
 #include "learn_test_mixtures.hpp"
 #include "rlfd/learn/kmeans.hpp"
@@ -9,6 +10,7 @@
 
 #include <limits>
 #include <set>
+#include <vector>
 
 TEMPLATE_TEST_CASE("kmeans recovers well-separated clusters and is a Lloyd fixed point", "[learn][kmeans]", float, double) {
   using Scalar = TestType;
@@ -102,4 +104,38 @@ TEST_CASE("kmeans rejects bad input with a clear message", "[learn][kmeans]") {
   CHECK_THROWS_WITH(rlfd::kmeans(Eigen::MatrixXd(3, 0), 1), Catch::Contains("empty"));
   x(1, 4) = std::numeric_limits<double>::infinity();
   CHECK_THROWS_WITH(rlfd::kmeans(x, 2), Catch::Contains("sample 4") && Catch::Contains("dimension 1"));
+}
+
+TEMPLATE_TEST_CASE("kmeans in 1..13 dimensions, N not a multiple of the vector block: a Lloyd fixed point (brute force)",
+                   "[learn][kmeans]", float, double) {
+  using Scalar = TestType;
+  for (int dim : {1, 2, 3, 5, 7, 8, 13}) {
+    INFO("dim = " << dim);
+    const auto truth = rlfd::test::random_mixture(6, dim, 2.0, 40 + static_cast<std::uint64_t>(dim));  // overlapping
+    const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> x = rlfd::test::sample_mixture(truth, 997, 3).cast<Scalar>();
+    rlfd::KmeansOptions<Scalar> o;
+    o.seed = 5;
+    o.restarts = 2;
+    o.max_iterations = 300;
+    const auto r = rlfd::kmeans<Scalar>(x, 6, o);
+    REQUIRE(r.converged);
+    const Scalar eps = std::numeric_limits<Scalar>::epsilon();
+    std::vector<int> counts(6, 0);
+    for (Eigen::Index j = 0; j < x.cols(); ++j) {
+      const int l = r.labels[static_cast<std::size_t>(j)];
+      ++counts[static_cast<std::size_t>(l)];
+      Scalar best = std::numeric_limits<Scalar>::max();
+      for (int k = 0; k < 6; ++k) best = std::min(best, (x.col(j) - r.centers.col(k)).squaredNorm());
+      // the assigned centre is the nearest (up to the rounding of the distance expansion)
+      CHECK((x.col(j) - r.centers.col(l)).squaredNorm() <= best + Scalar(200) * eps * (x.col(j).squaredNorm() + Scalar(1)));
+    }
+    CHECK(counts == r.counts);
+    for (int k = 0; k < 6; ++k) {
+      Eigen::Matrix<Scalar, Eigen::Dynamic, 1> mean = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Zero(dim);
+      for (Eigen::Index j = 0; j < x.cols(); ++j)
+        if (r.labels[static_cast<std::size_t>(j)] == k) mean += x.col(j);
+      mean /= static_cast<Scalar>(counts[static_cast<std::size_t>(k)]);
+      RLFD_CHECK_APPROX(r.centers.col(k), mean, Scalar(1000) * eps * Scalar(30), Scalar(1000) * eps);
+    }
+  }
 }

@@ -14,6 +14,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace rlfd {
@@ -140,6 +141,46 @@ class Gmr {
     }
     prior_[k] = prior;
     if (!detail::cholesky_in_place(chol_in_[k])) return false;
+    // ln π_i is cached: the online refresh usually passes the same prior again (exact, saves a log).
+    if constexpr (std::is_floating_point<Scalar>::value) {
+      if (!(prior == log_prior_arg_[k])) {
+        log_prior_arg_[k] = prior;
+        log_prior_[k] = prior > Scalar(0) ? Scalar(log(prior)) : -std::numeric_limits<Scalar>::infinity();
+      }
+    } else {  // e.g. autodiff scalars: equal values may carry different derivatives, no caching
+      log_prior_[k] = prior > Scalar(0) ? Scalar(log(prior)) : -std::numeric_limits<Scalar>::infinity();
+    }
+    if constexpr (InDim != Eigen::Dynamic && OutDim != Eigen::Dynamic) {
+      // Fixed sizes: the same two triangular solves and the conditional covariance with the reciprocal
+      // pivots computed once (multiplications instead of InDim·OutDim divisions each) and cond's lower
+      // triangle mirrored. Differs from the generic branch below only by rounding.
+      InVector inv_d;
+      for (Eigen::Index r = 0; r < InDim; ++r) inv_d(r) = Scalar(1) / chol_in_[k](r, r);
+      InOutMatrix& rt = reg_t_[k];
+      for (Eigen::Index c = 0; c < OutDim; ++c)
+        for (Eigen::Index r = 0; r < InDim; ++r) {
+          Scalar acc = rt(r, c);
+          for (Eigen::Index q = 0; q < r; ++q) acc -= chol_in_[k](r, q) * rt(q, c);
+          rt(r, c) = acc * inv_d(r);
+        }
+      for (Eigen::Index c = 0; c < OutDim; ++c)
+        for (Eigen::Index r = c; r < OutDim; ++r) {
+          Scalar acc = cov_out_[k](r, c);
+          for (Eigen::Index q = 0; q < InDim; ++q) acc -= rt(q, r) * rt(q, c);
+          cond_[k](r, c) = acc;
+          cond_[k](c, r) = acc;
+        }
+      for (Eigen::Index c = 0; c < OutDim; ++c)
+        for (Eigen::Index r = InDim - 1; r >= 0; --r) {
+          Scalar acc = rt(r, c);
+          for (Eigen::Index q = r + 1; q < InDim; ++q) acc -= chol_in_[k](q, r) * rt(q, c);
+          rt(r, c) = acc * inv_d(r);
+        }
+      log_c_[k] = log_prior_[k] - Scalar(0.5) * static_cast<Scalar>(static_cast<int>(ni)) * detail::ln_2pi<Scalar>() -
+                  Scalar(0.5) * detail::log_det_from_cholesky(chol_in_[k]);
+      valid_[k] = true;
+      return true;
+    }
     // reg_t = Σ_II⁻¹ Σ_IO (two triangular solves); cond = Σ_OO − Σ_OI Σ_II⁻¹ Σ_IO.
     cond_[k] = cov_out_[k];
     detail::forward_substitute(chol_in_[k], reg_t_[k]);  // L⁻¹ Σ_IO
@@ -150,7 +191,7 @@ class Gmr {
         cond_[k](r, c) -= s;
       }
     detail::backward_substitute_transposed(chol_in_[k], reg_t_[k]);
-    log_c_[k] = (prior > Scalar(0) ? Scalar(log(prior)) : -std::numeric_limits<Scalar>::infinity()) -
+    log_c_[k] = log_prior_[k] -
                 Scalar(0.5) * static_cast<Scalar>(static_cast<int>(ni)) * detail::ln_2pi<Scalar>() -
                 Scalar(0.5) * detail::log_det_from_cholesky(chol_in_[k]);
     valid_[k] = true;
@@ -228,6 +269,12 @@ class Gmr {
     cond_.assign(kk, OutMatrix::Zero(no, no));
     cov_out_.assign(kk, OutMatrix::Zero(no, no));
     log_c_.assign(kk, Scalar(0));
+    log_prior_.assign(kk, Scalar(0));
+    log_prior_arg_.assign(kk, Scalar(-1));  // never a valid prior: the first call computes
+    {
+      using std::log;
+      log_cut_ = Scalar(log(std::numeric_limits<Scalar>::epsilon() / static_cast<Scalar>(k)));
+    }
     prior_.assign(kk, Scalar(0));
     valid_.assign(kk, false);
   }
@@ -290,8 +337,7 @@ class Gmr {
     }
     // Deviation: activations by log-sum-exp (pbdlib divides densities plus realmin; identical unless they underflow).
     Scalar sum(0);
-    using std::log;
-    const Scalar cut = log(std::numeric_limits<Scalar>::epsilon() / static_cast<Scalar>(static_cast<int>(k)));
+    const Scalar cut = log_cut_;  // ln(ε/K), precomputed
     for (Eigen::Index i = 0; i < k; ++i) {
       const Scalar diff = ws.log_h(i) - max_log;
       ws.h(i) = diff < cut ? Scalar(0) : exp(diff);  // no exp on the (slow) underflow path
@@ -321,21 +367,38 @@ class Gmr {
       mean += ws.h(i) * ws.mu[s];
     }
     if (WithCov) {
-      cov->setZero();
-      for (Eigen::Index i = 0; i < k; ++i) {
-        const std::size_t s = static_cast<std::size_t>(i);
-        const Scalar w = ws.h(i);
-        if (w == Scalar(0)) continue;
-        ws.q = ws.mu[s] - mean;
-        if constexpr (OutDim != Eigen::Dynamic) {
-          cov->noalias() += w * cond_[s];
-          cov->noalias() += (w * ws.q) * ws.q.transpose();
-        } else {
+      if constexpr (OutDim != Eigen::Dynamic) {
+        // Lower triangle only, one fused pass per active component (entry (r, c) += w Σcond_rc + (w q_c) q_r),
+        // then mirrored: half the work of the full symmetric update and no out-of-line Eigen loops.
+        Scalar* out = cov->data();
+        for (Eigen::Index e = 0; e < OutDim * OutDim; ++e) out[e] = Scalar(0);
+        for (Eigen::Index i = 0; i < k; ++i) {
+          const std::size_t s = static_cast<std::size_t>(i);
+          const Scalar w = ws.h(i);
+          if (w == Scalar(0)) continue;
+          ws.q = ws.mu[s] - mean;
+          const Scalar* cd = cond_[s].data();
+          for (Eigen::Index c = 0; c < OutDim; ++c) {
+            const Scalar wq = w * ws.q(c);
+            for (Eigen::Index r = c; r < OutDim; ++r) out[r + OutDim * c] += w * cd[r + OutDim * c] + wq * ws.q(r);
+          }
+        }
+        for (Eigen::Index c = 0; c < OutDim; ++c) {
+          out[c + OutDim * c] += options_.output_regularization;
+          for (Eigen::Index r = c + 1; r < OutDim; ++r) out[c + OutDim * r] = out[r + OutDim * c];
+        }
+      } else {
+        cov->setZero();
+        for (Eigen::Index i = 0; i < k; ++i) {
+          const std::size_t s = static_cast<std::size_t>(i);
+          const Scalar w = ws.h(i);
+          if (w == Scalar(0)) continue;
+          ws.q = ws.mu[s] - mean;
           *cov += w * cond_[s];
           add_outer(*cov, w, ws.q);
         }
+        cov->diagonal().array() += options_.output_regularization;
       }
-      cov->diagonal().array() += options_.output_regularization;
     }
     if (WithJac) {
       jac->setZero();
@@ -395,6 +458,8 @@ class Gmr {
   std::vector<InOutMatrix> reg_t_;
   std::vector<OutMatrix> cond_, cov_out_;
   std::vector<Scalar> log_c_, prior_;
+  std::vector<Scalar> log_prior_, log_prior_arg_;  ///< cached ln π_i and the π_i it was computed for
+  Scalar log_cut_ = Scalar(0);  ///< ln(ε/K): activations below e^cut of the largest are not exponentiated
   std::vector<bool> valid_;
 };
 

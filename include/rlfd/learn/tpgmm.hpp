@@ -10,6 +10,7 @@
 #include "rlfd/core/task_frame.hpp"
 #include "rlfd/learn/detail/em_engine.hpp"
 #include "rlfd/learn/detail/linalg.hpp"
+#include "rlfd/learn/detail/product_soa.hpp"
 #include "rlfd/learn/gmm.hpp"
 #include "rlfd/learn/gmr.hpp"
 
@@ -18,6 +19,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace rlfd {
@@ -279,11 +281,17 @@ struct TpReproductionOptions {
 /// rigid frames blockdiag(1, R, L(q)) give blocks {0}, {1..3}, {4..7}) and update skips the zero blocks;
 /// all kernels are whole-column axpys (vectorised for a fixed Dim such as 8) with one Cholesky per component.
 /// With orthogonal_frames, B_p = A_p (no inversion). The result equals the dense formula up to rounding.
+/// Fast path (float/double, D = 8, fixed or dynamic Dim): when every frame's B_p is zero outside the rigid
+/// blocks {0}, {1..3}, {4..7} (the paper's frames, identities, any refinement), update() runs the
+/// structure-of-arrays kernel detail::RigidProductSoa (components side by side in SIMD lanes, only the
+/// non-zero blocks, symmetric outputs computed once); otherwise the generic kernel below.
 template <typename Scalar, int Dim = Eigen::Dynamic>
 class TpgmmProduct {
  public:
   using Vector = Eigen::Matrix<Scalar, Dim, 1>;
   using Matrix = Eigen::Matrix<Scalar, Dim, Dim>;
+  /// Whether this instantiation has the SoA fast path (float/double and Dim 8 or dynamic).
+  static constexpr bool kHasFastPath = detail::SoaLanes<Scalar>::value > 0 && (Dim == 8 || Dim == Eigen::Dynamic);
 
   /// Precomputes precisions; the frames start as identities. Throws std::invalid_argument on an invalid model.
   explicit TpgmmProduct(const TaskParameterizedGmm<Scalar>& model, bool orthogonal_frames = false)
@@ -327,7 +335,14 @@ class TpgmmProduct {
     const std::size_t pd = static_cast<std::size_t>(p_) * static_cast<std::size_t>(d_);
     blk_first_.assign(pd, 0);
     blk_last_.assign(pd, 0);
-    for (int p = 0; p < p_; ++p) detail::contiguous_blocks(bt_[static_cast<std::size_t>(p)], block_first(p), block_last(p));
+    rigid_.assign(static_cast<std::size_t>(p_), 0);
+    for (int p = 0; p < p_; ++p) {
+      detail::contiguous_blocks(bt_[static_cast<std::size_t>(p)], block_first(p), block_last(p));
+      rigid_[static_cast<std::size_t>(p)] = d_ == 8 && detail::RigidLayout8::refined_by(block_first(p), block_last(p));
+    }
+    if constexpr (kHasFastPath) {
+      if (d_ == 8) soa_.setup(lambda_, eta_, k_, p_);
+    }
     dirty_ = true;
   }
 
@@ -346,13 +361,32 @@ class TpgmmProduct {
     if (orthogonal_) {
       bt_[s] = a;
     } else {
-      if (!detail::invert_gauss_jordan(a, work_, work2_)) return false;
+      // A⁻¹ block by block over the contiguous diagonal blocks of A (A⁻¹ has the same blocks); identical to
+      // Gauss–Jordan on the whole matrix (the pivot search and the eliminations only ever meet zeros
+      // outside a block) at a fraction of the cost for the rigid layout. The partition is recomputed on
+      // B_p below, so scratch use of this frame's partition arrays is harmless if A is singular.
+      int* first = block_first(p);
+      int* last = block_last(p);
+      detail::contiguous_blocks(a, first, last);
+      work2_.setZero();
+      for (Eigen::Index j0 = 0; j0 < d_;) {
+        const Eigen::Index n = last[j0] - j0 + 1;
+        auto ablk = a.block(j0, j0, n, n);
+        auto wblk = work_.block(j0, j0, n, n);
+        auto iblk = work2_.block(j0, j0, n, n);
+        if (!detail::invert_gauss_jordan(ablk, wblk, iblk)) {
+          detail::contiguous_blocks(bt_[s], first, last);
+          return false;
+        }
+        j0 += n;
+      }
       bt_[s] = work2_.transpose();
     }
     a_[s] = a;
     b_[s] = b;
     c_[s].noalias() = bt_[s].transpose().lazyProduct(b);  // A⁻¹ b
     detail::contiguous_blocks(bt_[s], block_first(p), block_last(p));
+    rigid_[s] = d_ == 8 && detail::RigidLayout8::refined_by(block_first(p), block_last(p));
     dirty_ = true;
     return true;
   }
@@ -370,6 +404,19 @@ class TpgmmProduct {
   ProductStatus update() noexcept {
     if (!dirty_) return last_status_;
     last_status_ = ProductStatus::ok;
+    fast_path_used_ = false;
+    if constexpr (kHasFastPath) {
+      bool rigid = fast_path_enabled_ && d_ == 8;
+      for (int p = 0; p < p_ && rigid; ++p) rigid = rigid_[static_cast<std::size_t>(p)] != 0;
+      if (rigid) {
+        if (!soa_.compute(bt_.data(), c_.data(), product_.means.data(), product_.covariances.data(), valid_))
+          last_status_ = ProductStatus::degenerate;
+        fast_path_used_ = true;
+        dirty_ = false;
+        ++version_;
+        return last_status_;
+      }
+    }
     for (int i = 0; i < k_; ++i) {
       acc_.setZero();
       vacc_.setZero();
@@ -434,6 +481,13 @@ class TpgmmProduct {
   bool component_valid(int i) const noexcept { return valid_[static_cast<std::size_t>(i)]; }
   /// Incremented by every recomputation (lets consumers refresh caches).
   unsigned long version() const noexcept { return version_; }
+  /// Allows (default) or forbids the SoA fast path (forbidding forces the generic kernel, e.g. to compare).
+  void set_fast_path_enabled(bool enabled) noexcept {
+    if (enabled != fast_path_enabled_) dirty_ = true;
+    fast_path_enabled_ = enabled;
+  }
+  /// Whether the last recomputation used the SoA fast path.
+  bool fast_path_used() const noexcept { return fast_path_used_; }
   const Matrix& frame_A(int p) const noexcept { return a_[static_cast<std::size_t>(p)]; }
   const Vector& frame_b(int p) const noexcept { return b_[static_cast<std::size_t>(p)]; }
 
@@ -452,6 +506,10 @@ class TpgmmProduct {
   RowMajorMatrix vr_;
   Vector vacc_, vtmp_;
   std::vector<int> blk_first_, blk_last_;  ///< per frame p and index j: the block of B_p holding j
+  std::vector<unsigned char> rigid_;        ///< per frame: B_p has the rigid 8-D layout (fast path applies)
+  struct NoFastPath {};
+  std::conditional_t<kHasFastPath, detail::RigidProductSoa<Scalar>, NoFastPath> soa_;
+  bool fast_path_enabled_ = true, fast_path_used_ = false;
   bool dirty_ = true;
   ProductStatus last_status_ = ProductStatus::ok;
   unsigned long version_ = 0;

@@ -5,6 +5,8 @@
 /// shared prior, i.e. a Gaussian over the stack with a block-diagonal covariance, so that the
 /// likelihood of sample n under component i is π_i ∏_p N(X_p,n | μ_i^p, Σ_i^p).
 
+#include "rlfd/learn/detail/em_exp.hpp"
+#include "rlfd/learn/detail/em_kernels.hpp"
 #include "rlfd/learn/detail/linalg.hpp"
 #include "rlfd/learn/kmeans.hpp"
 
@@ -105,11 +107,11 @@ class EmEngine {
   EmEngine(const MatrixX& data, int num_frames, int dim, int num_components)
       : x_(data), P_(num_frames), D_(dim), K_(num_components), N_(data.cols()) {
     const Eigen::Index kd = static_cast<Eigen::Index>(K_) * D_;
-    resp_.resize(K_, N_);
+    if (!kFeaturePath) resp_.resize(K_, N_);
     chunk_ = std::min<Eigen::Index>(N_, kChunk);
     y_.resize(kd, chunk_);
-    colmax_.resize(chunk_);
-    colsum_.resize(chunk_);
+    colmax_.resize(std::max(chunk_, kEmFeatureChunk));
+    colsum_.resize(std::max(chunk_, kEmFeatureChunk));
     consts_.resize(K_);
     l_.resize(D_, D_);
     linv_.resize(D_, D_);
@@ -118,12 +120,16 @@ class EmEngine {
     nk_.resize(K_);
     s1_.resize(static_cast<Eigen::Index>(P_) * D_, K_);
     s2_.resize(kd, D_);
-    if (kFeaturePath) {
+    if constexpr (kFeaturePath) {
       center_ = x_.rowwise().mean();
       nf_ = static_cast<Eigen::Index>(P_) * (static_cast<Eigen::Index>(D_) * (D_ + 1) / 2 + D_) + 1;
       w_.resize(K_, nf_);
-      f_.resize(nf_, N_);
+      num_chunks_ = (N_ + kEmFeatureChunk - 1) / kEmFeatureChunk;
+      fb_.resize(num_chunks_ * nf_, kEmFeatureChunk);
       build_features();
+      lc_.resize(K_, kEmFeatureChunk);
+      active_.resize(static_cast<std::size_t>(K_));
+      gacc_.resize(nf_ * K_ * EmPacket<Scalar>::size);
       g_.resize(nf_, K_);
       lam_.resize(D_, D_);
     }
@@ -131,8 +137,9 @@ class EmEngine {
 
   /// True when this Scalar uses the quadratic-feature path (double): the log-density of every component is
   /// one row of W·φ(x) with φ(x) = [x_a x_b (a ≤ b), x_a, 1] per frame (data centred on its mean), and the
-  /// M-step moments are φ·Rᵀ — two matrix products per chunk. Other scalars (float, autodiff) use the
-  /// whitening path, which has no cancellation in the quadratic form.
+  /// M-step moments are φ·Rᵀ — two products per chunk of kEmFeatureChunk samples, fused with the
+  /// log-sum-exp in one pass while the chunk's features are in L1 (detail/em_kernels.hpp). Other
+  /// scalars (float, autodiff) use the whitening path, which has no cancellation in the quadratic form.
   static constexpr bool kFeaturePath = std::is_same<Scalar, double>::value;
 
   /// E-step: log-space responsibilities (log-sum-exp). Returns false (with a message) when a
@@ -249,21 +256,25 @@ class EmEngine {
 
   Eigen::Index tri() const noexcept { return static_cast<Eigen::Index>(D_) * (D_ + 1) / 2; }
 
-  /// Quadratic features φ(x) of every sample (nf × N), built once: they do not depend on the model.
+  /// Quadratic features φ(x) of every sample, built once (they do not depend on the model), stored
+  /// chunk by chunk feature-major: feature f of sample j is fb_(chunk·nf + f, j mod C). The columns past
+  /// N in the last chunk are all zero (also the constant feature), so they add nothing to the moments.
   void build_features() {
     const Eigen::Index per_frame = tri() + D_;
+    constexpr Eigen::Index c_len = kEmFeatureChunk;
+    fb_.setZero();
     Eigen::Matrix<Scalar, Eigen::Dynamic, 1> xc(D_);
     for (Eigen::Index j = 0; j < N_; ++j) {
-      Scalar* out = f_.col(j).data();
+      Scalar* out = fb_.data() + (j / c_len) * nf_ * c_len + (j % c_len);
       for (int p = 0; p < P_; ++p) {
         xc = x_.col(j).segment(static_cast<Eigen::Index>(p) * D_, D_) - center_.segment(static_cast<Eigen::Index>(p) * D_, D_);
-        Scalar* o = out + static_cast<Eigen::Index>(p) * per_frame;
+        Scalar* o = out + static_cast<Eigen::Index>(p) * per_frame * c_len;
         Eigen::Index q = 0;
         for (int a = 0; a < D_; ++a)
-          for (int b = a; b < D_; ++b) o[q++] = xc(a) * xc(b);
-        for (int a = 0; a < D_; ++a) o[q++] = xc(a);
+          for (int b = a; b < D_; ++b) o[(q++) * c_len] = xc(a) * xc(b);
+        for (int a = 0; a < D_; ++a) o[(q++) * c_len] = xc(a);
       }
-      out[nf_ - 1] = Scalar(1);
+      out[(nf_ - 1) * c_len] = Scalar(1);
     }
   }
 
@@ -295,25 +306,31 @@ class EmEngine {
       }
       w_(i, nf_ - 1) = constant;
     }
-    // log π_i N(x | μ_i, Σ_i) for all components and samples: one product.
-    resp_.noalias() = w_ * f_;
+    // One pass over the chunks: log π_i N(x | μ_i, Σ_i) = W·φ, log-sum-exp responsibilities, and the
+    // zeroth, first and second moments φ·Rᵀ accumulated while the chunk's features are in L1.
+    constexpr Eigen::Index c_len = kEmFeatureChunk;
+    gacc_.setZero();
     Scalar total(0);
-    for (Eigen::Index start = 0; start < N_; start += chunk_) {
-      const Eigen::Index cols = std::min(chunk_, N_ - start);
-      auto r = resp_.middleCols(start, cols);
-      auto mx = colmax_.leftCols(cols);
-      auto sum = colsum_.leftCols(cols);
-      mx = r.row(0);
-      for (int i = 1; i < K_; ++i) mx = mx.cwiseMax(r.row(i));
-      for (int i = 0; i < K_; ++i) r.row(i) = (r.row(i) - mx).array().exp().matrix();
-      sum = r.row(0);
-      for (int i = 1; i < K_; ++i) sum += r.row(i);
-      total += (mx.array() + sum.array().log()).sum();
+    auto mx = colmax_.leftCols(c_len);
+    auto sum = colsum_.leftCols(c_len);
+    for (Eigen::Index b = 0; b < num_chunks_; ++b) {
+      const Eigen::Index cols = std::min(c_len, N_ - b * c_len);
+      const Scalar* feat = fb_.data() + b * nf_ * c_len;
+      em_logdens_chunk(w_.data(), K_, nf_, feat, lc_.data());
+      mx = lc_.row(0);
+      for (int i = 1; i < K_; ++i) mx = mx.cwiseMax(lc_.row(i));
+      em_exp_rows(lc_.data(), K_, c_len, mx.data(), sum.data());
+      total += (mx.leftCols(cols).array() + sum.leftCols(cols).array().log()).sum();
       sum = sum.array().inverse().matrix();
-      for (int i = 0; i < K_; ++i) r.row(i).array() *= sum.array();
+      for (int i = 0; i < K_; ++i) lc_.row(i).array() *= sum.array();
+      // padded columns have φ = 0, so their (uniform) responsibilities add nothing here
+      Eigen::Index n_active = 0;
+      for (int i = 0; i < K_; ++i)
+        if ((lc_.row(i).array() != Scalar(0)).any()) active_[static_cast<std::size_t>(n_active++)] = i;
+      em_moments_chunk(feat, nf_, lc_.data(), active_.data(), n_active, K_, gacc_.data());
     }
-    // zeroth, first and second moments of the responsibilities: one product.
-    g_.noalias() = f_ * resp_.transpose();
+    for (Eigen::Index f = 0; f < nf_; ++f)
+      for (int i = 0; i < K_; ++i) g_(f, i) = em_reduce_packet(gacc_.data() + (f * K_ + i) * EmPacket<Scalar>::size);
     if (!(total == total) || !(total < Eigen::NumTraits<Scalar>::highest()) ||
         !(total > Eigen::NumTraits<Scalar>::lowest())) {
       message = "the log-likelihood is not finite (a sample has zero density under every component)";
@@ -356,9 +373,11 @@ class EmEngine {
   }
 
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> center_;
-  Eigen::Index nf_ = 0;
-  RowMatrixX w_;
-  MatrixX f_, g_, lam_;
+  Eigen::Index nf_ = 0, num_chunks_ = 0;
+  RowMatrixX w_, fb_, lc_;
+  VectorX gacc_;
+  std::vector<Eigen::Index> active_;
+  MatrixX g_, lam_;
 
   const MatrixX& x_;
   int P_, D_, K_;
@@ -433,8 +452,9 @@ void sample_moments(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>&
   for (Eigen::Index j : idx) mean += data.col(j);
   mean /= static_cast<Scalar>(idx.size());
   cov.setZero(d, d);
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> c(d);  // one buffer, not one allocation per sample
   for (Eigen::Index j : idx) {
-    const Eigen::Matrix<Scalar, Eigen::Dynamic, 1> c = data.col(j) - mean;
+    c = data.col(j) - mean;
     cov.noalias() += c * c.transpose();
   }
   const std::size_t denom = unbiased ? idx.size() - 1 : idx.size();

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 
 #include <cmath>
+#include <type_traits>
 
 namespace rlfd {
 namespace detail {
@@ -205,6 +206,17 @@ void contiguous_blocks(const Eigen::MatrixBase<Derived>& m, int* first, int* las
 template <typename Derived>
 bool all_finite(const Eigen::MatrixBase<Derived>& m) noexcept {
   using Scalar = typename Derived::Scalar;
+  if constexpr (std::is_floating_point<Scalar>::value) {
+    // branch-free (a NaN fails both comparisons), vectorisable; the same test as the loop below
+    const Scalar hi = Eigen::NumTraits<Scalar>::highest(), lo = Eigen::NumTraits<Scalar>::lowest();
+    bool ok = true;
+    for (Eigen::Index j = 0; j < m.cols(); ++j)
+      for (Eigen::Index i = 0; i < m.rows(); ++i) {
+        const Scalar v = m(i, j);
+        ok = ok & (v < hi) & (v > lo);
+      }
+    return ok;
+  }
   for (Eigen::Index j = 0; j < m.cols(); ++j)
     for (Eigen::Index i = 0; i < m.rows(); ++i) {
       const Scalar v = m(i, j);
