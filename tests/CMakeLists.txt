@@ -34,6 +34,21 @@ foreach(module support core learn robot safety control io)
   endforeach()
 endforeach()
 
+# The SIMD kernels have AVX2/FMA variants that only a -march=native build selects (the benchmarks
+# use them): build their tests a second time with it, so both the baseline and the native paths run.
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-march=native rlfd_tests_have_march_native)
+if(rlfd_tests_have_march_native)
+  foreach(kernel_test learn/dtw_kernel learn/em_kernels learn/tpgmm_soa_product safety/esf_batch)
+    string(REPLACE "/" "_" name ${kernel_test})
+    set(target rlfd_test_${name}_native)
+    add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/${kernel_test}.test.cpp)
+    target_link_libraries(${target} PRIVATE rlfd_testing)
+    target_compile_options(${target} PRIVATE -march=native)
+    catch_discover_tests(${target} TEST_PREFIX "${kernel_test} (native): ")
+  endforeach()
+endif()
+
 # The `rlfd` command-line tool, tested through its executable (built with the examples).
 if(RLFD_BUILD_EXAMPLES)
   add_executable(rlfd_test_cli_cli cli/cli.test.cpp)

@@ -421,7 +421,11 @@ TEMPLATE_TEST_CASE("Fixed-size GMR (conditional and covariance accumulation) equ
       INFO("trial " << trial << ", sample " << n);
       const VecX wm = mean.cast<double>();
       const MatX wc = cov.cast<double>();
-      RLFD_CHECK_APPROX(VecX(got_mean.template cast<double>()), wm, tol * (1.0 + wm.norm()), tol);
+      // Element-wise copy: Eigen's vectorised fixed-3 → dynamic assignment trips GCC 12's
+      // -Warray-bounds (a false positive on its dead packet path) under -march=native.
+      VecX got_mean_d(3);
+      for (Eigen::Index r = 0; r < 3; ++r) got_mean_d(r) = static_cast<double>(got_mean(r));
+      RLFD_CHECK_APPROX(got_mean_d, wm, tol * (1.0 + wm.norm()), tol);
       RLFD_CHECK_APPROX(MatX(got_cov.template cast<double>()), wc, tol * (1.0 + wc.norm()), tol);
       CHECK(got_cov == got_cov.transpose());
     }
