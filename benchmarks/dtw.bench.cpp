@@ -104,12 +104,38 @@ void chords(const S* RLFD_DTW_RESTRICT a, Index na, const S* RLFD_DTW_RESTRICT b
     chord2[t] = ew * ew + ex * ex + ey * ey + ez * ez;
   }
 }
+// The session-1 double polynomial (degree 18 in the squared chord, Estrin's scheme), kept here only for
+// the before/after kernel below; the library uses dtw_angle_poly17 since session 2.
+inline double angle_poly_estrin(double q) noexcept {
+  const double q2 = q * q;
+  const double q4 = q2 * q2;
+  const double q8 = q4 * q4;
+  const double q16 = q8 * q8;
+  const double p01 = 1.0 + (0.1666666666666497 / 4) * q;
+  const double p23 = (0.075000000004057196 / 16) + (0.04464285675907486 / 64) * q;
+  const double p45 = (0.030381963565484827 / 256) + (0.02237157990068922 / 1024) * q;
+  const double p67 = (0.017364374557432543 / 4096) + (0.013802207247292439 / 16384) * q;
+  const double p89 = (0.013202906833121586 / 65536) - (0.0026862034129028472 / 262144) * q;
+  const double p1011 = (0.079168459763407792 / 1048576) - (0.29869977683041082 / 4194304) * q;
+  const double p1213 = (1.0138034222522634 / 16777216) - (2.503779241424219 / 67108864) * q;
+  const double p1415 = (4.6640272633227848 / 268435456) - (6.2560905273032983 / 1073741824) * q;
+  const double p1617 = (5.7800858272069497 / 4294967296.0) - (3.2900368993903819 / 17179869184.0) * q;
+  const double p1618 = p1617 + (0.89183951706264319 / 68719476736.0) * q2;
+  const double s0 = p01 + p23 * q2;
+  const double s1 = p45 + p67 * q2;
+  const double s2 = p89 + p1011 * q2;
+  const double s3 = p1213 + p1415 * q2;
+  const double r0 = s0 + s1 * q4;
+  const double r1 = s2 + s3 * q4;
+  return (r0 + r1 * q8) + p1618 * q16;
+}
+
 template <typename S>
 void angles(const S* RLFD_DTW_RESTRICT beta2, const S* RLFD_DTW_RESTRICT chord2, S* RLFD_DTW_RESTRICT out, Index count) {
   for (Index t = 0; t < count; ++t) {
     const S q2 = chord2[t];
     if constexpr (std::is_same<S, double>::value) {
-      out[t] += beta2[t] * (std::sqrt(q2) * rlfd::detail::dtw_angle_poly_estrin(q2));
+      out[t] += beta2[t] * (std::sqrt(q2) * angle_poly_estrin(q2));
     } else {
       float r = 0.12406470636078001f / 65536;
       r = r * q2 - 0.13619706308046992f / 16384;

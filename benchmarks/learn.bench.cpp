@@ -157,8 +157,9 @@ rlfd::TaskParameterizedGmm<double> learned_tpgmm() {
 
 // Product of Gaussians for new frames: 3 frames change every call (K = 10, D = 8); `fast_path` false forces
 // the generic kernel (the pre-SoA code path, kept for before/after in the same binary).
+template <typename Product>
 void run_product_new_frames(benchmark::State& state, bool fast_path) {
-  rlfd::TpgmmProduct<double, 8> prod(learned_tpgmm(), state.range(0) != 0);
+  Product prod(learned_tpgmm(), state.range(0) != 0);
   prod.set_fast_path_enabled(fast_path);
   Eigen::Matrix<double, 8, 8> a[2][3];
   Eigen::Matrix<double, 8, 1> b[2][3];
@@ -173,27 +174,16 @@ void run_product_new_frames(benchmark::State& state, bool fast_path) {
   }
 }
 
-void BM_ProductNewFramesK10P3(benchmark::State& state) { run_product_new_frames(state, true); }
+void BM_ProductNewFramesK10P3(benchmark::State& state) { run_product_new_frames<rlfd::TpgmmProduct<double, 8>>(state, true); }
 BENCHMARK(BM_ProductNewFramesK10P3)->ArgName("orthogonal")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
-void BM_ProductNewFramesK10P3Generic(benchmark::State& state) { run_product_new_frames(state, false); }
+void BM_ProductNewFramesK10P3Generic(benchmark::State& state) {
+  run_product_new_frames<rlfd::TpgmmProduct<double, 8>>(state, false);
+}
 BENCHMARK(BM_ProductNewFramesK10P3Generic)->ArgName("orthogonal")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // The same with the dynamic-size instantiation TpgmmProduct<double> (Eigen::Dynamic), for comparison.
-void BM_ProductNewFramesK10P3Dynamic(benchmark::State& state) {
-  rlfd::TpgmmProduct<double> prod(learned_tpgmm(), state.range(0) != 0);
-  Eigen::Matrix<double, 8, 8> a[2][3];
-  Eigen::Matrix<double, 8, 1> b[2][3];
-  for (int s = 0; s < 2; ++s)
-    for (int p = 0; p < 3; ++p)
-      rigid_frame(0.3 * (s + 1) + p, Eigen::Vector3d(1.0, 0.2 * p, 0.5 * s), Eigen::Vector3d(0.1 * p, s, 0.3), a[s][p], b[s][p]);
-  int s = 0;
-  for (auto _ : state) {
-    for (int p = 0; p < 3; ++p) prod.set_frame(p, a[s][p], b[s][p]);
-    benchmark::DoNotOptimize(prod.update());
-    s ^= 1;
-  }
-}
+void BM_ProductNewFramesK10P3Dynamic(benchmark::State& state) { run_product_new_frames<rlfd::TpgmmProduct<double>>(state, true); }
 BENCHMARK(BM_ProductNewFramesK10P3Dynamic)->ArgName("orthogonal")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // Online TP-GMR step when all three frames move every cycle: product (Eq. 4), GMR refresh, GMR at t.

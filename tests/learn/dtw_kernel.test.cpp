@@ -80,35 +80,20 @@ Naive naive_dtw(Index n, Index m, const Local& local) {
 
 }  // namespace
 
-TEST_CASE("the arcsine polynomials match std::asin densely on [0, sin(pi/4)]", "[learn][dtw][kernel]") {
+TEST_CASE("the arcsine polynomial matches std::asin densely on [0, sin(pi/4)]", "[learn][dtw][kernel]") {
   // Relative error of asin(x) for x = sin(θ/4), θ in [0, π], against long double asin: x·p(x²) by the
-  // Horner form (all scalars) and the Estrin form, and the angle form 2·√q·P(q), q = 4x² (the double
-  // kernel), against 4·asin(√q / 2).
-  double worst_horner = 0.0, worst_estrin = 0.0, worst_angle = 0.0;
-  int bitwise_equal = 0;
+  // Horner form of dtw_asin_small (the kernel for scalars other than float and double; the double and
+  // float kernels' polynomials are checked by the tests further down).
+  double worst_horner = 0.0;
   const int samples = 200000;
   for (int k = 1; k <= samples; ++k) {
     const double x = 0.70711 * static_cast<double>(k) / samples;
     const long double ref = std::asin(static_cast<long double>(x));
     const double horner = rlfd::detail::dtw_asin_small<double>(x, x * x);
-    const double estrin = x * rlfd::detail::dtw_asin_poly_estrin(x * x);
     worst_horner = std::max(worst_horner, static_cast<double>(std::fabs((horner - ref) / ref)));
-    worst_estrin = std::max(worst_estrin, static_cast<double>(std::fabs((estrin - ref) / ref)));
-    const double q = 2.0 * static_cast<double>(k) / samples;  // squared chord in (0, 2]
-    const long double theta = 4.0L * std::asin(std::sqrt(static_cast<long double>(q)) / 2.0L);
-    const double angle = 2.0 * std::sqrt(q) * rlfd::detail::dtw_angle_poly_estrin(q);
-    worst_angle = std::max(worst_angle, static_cast<double>(std::fabs((angle - theta) / theta)));
-    // The power-of-two rescaling is exact: the same value as 4·x·p(x²) with x = √q / 2.
-    const double xq = 0.5 * std::sqrt(q);
-    if (std::sqrt(q) * rlfd::detail::dtw_angle_poly_estrin(q) == 2.0 * (xq * rlfd::detail::dtw_asin_poly_estrin(0.25 * q))) {
-      ++bitwise_equal;
-    }
   }
-  INFO("Horner " << worst_horner << ", Estrin " << worst_estrin << ", angle form " << worst_angle);
+  INFO("Horner " << worst_horner);
   CHECK(worst_horner < 1e-15);
-  CHECK(worst_estrin < 1e-15);
-  CHECK(worst_angle < 1e-15);
-  CHECK(bitwise_equal == samples);
 }
 
 TEMPLATE_TEST_CASE("pose cost strips longer than the kernel chunk equal the cell-wise oracle", "[learn][dtw][kernel]",

@@ -73,68 +73,10 @@ inline Scalar dtw_asin_small(Scalar x, Scalar z) noexcept {
   return x * (e + z * o);
 }
 
-/// The polynomial p(z) of dtw_asin_small for double (same coefficients c_0..c_18 of z^k), evaluated by
-/// Estrin's scheme: pairs c_2k + c_2k+1 z, then combined with z², z⁴, z⁸, z¹⁶. The dependency chain
-/// is 5 multiply-adds deep instead of 10, so the pose-cost loop is no longer latency-bound.
-/// Worst relative error of x·p(x²) against asin on [0, 0.7072]: 5.9e-16 (dense check against long double;
-/// the Horner form has 3.4e-16). Both are far below the 1e-12 the tests require of the DTW cost.
-inline double dtw_asin_poly_estrin(double z) noexcept {
-  const double z2 = z * z;
-  const double z4 = z2 * z2;
-  const double z8 = z4 * z4;
-  const double z16 = z8 * z8;
-  const double p01 = 1.0 + 0.1666666666666497 * z;
-  const double p23 = 0.075000000004057196 + 0.04464285675907486 * z;
-  const double p45 = 0.030381963565484827 + 0.02237157990068922 * z;
-  const double p67 = 0.017364374557432543 + 0.013802207247292439 * z;
-  const double p89 = 0.013202906833121586 - 0.0026862034129028472 * z;
-  const double p1011 = 0.079168459763407792 - 0.29869977683041082 * z;
-  const double p1213 = 1.0138034222522634 - 2.503779241424219 * z;
-  const double p1415 = 4.6640272633227848 - 6.2560905273032983 * z;
-  const double p1617 = 5.7800858272069497 - 3.2900368993903819 * z;
-  const double p1618 = p1617 + 0.89183951706264319 * z2;
-  const double q0 = p01 + p23 * z2;
-  const double q1 = p45 + p67 * z2;
-  const double q2 = p89 + p1011 * z2;
-  const double q3 = p1213 + p1415 * z2;
-  const double r0 = q0 + q1 * z4;
-  const double r1 = q2 + q3 * z4;
-  return (r0 + r1 * z8) + p1618 * z16;
-}
-
-/// P(q) = p(q / 4), the polynomial of dtw_asin_poly_estrin in the squared chord q = ‖q_a − s q_b‖² = 4x²,
-/// so that θ = 4·asin(x) = 4·(√q / 2)·p(q / 4) = 2·√q·P(q). The coefficients are c_k / 4^k: scaling by a
-/// power of two is exact, so every partial result is the same value as in dtw_asin_poly_estrin(q / 4)
-/// times an exact power of two, and the rounding is bitwise the same (barring underflow of terms that
-/// are negligible anyway). This saves the multiplications by 1/2, 1/4 and 4 per cell.
-inline double dtw_angle_poly_estrin(double q) noexcept {
-  const double q2 = q * q;
-  const double q4 = q2 * q2;
-  const double q8 = q4 * q4;
-  const double q16 = q8 * q8;
-  const double p01 = 1.0 + (0.1666666666666497 / 4) * q;
-  const double p23 = (0.075000000004057196 / 16) + (0.04464285675907486 / 64) * q;
-  const double p45 = (0.030381963565484827 / 256) + (0.02237157990068922 / 1024) * q;
-  const double p67 = (0.017364374557432543 / 4096) + (0.013802207247292439 / 16384) * q;
-  const double p89 = (0.013202906833121586 / 65536) - (0.0026862034129028472 / 262144) * q;
-  const double p1011 = (0.079168459763407792 / 1048576) - (0.29869977683041082 / 4194304) * q;
-  const double p1213 = (1.0138034222522634 / 16777216) - (2.503779241424219 / 67108864) * q;
-  const double p1415 = (4.6640272633227848 / 268435456) - (6.2560905273032983 / 1073741824) * q;
-  const double p1617 = (5.7800858272069497 / 4294967296.0) - (3.2900368993903819 / 17179869184.0) * q;
-  const double p1618 = p1617 + (0.89183951706264319 / 68719476736.0) * q2;
-  const double s0 = p01 + p23 * q2;
-  const double s1 = p45 + p67 * q2;
-  const double s2 = p89 + p1011 * q2;
-  const double s3 = p1213 + p1415 * q2;
-  const double r0 = s0 + s1 * q4;
-  const double r1 = s2 + s3 * q4;
-  return (r0 + r1 * q8) + p1618 * q16;
-}
-
 /// P(q) = asin(√q / 2) / (√q / 2) on the squared chord q ∈ [0, 2], so that θ = 4·asin(√q / 2) = 2·√q·P(q):
 /// the polynomial of the double kernel since session 2. Degree 17, a near-minimax Chebyshev fit of P itself
-/// in q (mpmath chebyfit, 50 digits; fit error 1.4e-16), one coefficient fewer than the degree-18 fit of
-/// dtw_angle_poly_estrin. Evaluated by Estrin's scheme (depth 5). Worst relative error of 2·√q·P(q) against
+/// in q (mpmath chebyfit, 50 digits; fit error 1.4e-16), one coefficient fewer than the degree-18
+/// arcsine polynomial of dtw_asin_small. Evaluated by Estrin's scheme (depth 5). Worst relative error of 2·√q·P(q) against
 /// 4·asin(√q / 2) over q ∈ (0, 2], dense check against long double: 7e-16 (tested).
 inline double dtw_angle_poly17(double q) noexcept {
   const double q2 = q * q;

@@ -154,13 +154,7 @@ class EmEngine {
       MatrixX& stack = stacks_[static_cast<std::size_t>(p)];
       VectorX& off = offs_[static_cast<std::size_t>(p)];
       for (int i = 0; i < K_; ++i) {
-        l_ = m.cov(i, p);
-        if (!cholesky_in_place(l_)) {
-          std::ostringstream os;
-          os << "covariance of component " << i << ", frame " << p << " is not positive definite";
-          message = os.str();
-          return false;
-        }
+        if (!factor_covariance(m, i, p, message)) return false;
         lower_triangular_inverse(l_, linv_);
         stack.middleRows(static_cast<Eigen::Index>(i) * D_, D_) = linv_;
         off.segment(static_cast<Eigen::Index>(i) * D_, D_).noalias() =
@@ -252,6 +246,17 @@ class EmEngine {
   }
 
  private:
+  /// l_ = the Cholesky factor of component i's covariance in frame p; false, with `message` naming the
+  /// component and frame, when it is not positive definite (both E-step paths start from it).
+  bool factor_covariance(const StackedMixture<Scalar>& m, int i, int p, std::string& message) {
+    l_ = m.cov(i, p);
+    if (cholesky_in_place(l_)) return true;
+    std::ostringstream os;
+    os << "covariance of component " << i << ", frame " << p << " is not positive definite";
+    message = os.str();
+    return false;
+  }
+
   static constexpr Eigen::Index kChunk = 128;
 
   Eigen::Index tri() const noexcept { return static_cast<Eigen::Index>(D_) * (D_ + 1) / 2; }
@@ -285,13 +290,7 @@ class EmEngine {
     for (int i = 0; i < K_; ++i) {
       Scalar constant = log(m.priors(i));
       for (int p = 0; p < P_; ++p) {
-        l_ = m.cov(i, p);
-        if (!cholesky_in_place(l_)) {
-          std::ostringstream os;
-          os << "covariance of component " << i << ", frame " << p << " is not positive definite";
-          message = os.str();
-          return false;
-        }
+        if (!factor_covariance(m, i, p, message)) return false;
         spd_inverse_from_cholesky(l_, linv_, lam_);
         const Eigen::Matrix<Scalar, Eigen::Dynamic, 1> mu =
             m.means.col(i).segment(static_cast<Eigen::Index>(p) * D_, D_) - center_.segment(static_cast<Eigen::Index>(p) * D_, D_);
