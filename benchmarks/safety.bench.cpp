@@ -101,11 +101,27 @@ void BM_link_esf_throughput(benchmark::State& state) {
   std::vector<rlfd::LinkEsf<Scalar>> out(kPairs);
   const Scalar alpha = Scalar(0.03);
   const bool batched = state.range(0) != 0;
-  // The two kernels agree (bit for bit without FMA contraction; here to the last ulps).
+  // The two kernels agree to rounding (the batched one takes another route to the same minimum).
   double max_diff = 0;
   rlfd::link_esf_batch(prepared.data(), obstacles.data(), static_cast<int>(kPairs), alpha, out.data());
   for (std::size_t i = 0; i < kPairs; ++i)
     max_diff = std::max(max_diff, std::abs(static_cast<double>(out[i].esf - rlfd::link_esf(prepared[i], obstacles[i], alpha).esf)));
+  // The fraction of lanes the fast path hands to the scalar kernel (counter "special").
+  double special = 0;
+  if constexpr (rlfd::detail::EsfSimd<Scalar>::kEnabled) {
+    using L = rlfd::detail::EsfLanes<Scalar>;
+    for (std::size_t base = 0; base + L::N <= kPairs; base += L::N) {
+      const rlfd::CapsuleAxis<Scalar>* lk[L::N];
+      const rlfd::Obstacle<Scalar>* ob[L::N];
+      for (int l = 0; l < L::N; ++l) lk[l] = &prepared[base + static_cast<std::size_t>(l)], ob[l] = &obstacles[base + static_cast<std::size_t>(l)];
+      rlfd::detail::EsfBatchCapsules<Scalar> c;
+      rlfd::detail::EsfBatchObstacles<Scalar> o;
+      rlfd::detail::esf_batch_gather<Scalar>(lk, ob, c, o);
+      rlfd::detail::EsfBatchResult<Scalar> r;
+      rlfd::detail::link_esf_batch_lanes<Scalar>(c, o, alpha, r);
+      for (int l = 0; l < L::N; ++l) special += r.special[l] != 0 ? 1.0 : 0.0;
+    }
+  }
   for (auto _ : state) {
     if (batched) {
       rlfd::link_esf_batch(prepared.data(), obstacles.data(), static_cast<int>(kPairs), alpha, out.data());
@@ -118,14 +134,15 @@ void BM_link_esf_throughput(benchmark::State& state) {
   state.counters["per_pair"] = benchmark::Counter(static_cast<double>(kPairs),
                                                   benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.counters["max_diff"] = max_diff;
+  state.counters["special"] = special / static_cast<double>(kPairs);
   state.SetLabel(batched ? "link_esf_batch, moving" : "scalar kernel, moving");
 }
 
-/// Roofline of the pair kernel: the throughput of the divide/square-root unit that bounds it. Per
-/// pair the batched kernel issues 5 divisions (x1, 2 Newton steps, 1/rho^2 at both candidates)
-/// and 3 square roots (rho at both candidates and at the nearest point), plus rare extra ones
-/// (sqrt(-p/3) when p < 0, 1/rho when penetrating). Arg 0: sqrt, 1: division; the counter
-/// "per_element" is the CPU time per element over independent, vectorised operations.
+/// Roofline of the pair kernel: the throughput of its divide/square-root unit. Per pair the
+/// batched kernel issues 2 divisions (the certified root, one 1/(rho^2 rho_near^2) for both
+/// 1/rho^2) and 2 square roots (rho at the minimiser and at the nearest point). Arg 0: sqrt,
+/// 1: division; the counter "per_element" is the CPU time per element over independent,
+/// vectorised operations.
 template <typename Scalar>
 void BM_roofline_div_sqrt(benchmark::State& state) {
   constexpr std::size_t kN = 4096;

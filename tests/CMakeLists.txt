@@ -35,11 +35,13 @@ foreach(module support core learn robot safety control io)
 endforeach()
 
 # The SIMD kernels have AVX2/FMA variants that only a -march=native build selects (the benchmarks
-# use them): build their tests a second time with it, so both the baseline and the native paths run.
+# use them): build their tests a second time with it, so both the baseline and the native paths run
+# (the whole-arm avoidance too: its capsule, bound and pair passes run in the same lanes).
 include(CheckCXXCompilerFlag)
 check_cxx_compiler_flag(-march=native rlfd_tests_have_march_native)
 if(rlfd_tests_have_march_native)
-  foreach(kernel_test learn/dtw_kernel learn/em_kernels learn/tpgmm_soa_product safety/esf_batch)
+  foreach(kernel_test learn/dtw_kernel learn/em_kernels learn/tpgmm_soa_product safety/esf_batch
+                      safety/avoidance safety/avoidance_culling)
     string(REPLACE "/" "_" name ${kernel_test})
     set(target rlfd_test_${name}_native)
     add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/${kernel_test}.test.cpp)

@@ -175,13 +175,16 @@ TEMPLATE_TEST_CASE("whole arm: ESF_min and q̇0 equal the brute-force oracle", "
         CHECK(r.qdot0 == Joints<Scalar>::Zero());  // exactly zero when every ESF > rho0
       }
       if (exact_all) CHECK(r.evaluated_pairs == count * Chain<Scalar>::num_capsules);
-      // Every exactly evaluated pair matches the direct pair ESF (the skipped ones were certified).
+      // Every exactly evaluated pair matches the direct pair ESF (the skipped ones were certified),
+      // to rounding: the whole arm takes the axis direction from the link frame's constant one
+      // (R_k u_local, not (b - a)/|b - a|), and the batched kernel rounds in its own order.
       for (int c = 0; c < Chain<Scalar>::num_capsules; ++c)
         for (int j = 0; j < count; ++j)
           if (avoidance.pair_evaluated(c, j)) {
             const auto direct = rlfd::link_esf(avoidance.capsule(c), obstacles[static_cast<std::size_t>(j)],
                                                params.alpha);
-            CHECK(avoidance.pair(c, j).esf == direct.esf);
+            CHECK(std::abs(avoidance.pair(c, j).esf - direct.esf) <= rlfd::test::default_tolerance<Scalar>());
+            CHECK(avoidance.pair(c, j).status == direct.status);
           }
     }
     CHECK(active_scenes > 50);

@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <random>
+#include <type_traits>
 #include <vector>
 
 namespace {
@@ -107,4 +108,62 @@ TEMPLATE_TEST_CASE("whole arm: culled evaluation equals every-pair-exact evaluat
   CHECK(culled_pairs > 1000);    // the culling is exercised...
   CHECK(near_threshold > 1000);  // ...close to its threshold
   CHECK(clear_scenes > 20);      // and the branch and bound too
+}
+
+// The SIMD passes compute the culling bound in single precision with a slack proportional to the
+// scene's coordinates: far from the origin it must stay certified (and still cull). The whole scene
+// (every frame and every obstacle) is translated; velocities are translation invariant.
+TEMPLATE_TEST_CASE("whole arm: the culling stays certified far from the origin", "[safety][avoidance][culling]",
+                   float, double) {
+  using Scalar = TestType;
+  const Chain<Scalar> chain;
+  std::mt19937_64 rng(31415);
+  rlfd::AvoidanceParams<Scalar> params;
+  params.alpha = Scalar(0.05);
+  rlfd::AvoidanceParams<Scalar> exact_params = params;
+  exact_params.exact_all_pairs = true;
+  rlfd::WholeArmAvoidance<rlfd::YumiLeftArm, Scalar> culled(params, 16), exact(exact_params, 16);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  // Float resolves 2 mm at 30 km but the ESF of a link then carries that rounding: 30 m is its test.
+  const std::vector<double> offsets = std::is_same<Scalar, float>::value ? std::vector<double>{30.0}
+                                                                         : std::vector<double>{30.0, 1000.0, 30000.0};
+  for (const double offset : offsets) {
+    const Eigen::Matrix<Scalar, 3, 1> shift = (Eigen::Vector3d(1.0, -0.6, 0.3) * offset).cast<Scalar>();
+    int culled_pairs = 0;
+    for (int scene = 0; scene < 60; ++scene) {
+      Joints<Scalar> q;
+      for (int i = 0; i < Chain<Scalar>::dof; ++i) {
+        const double lo = static_cast<double>(chain.position_lower()(i));
+        const double hi = static_cast<double>(chain.position_upper()(i));
+        q(i) = static_cast<Scalar>(lo + (hi - lo) * (0.05 + 0.9 * unit(rng)));
+      }
+      const Joints<Scalar> qdot = (Joints<Scalar>::Random() * Scalar(1.5)).eval();
+      const int count = 1 + scene % 16;
+      auto obstacles = threshold_obstacles(chain, q, count, scene % 4 == 0 ? 0.2 : 0.0, 0.3, 1.0, rng);
+      typename Chain<Scalar>::Data data;
+      chain.forward_kinematics(q, data);
+      chain.frame_velocities(qdot, data);
+      for (auto& p : data.p) p += shift;
+      data.p_tool += shift;
+      for (auto& o : obstacles) o.center += shift;
+      INFO("offset " << offset << " scene " << scene);
+      REQUIRE(culled.evaluate(chain, data, obstacles.data(), count) ==
+              exact.evaluate(chain, data, obstacles.data(), count));
+      CHECK(culled.result().esf_min == exact.result().esf_min);
+      CHECK(culled.result().closest_capsule == exact.result().closest_capsule);
+      CHECK(culled.result().closest_obstacle == exact.result().closest_obstacle);
+      CHECK(culled.result().qdot0 == exact.result().qdot0);
+      for (int c = 0; c < Chain<Scalar>::num_capsules; ++c)
+        for (int j = 0; j < count; ++j)
+          if (!culled.pair_evaluated(c, j)) {
+            ++culled_pairs;
+            CHECK(exact.pair(c, j).esf > params.rho0);
+            CHECK(exact.pair(c, j).esf >= culled.result().esf_min);
+          }
+    }
+    INFO("offset " << offset);
+    // The bound still culls up to a kilometre; at 30 km its slack (2^-16 of the coordinates, ~0.7 m)
+    // leaves nearly every pair to the exact kernel: slower, still exact (checked above).
+    if (offset <= 1000.0) CHECK(culled_pairs > 100);
+  }
 }

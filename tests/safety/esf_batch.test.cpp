@@ -1,22 +1,24 @@
 // Tests of safety/esf_batch.hpp: the link ESF of many pairs in SIMD lanes. Oracles: the scalar
-// kernel link_esf() (already checked against dense sampling in esf.test.cpp) — bit for bit when
-// the compiler fuses no multiply-adds, else to a few ulps —, and directly: dense sampling of the
-// segment (no sample below the batched minimum, the minimum attained at the returned point).
+// kernel link_esf() (itself checked against dense sampling in esf.test.cpp) to tolerances derived
+// from the scalar type (the batched kernel computes the same exact minimum by a different route:
+// one certified root, h^2 from a cross product, a shared division), and directly: dense sampling of
+// the segment, refined around its best sample (never above the batched minimum by more than
+// rounding, the minimum attained at the returned point, within 1e-9 of the sampled minimum).
 // Scenes: thousands of seeded geometries, the paper's two link cases, and degenerate lanes mixed
 // into full batches (v = 0, obstacle centre on the axis, obstacle inside the capsule, a = b, NaN,
-// negative radius, two interior minima).
+// negative radius, a fast receding obstacle with two interior minima). The lane interface
+// (link_esf_batch_lanes, link_esf_batch_lanes2, esf_batch_store) is tested on its own too.
 #include "rlfd/safety/esf_batch.hpp"
 
-#include "support/approx.hpp"
 #include "support/no_alloc.hpp"
 
 #include <catch2/catch.hpp>
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <random>
+#include <utility>
 #include <vector>
 
 #if defined(__SANITIZE_ADDRESS__)
@@ -25,10 +27,6 @@
 #if __has_feature(address_sanitizer)
 #define RLFD_BATCH_TEST_SANITIZED 1
 #endif
-#endif
-
-#if defined(__FMA__) || defined(__ARM_FEATURE_FMA) || defined(__FP_FAST_FMA)
-#define RLFD_BATCH_TEST_MAY_FUSE 1  // a*b+c may be contracted differently in the two kernels
 #endif
 
 namespace {
@@ -89,140 +87,315 @@ void random_pair(std::mt19937_64& rng, int kind, rlfd::MovingCapsule<Scalar>& ca
   if (kind % 67 == 10) obs.center.x() = std::numeric_limits<Scalar>::quiet_NaN();  // invalid: NaN
 }
 
-/// |x - y| within a few ulps of the scale (only used when the compiler may fuse multiply-adds).
+/// The point field of `cap` at arc length s against `obs`, from its definition (3-D vectors in
+/// double, no axis coordinates), radii subtracted.
 template <typename Scalar>
-bool close(Scalar x, Scalar y, Scalar scale) {
-  return std::abs(x - y) <= Scalar(64) * std::numeric_limits<Scalar>::epsilon() * (Scalar(1) + scale);
+double point_field(const rlfd::MovingCapsule<Scalar>& cap, const rlfd::Obstacle<Scalar>& obs, double alpha, double s) {
+  const V3<double> a = cap.a.template cast<double>(), b = cap.b.template cast<double>();
+  const double length = (b - a).norm();
+  const V3<double> u = (b - a) / length;
+  const V3<double> p = a + s * u;
+  const V3<double> vp = cap.velocity_a.template cast<double>() + cap.omega.template cast<double>().cross(s * u);
+  const V3<double> r = p - obs.center.template cast<double>();
+  const V3<double> v = obs.velocity.template cast<double>() - vp;
+  return r.norm() - double(cap.radius + obs.radius) - alpha * r.dot(v) / r.norm();
+}
+
+/// Tolerances of the batched kernel against the scalar kernel, both in Scalar, scene scale ~1 m
+/// (coordinates <= 1, lengths <= 0.4, alpha |v| <= 0.3):
+/// - esf, distance: kF = 256 eps (1 + scale). Both kernels evaluate f at the exact minimiser to
+///   rounding: rho = sqrt(t^2 + h^2) and 1/rho from one shared division (a few ulps each), h^2 from
+///   |r0 x u|^2 instead of |r0 - sigma u|^2 (a few ulps of |r0|^2, i.e. ~eps |r0| in rho), the
+///   root certified to (32 + 8) eps |t| (its error enters f only to second order at an interior
+///   minimum, and not at all at an end point). The sum is a few dozen eps; 256 leaves room for
+///   FMA contraction differences between the kernels (-march=native).
+/// - s and the point: kS = 1024 eps (1 + L) where the minimum is sharp (the root certificate,
+///   40 eps |t|, plus the scalar iteration's own stop, ~eps, propagated through rounding of the
+///   cubic's coefficients). Where the minimum is flat (f'' ~ 0, e.g. a static obstacle whose foot
+///   lies at an end, or a tie between two end points) s is ill-conditioned: any s with
+///   f(s) <= min + kF is a minimiser to rounding; there a difference up to 64 sqrt(eps) (1 + L)
+///   is accepted when the oracle field at both points agrees to 2 kF.
+/// - point velocity: |c| |ds| + kS; gradient: its own rounding, 1024 eps (1 + |g|) (1 + 1/rho),
+///   plus its change along s, |dg/ds| <= 2 (1 + alpha |v| / rho) / rho, times |ds|.
+template <typename Scalar>
+struct Tolerances {
+  static constexpr double eps = std::numeric_limits<Scalar>::epsilon();
+  static constexpr double kF = 256 * eps * 2;
+  static double s_sharp(double length) { return 1024 * eps * (1 + length); }
+  static double s_flat(double length) { return 64 * std::sqrt(eps) * (1 + length); }
+};
+
+/// Counts of the comparison (how many lanes needed the flat-minimum allowance).
+struct CompareStats {
+  int compared = 0;
+  int flat = 0;
+};
+
+template <typename Scalar>
+void check_close(const rlfd::LinkEsf<Scalar>& batch, const rlfd::LinkEsf<Scalar>& scalar,
+                 const rlfd::MovingCapsule<Scalar>& cap, const rlfd::Obstacle<Scalar>& obs, Scalar alpha,
+                 CompareStats& stats) {
+  using T = Tolerances<Scalar>;
+  REQUIRE(batch.status == scalar.status);
+  ++stats.compared;
+  if (scalar.status == rlfd::EsfStatus::kInvalidInput || scalar.status == rlfd::EsfStatus::kCoincident) {
+    // Such lanes are always special: the scalar kernel's own answer.
+    CHECK(batch.esf == scalar.esf);
+    CHECK(batch.s == scalar.s);
+    CHECK(batch.gradient == scalar.gradient);
+    return;
+  }
+  const double length = double((cap.b - cap.a).norm());
+  CHECK(std::abs(double(batch.esf) - double(scalar.esf)) <= T::kF);
+  CHECK(std::abs(double(batch.distance) - double(scalar.distance)) <= T::kF);
+  const double ds = std::abs(double(batch.s) - double(scalar.s));
+  if (ds > T::s_sharp(length)) {
+    // A flat minimum: both points are minimisers of the oracle field to rounding.
+    ++stats.flat;
+    CHECK(ds <= T::s_flat(length));
+    const double fb = point_field(cap, obs, double(alpha), double(batch.s));
+    const double fs = point_field(cap, obs, double(alpha), double(scalar.s));
+    CHECK(std::abs(fb - fs) <= 2 * T::kF);
+  }
+  const double ds_eff = std::max(ds, T::s_sharp(length));
+  CHECK(double((batch.point - scalar.point).norm()) <= ds_eff + T::s_sharp(length));
+  const rlfd::CapsuleAxis<Scalar> axis = rlfd::prepare_capsule(cap);
+  CHECK(double((batch.point_velocity - scalar.point_velocity).norm()) <=
+        double(axis.c.norm()) * ds_eff + T::s_sharp(length));
+  const double rho = std::max(double(scalar.distance + cap.radius + obs.radius), 1e-3);
+  const double v = double((obs.velocity - scalar.point_velocity).norm());
+  const double g_tol = 1024 * T::eps * (1 + double(scalar.gradient.norm())) * (1 + 1 / rho) +
+                       2 * (1 + double(alpha) * v / rho) / rho * ds_eff;
+  CHECK(double((batch.gradient - scalar.gradient).norm()) <= g_tol);
 }
 
 template <typename Scalar>
-void check_same(const rlfd::LinkEsf<Scalar>& batch, const rlfd::LinkEsf<Scalar>& scalar) {
-  CHECK(batch.status == scalar.status);
-#ifdef RLFD_BATCH_TEST_MAY_FUSE
-  CHECK(close(batch.esf, scalar.esf, Scalar(1)));
-  CHECK(close(batch.distance, scalar.distance, Scalar(1)));
-  CHECK(close(batch.s, scalar.s, Scalar(100)));  // s is ill-conditioned at a flat minimum
-  CHECK((batch.gradient - scalar.gradient).norm() <= Scalar(1e3) * std::numeric_limits<Scalar>::epsilon() *
-                                                         (Scalar(1) + scalar.gradient.norm()));
-#else
-  // The same floating-point operations in the same order: identical bits.
-  CHECK(std::memcmp(&batch.esf, &scalar.esf, sizeof(Scalar)) == 0);
-  CHECK(std::memcmp(&batch.distance, &scalar.distance, sizeof(Scalar)) == 0);
-  CHECK(std::memcmp(&batch.s, &scalar.s, sizeof(Scalar)) == 0);
-  CHECK(batch.point == scalar.point);
-  CHECK(batch.point_velocity == scalar.point_velocity);
-  CHECK(batch.gradient == scalar.gradient);
-#endif
+struct Scene {
+  std::vector<rlfd::MovingCapsule<Scalar>> caps;
+  std::vector<rlfd::CapsuleAxis<Scalar>> axes;
+  std::vector<rlfd::Obstacle<Scalar>> obstacles;
+};
+
+template <typename Scalar>
+Scene<Scalar> make_scene(std::uint64_t seed, int count, int (*kind)(int)) {
+  std::mt19937_64 rng(seed);
+  Scene<Scalar> scene;
+  scene.caps.resize(static_cast<std::size_t>(count));
+  scene.axes.resize(static_cast<std::size_t>(count));
+  scene.obstacles.resize(static_cast<std::size_t>(count));
+  for (int i = 0; i < count; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    random_pair(rng, kind(i), scene.caps[k], scene.obstacles[k]);
+    scene.axes[k] = rlfd::prepare_capsule(scene.caps[k]);
+  }
+  return scene;
+}
+
+/// Lanes [base, base + N) of a scene as the lane interface's structure of arrays.
+template <typename Scalar>
+void to_lanes(const Scene<Scalar>& scene, int base, rlfd::detail::EsfBatchCapsules<Scalar>& c,
+              rlfd::detail::EsfBatchObstacles<Scalar>& o) {
+  using L = rlfd::detail::EsfLanes<Scalar>;
+  for (int l = 0; l < L::N; ++l) {
+    const auto& k = scene.axes[static_cast<std::size_t>(base + l)];
+    const auto& x = scene.obstacles[static_cast<std::size_t>(base + l)];
+    c.ax[l] = k.a.x(), c.ay[l] = k.a.y(), c.az[l] = k.a.z();
+    c.ux[l] = k.u.x(), c.uy[l] = k.u.y(), c.uz[l] = k.u.z();
+    c.cx[l] = k.c.x(), c.cy[l] = k.c.y(), c.cz[l] = k.c.z();
+    c.vax[l] = k.velocity_a.x(), c.vay[l] = k.velocity_a.y(), c.vaz[l] = k.velocity_a.z();
+    c.length[l] = k.length, c.radius[l] = k.radius;
+    c.valid[l] = k.valid ? -1 : 0;
+    o.cx[l] = x.center.x(), o.cy[l] = x.center.y(), o.cz[l] = x.center.z();
+    o.vx[l] = x.velocity.x(), o.vy[l] = x.velocity.y(), o.vz[l] = x.velocity.z();
+    o.radius[l] = x.radius;
+  }
 }
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("batched link ESF equals the scalar kernel on thousands of seeded pairs", "[safety][esf][batch]",
-                   float, double) {
+TEMPLATE_TEST_CASE("batched link ESF agrees with the scalar kernel on thousands of seeded pairs",
+                   "[safety][esf][batch]", float, double) {
   using Scalar = TestType;
-  std::mt19937_64 rng(4242);
   constexpr int kCount = 6007;  // not a multiple of the lane count: the last batch is padded
-  std::vector<rlfd::MovingCapsule<Scalar>> caps(kCount);
-  std::vector<rlfd::CapsuleAxis<Scalar>> axes(kCount);
-  std::vector<rlfd::Obstacle<Scalar>> obstacles(kCount);
-  for (int i = 0; i < kCount; ++i) {
-    random_pair(rng, i, caps[static_cast<std::size_t>(i)], obstacles[static_cast<std::size_t>(i)]);
-    axes[static_cast<std::size_t>(i)] = rlfd::prepare_capsule(caps[static_cast<std::size_t>(i)]);
-  }
+  const auto scene = make_scene<Scalar>(4242, kCount, [](int i) { return i; });
   const Scalar alpha = Scalar(0.03);
   std::vector<rlfd::LinkEsf<Scalar>> batch(kCount);
-  rlfd::link_esf_batch(axes.data(), obstacles.data(), kCount, alpha, batch.data());
+  rlfd::link_esf_batch(scene.axes.data(), scene.obstacles.data(), kCount, alpha, batch.data());
   int penetrating = 0, coincident = 0, invalid = 0;
+  CompareStats stats;
   for (int i = 0; i < kCount; ++i) {
     const auto k = static_cast<std::size_t>(i);
     INFO("pair " << i << " kind " << i % 16);
-    const auto scalar = rlfd::link_esf(caps[k], obstacles[k], alpha);
-    check_same(batch[k], scalar);
+    const auto scalar = rlfd::link_esf(scene.caps[k], scene.obstacles[k], alpha);
+    check_close(batch[k], scalar, scene.caps[k], scene.obstacles[k], alpha, stats);
     penetrating += scalar.status == rlfd::EsfStatus::kPenetration;
     coincident += scalar.status == rlfd::EsfStatus::kCoincident;
     invalid += scalar.status == rlfd::EsfStatus::kInvalidInput;
   }
-  // The degenerate lanes are exercised.
+  // The degenerate lanes are exercised; flat minima are the exception.
   CHECK(penetrating > 300);
   CHECK(coincident > 300);
   CHECK(invalid > 150);
+  CHECK(stats.flat * 50 < stats.compared);
   // A shorter list than one batch, and count <= 0.
   std::vector<rlfd::LinkEsf<Scalar>> few(3);
-  rlfd::link_esf_batch(axes.data() + 11, obstacles.data() + 11, 3, alpha, few.data());
-  for (std::size_t i = 0; i < 3; ++i) check_same(few[i], rlfd::link_esf(caps[11 + i], obstacles[11 + i], alpha));
-  rlfd::link_esf_batch(axes.data(), obstacles.data(), 0, alpha, few.data());
-  rlfd::link_esf_batch(axes.data(), obstacles.data(), -2, alpha, few.data());
-  check_same(few[0], rlfd::link_esf(caps[11], obstacles[11], alpha));  // untouched
+  rlfd::link_esf_batch(scene.axes.data() + 11, scene.obstacles.data() + 11, 3, alpha, few.data());
+  for (std::size_t i = 0; i < 3; ++i)
+    check_close(few[i], rlfd::link_esf(scene.caps[11 + i], scene.obstacles[11 + i], alpha), scene.caps[11 + i],
+                scene.obstacles[11 + i], alpha, stats);
+  const rlfd::LinkEsf<Scalar> kept = few[0];
+  rlfd::link_esf_batch(scene.axes.data(), scene.obstacles.data(), 0, alpha, few.data());
+  rlfd::link_esf_batch(scene.axes.data(), scene.obstacles.data(), -2, alpha, few.data());
+  CHECK(few[0].esf == kept.esf);  // untouched
+  CHECK(few[0].gradient == kept.gradient);
+}
+
+TEMPLATE_TEST_CASE("the paper's two link cases in the batched kernel", "[safety][esf][batch][paper]", float, double) {
+  using Scalar = TestType;
+  // Case 1 (omega along the axis: the velocity does not change along it, Eqs. (9)-(10)) and case 2
+  // (omega perpendicular: it grows linearly, Eq. (11)), every lane a plain pair.
+  const auto scene = make_scene<Scalar>(99, 2000, [](int i) { return (i % 2) * 17 + 16; });  // kinds 0 and 1 mod 8
+  const Scalar alpha = Scalar(0.05);
+  std::vector<rlfd::LinkEsf<Scalar>> batch(scene.axes.size());
+  rlfd::link_esf_batch(scene.axes.data(), scene.obstacles.data(), static_cast<int>(scene.axes.size()), alpha,
+                       batch.data());
+  CompareStats stats;
+  int case1 = 0, case2 = 0;
+  for (std::size_t i = 0; i < scene.axes.size(); ++i) {
+    INFO("pair " << i);
+    const auto& c = scene.axes[i];
+    check_close(batch[i], rlfd::link_esf(scene.caps[i], scene.obstacles[i], alpha), scene.caps[i], scene.obstacles[i],
+                alpha, stats);
+    case1 += c.c.norm() < Scalar(1e-4);
+    case2 += c.c.norm() >= Scalar(1e-4);
+  }
+  CHECK(case1 > 500);
+  CHECK(case2 > 500);
 }
 
 TEST_CASE("batched link ESF against dense sampling (double)", "[safety][esf][batch][sampling]") {
   using Scalar = double;
-  std::mt19937_64 rng(77);
 #ifdef RLFD_BATCH_TEST_SANITIZED
   constexpr int kCount = 200;
 #else
-  constexpr int kCount = 1000;
+  constexpr int kCount = 600;
 #endif
-  constexpr int kSamples = 20000;
-  std::vector<rlfd::MovingCapsule<Scalar>> caps(kCount);
-  std::vector<rlfd::CapsuleAxis<Scalar>> axes(kCount);
-  std::vector<rlfd::Obstacle<Scalar>> obstacles(kCount);
-  for (int i = 0; i < kCount; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    random_pair(rng, i % 2 == 0 ? i % 8 : 6, caps[k], obstacles[k]);  // cases 1, 2, static, receding, ...
-    axes[k] = rlfd::prepare_capsule(caps[k]);
-  }
+  constexpr int kSamples = 10000;
+  // Cases 1, 2, static, general, close approach, and fast receding obstacles (two minima).
+  const auto scene = make_scene<Scalar>(77, kCount, [](int i) { return i % 2 == 0 ? i % 8 : 6; });
   const Scalar alpha = 0.05;
   std::vector<rlfd::LinkEsf<Scalar>> batch(kCount);
-  rlfd::link_esf_batch(axes.data(), obstacles.data(), kCount, alpha, batch.data());
+  rlfd::link_esf_batch(scene.axes.data(), scene.obstacles.data(), kCount, alpha, batch.data());
   int checked = 0;
   for (int i = 0; i < kCount; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    const auto& cap = caps[k];
-    const auto& obs = obstacles[k];
+    const auto& cap = scene.caps[k];
+    const auto& obs = scene.obstacles[k];
     const auto& e = batch[k];
     if (e.status != rlfd::EsfStatus::kOk) continue;
     INFO("pair " << i);
-    // The point field from its definition (3-D vectors, no axis coordinates), radii subtracted.
     const double length = (cap.b - cap.a).norm();
-    const V3<double> u = (cap.b - cap.a) / length;
-    const auto field = [&](double s) {
-      const V3<double> p = cap.a + s * u;
-      const V3<double> vp = cap.velocity_a + cap.omega.cross(s * u);
-      const V3<double> r = p - obs.center;
-      const V3<double> v = obs.velocity - vp;
-      return r.norm() - (cap.radius + obs.radius) - alpha * r.dot(v) / r.norm();
-    };
-    double sampled_min = std::numeric_limits<double>::infinity();
-    for (int m = 0; m <= kSamples; ++m) sampled_min = std::min(sampled_min, field(length * m / kSamples));
-    // A true minimum: no sample lies below it, it is attained at s, and the grid cannot be far above it.
-    CHECK(e.esf <= sampled_min + 1e-12);
+    const auto field = [&](double s) { return point_field(cap, obs, alpha, s); };
+    // Dense sampling, then a second dense sampling of the two cells around the best sample.
+    double best = std::numeric_limits<double>::infinity();
+    int m_best = 0;
+    for (int m = 0; m <= kSamples; ++m) {
+      const double f = field(length * m / kSamples);
+      if (f < best) best = f, m_best = m;
+    }
+    const double lo = length * std::max(m_best - 1, 0) / kSamples, hi = length * std::min(m_best + 1, kSamples) / kSamples;
+    for (int m = 0; m <= kSamples; ++m) best = std::min(best, field(lo + (hi - lo) * m / kSamples));
+    // A true minimum: never above the samples, attained at s, and within 1e-9 of the sampled minimum.
+    CHECK(e.esf <= best + 1e-12);
     CHECK(std::abs(field(e.s) - e.esf) <= 1e-12);
-    CHECK(e.esf >= sampled_min - 1e-5);
+    CHECK(e.esf >= best - 1e-9);
     ++checked;
   }
   CHECK(checked > kCount / 2);
 }
 
+TEMPLATE_TEST_CASE("the lane interface: link_esf_batch_lanes, lanes2 and esf_batch_store",
+                   "[safety][esf][batch][lanes]", float, double) {
+  using Scalar = TestType;
+  using L = rlfd::detail::EsfLanes<Scalar>;
+  constexpr int kBatches = 300;
+  const auto scene = make_scene<Scalar>(31, kBatches * L::N, [](int i) { return i * 7; });
+  const Scalar alpha = Scalar(0.03);
+  CompareStats stats;
+  int plain = 0, plain_special = 0, fast = 0, must_be_special = 0;
+  for (int b = 0; b + 1 < kBatches; b += 2) {
+    rlfd::detail::EsfBatchCapsules<Scalar> c0, c1;
+    rlfd::detail::EsfBatchObstacles<Scalar> o0, o1;
+    to_lanes(scene, b * L::N, c0, o0);
+    to_lanes(scene, (b + 1) * L::N, c1, o1);
+    rlfd::detail::EsfBatchResult<Scalar> r0, r1, q0, q1;
+    rlfd::detail::link_esf_batch_lanes<Scalar>(c0, o0, alpha, r0);
+    rlfd::detail::link_esf_batch_lanes<Scalar>(c1, o1, alpha, r1);
+    rlfd::detail::link_esf_batch_lanes2<Scalar>(c0, o0, c1, o1, alpha, q0, q1);
+    for (int half = 0; half < 2; ++half) {
+      const auto& r = half == 0 ? r0 : r1;
+      const auto& q = half == 0 ? q0 : q1;
+      for (int l = 0; l < L::N; ++l) {
+        const auto i = static_cast<std::size_t>((b + half) * L::N + l);
+        INFO("pair " << i);
+        const auto scalar = rlfd::link_esf(scene.caps[i], scene.obstacles[i], alpha);
+        const bool is_special = r.special[l] != 0;
+        // Lanes2 classifies every lane as the single-vector kernel does (to rounding: compare
+        // only where neither is special).
+        if (scalar.status == rlfd::EsfStatus::kInvalidInput || scalar.status == rlfd::EsfStatus::kCoincident) {
+          ++must_be_special;
+          CHECK(is_special);
+          CHECK(q.special[l] != 0);
+          continue;
+        }
+        const int kind = static_cast<int>(i * 7) % 16;
+        if (kind != 4 && kind != 5 && kind != 6) plain += 1, plain_special += is_special;
+        if (is_special) continue;
+        ++fast;
+        rlfd::LinkEsf<Scalar> out;
+        out.esf = out.s = out.distance = std::numeric_limits<Scalar>::quiet_NaN();
+        out.point.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+        out.point_velocity = out.gradient = out.point;
+        out.status = rlfd::EsfStatus::kInvalidInput;
+        rlfd::detail::esf_batch_store<Scalar>(r, l, out);  // every field written
+        CHECK((r.penetration[l] != 0) == (r.distance[l] < Scalar(0)));
+        check_close(out, scalar, scene.caps[i], scene.obstacles[i], alpha, stats);
+        if (q.special[l] == 0) {
+          rlfd::LinkEsf<Scalar> out2;
+          rlfd::detail::esf_batch_store<Scalar>(q, l, out2);
+          check_close(out2, scalar, scene.caps[i], scene.obstacles[i], alpha, stats);
+        }
+      }
+    }
+  }
+  CHECK(must_be_special * 40 > kBatches * L::N);
+  // The fast path serves nearly every plain lane (measured: ~2 % special on these pairs). Lanes
+  // with p <= 0 (kind 6, a fast receding obstacle), degenerate segments (kind 5) and most
+  // penetrating lanes of kind 4 (centre within a centimetre of the axis line, kappa = Q^2/p^3 >> 1:
+  // not certified after three Newton steps) are special by design.
+  CHECK(fast > kBatches * L::N / 2);
+  CHECK(plain_special * 20 < plain);
+}
+
 TEMPLATE_TEST_CASE("batched link ESF allocates nothing", "[safety][esf][batch][no_alloc]", float, double) {
   using Scalar = TestType;
-  std::mt19937_64 rng(3);
-  std::vector<rlfd::MovingCapsule<Scalar>> caps(37);
-  std::vector<rlfd::CapsuleAxis<Scalar>> axes(37);
-  std::vector<rlfd::Obstacle<Scalar>> obstacles(37);
+  auto scene = make_scene<Scalar>(3, 37, [](int i) { return i; });
   std::vector<rlfd::LinkEsf<Scalar>> out(37);
-  for (std::size_t i = 0; i < 37; ++i) {
-    random_pair(rng, static_cast<int>(i), caps[i], obstacles[i]);
-    axes[i] = rlfd::prepare_capsule(caps[i]);
-  }
   Scalar sum = 0;
   RLFD_REQUIRE_NO_ALLOC {
     for (int rep = 0; rep < 5; ++rep) {
-      rlfd::link_esf_batch(axes.data(), obstacles.data(), 37, Scalar(0.03), out.data());
+      rlfd::link_esf_batch(scene.axes.data(), scene.obstacles.data(), 37, Scalar(0.03), out.data());
       sum += out[static_cast<std::size_t>(rep)].esf;
     }
   }
   CHECK(std::isfinite(static_cast<double>(sum)));
-  static_assert(noexcept(rlfd::link_esf_batch(axes.data(), obstacles.data(), 37, Scalar(0.03), out.data())),
+  static_assert(noexcept(rlfd::link_esf_batch(scene.axes.data(), scene.obstacles.data(), 37, Scalar(0.03), out.data())),
                 "link_esf_batch must be noexcept");
+  using L = rlfd::detail::EsfLanes<Scalar>;
+  static_assert(noexcept(rlfd::detail::link_esf_batch_lanes<Scalar>(
+                    std::declval<const rlfd::detail::EsfBatchCapsules<Scalar>&>(),
+                    std::declval<const rlfd::detail::EsfBatchObstacles<Scalar>&>(), Scalar(0),
+                    std::declval<rlfd::detail::EsfBatchResult<Scalar>&>())),
+                "link_esf_batch_lanes must be noexcept");
+  static_assert(L::N >= 1, "lanes");
 }

@@ -28,6 +28,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 #include <vector>
 
 namespace rlfd {
@@ -80,8 +81,102 @@ Eigen::Matrix<Scalar, 3, 1> repulsive_displacement(const Scalar& esf, const Eige
   return (eta * gap * gap) * gradient;
 }
 
+namespace detail {
+
+#if defined(__GNUC__) || defined(__clang__)
+/// N floats in one vector (the float image of an N-lane Scalar vector, for the culling bound).
+template <int N>
+struct FloatLanesOf;
+template <>
+struct FloatLanesOf<2> {
+  typedef float T __attribute__((vector_size(8)));
+};
+template <>
+struct FloatLanesOf<4> {
+  typedef float T __attribute__((vector_size(16)));
+};
+template <>
+struct FloatLanesOf<8> {
+  typedef float T __attribute__((vector_size(32)));
+};
+#endif
+
+#if defined(__GNUC__) || defined(__clang__)
+/// Bit l set where lane l of a float mask (all-ones / all-zero lanes) is set.
+RLFD_ESF_INLINE unsigned cull_lane_bits(EsfLanes<float>::M m) noexcept {
+#if defined(__AVX__)
+  static_assert(EsfLanes<float>::N == 8, "AVX: 8 float lanes");
+  return static_cast<unsigned>(_mm256_movemask_ps(reinterpret_cast<__m256>(m)));
+#elif defined(__SSE__)
+  static_assert(EsfLanes<float>::N == 4, "SSE: 4 float lanes");
+  return static_cast<unsigned>(_mm_movemask_ps(reinterpret_cast<__m128>(m)));
+#else
+  unsigned bits = 0;
+  for (int l = 0; l < EsfLanes<float>::N; ++l) bits |= (m[l] != 0 ? 1u : 0u) << l;
+  return bits;
+#endif
+}
+
+/// Lane-wise single-precision square root of the float image of a lane vector (for the bound).
+template <typename F>
+RLFD_ESF_INLINE F cull_sqrt(F x) noexcept {
+#if defined(__AVX__)
+  if constexpr (sizeof(F) == 32) return reinterpret_cast<F>(_mm256_sqrt_ps(reinterpret_cast<__m256>(x)));
+#endif
+#if defined(__SSE__)
+  if constexpr (sizeof(F) == 16) return reinterpret_cast<F>(_mm_sqrt_ps(reinterpret_cast<__m128>(x)));
+#endif
+  F r = x;
+  for (int l = 0; l < static_cast<int>(sizeof(F) / sizeof(float)); ++l) r[l] = std::sqrt(x[l]);
+  return r;
+}
+#endif
+
+/// Index of the lowest set bit (bits != 0).
+RLFD_ESF_INLINE int cull_lowest_bit(unsigned bits) noexcept {
+#if defined(__GNUC__) || defined(__clang__)
+  return __builtin_ctz(bits);
+#else
+  int l = 0;
+  while (((bits >> l) & 1u) == 0u) ++l;
+  return l;
+#endif
+}
+
+/// The bits of every 8-bit mask as 8 bytes (0 or 1), lane 0 first in memory.
+constexpr std::array<std::uint64_t, 256> cull_byte_table() noexcept {
+  std::array<std::uint64_t, 256> table{};
+  for (unsigned bits = 0; bits < 256; ++bits)
+    for (unsigned l = 0; l < 8; ++l) {
+#if defined(__BYTE_ORDER__) && defined(__ORDER_BIG_ENDIAN__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+      const unsigned shift = 8 * (7 - l);
+#else
+      const unsigned shift = 8 * l;
+#endif
+      table[bits] |= static_cast<std::uint64_t>((bits >> l) & 1u) << shift;
+    }
+  return table;
+}
+inline constexpr std::array<std::uint64_t, 256> kCullByteTable = cull_byte_table();
+
+/// 2^-16: the relative and absolute slack of the single-precision culling bound (it covers the
+/// float rounding of positions, axes, reaches and the comparison itself with a wide margin).
+constexpr float kCullSlack = 1.0f / 65536.0f;
+
+}  // namespace detail
+
 /// Whole-arm avoidance for the chain SerialChain<Model, Scalar> against up to a fixed number of
 /// spherical obstacles. Holds the per-cycle workspace; the chain (model) is passed to evaluate().
+///
+/// One evaluate(): (1) every capsule in the base frame with its rigid-body motion (Eq. (5));
+/// (2) a certified lower bound of every pair's ESF, d_seg − (reach_c + reach_o), and the pairs whose
+/// bound does not exceed ρ0 listed for exact evaluation; (3) the exact link ESF of the listed pairs
+/// (Eqs. (8)–(11)), their Δp_S (Eq. (12)) accumulated per capsule as a force and a moment, and the
+/// running ESF_min; (4) only when no pair is within ρ0, a branch and bound for the exact ESF_min
+/// among the skipped pairs; (5) q̇0 = Σ k_v J_{S,v}ᵀ Δp_S (Eqs. (13)–(14)) in one backward pass.
+/// For float and double, (1)–(4) run in SIMD lanes (safety/esf_batch.hpp); the bound of (2) is
+/// computed in single precision with a slack that keeps it certified. Other scalars (e.g. long
+/// double, autodiff types) take the scalar passes; the results agree to rounding.
 template <typename Model, typename Scalar = double>
 class WholeArmAvoidance {
  public:
@@ -97,6 +192,7 @@ class WholeArmAvoidance {
   /// Setup: validates the gains and allocates room for `obstacle_capacity` obstacles.
   /// Throws std::invalid_argument naming the bad parameter.
   WholeArmAvoidance(const AvoidanceParams<Scalar>& params, int obstacle_capacity) : params_(params) {
+    using std::sqrt;
     check_argument(detail::esf_is_finite(params.alpha) && params.alpha >= Scalar(0),
                    "WholeArmAvoidance: alpha must be finite and >= 0 (got ", params.alpha, ")");
     check_argument(detail::esf_is_finite(params.rho0) && params.rho0 > Scalar(0),
@@ -108,6 +204,17 @@ class WholeArmAvoidance {
     check_argument(obstacle_capacity >= 0, "WholeArmAvoidance: obstacle_capacity must be >= 0 (got ",
                    obstacle_capacity, ")");
     capacity_ = obstacle_capacity;
+    // The capsules of each DH frame (capsule order), for the backward pass of Eq. (14).
+    {
+      int n = 0;
+      for (std::size_t k = 0; k <= static_cast<std::size_t>(dof); ++k) {
+        frame_capsule_begin_[k] = n;
+        for (int c = 0; c < num_capsules; ++c)
+          if (Model::capsules[static_cast<std::size_t>(c)].frame == static_cast<int>(k))
+            frame_capsules_[static_cast<std::size_t>(n++)] = c;
+      }
+      frame_capsule_begin_[static_cast<std::size_t>(dof) + 1] = n;
+    }
     for (std::size_t c = 0; c < static_cast<std::size_t>(num_capsules); ++c) {
       const CapsuleSpec& spec = Model::capsules[c];
       cap_frame_[c] = spec.frame;
@@ -116,17 +223,48 @@ class WholeArmAvoidance {
       cap_p1_[c] = Vector3(Scalar(spec.p1[0]), Scalar(spec.p1[1]), Scalar(spec.p1[2]));
       cp0x_[c] = cap_p0_[c].x(), cp0y_[c] = cap_p0_[c].y(), cp0z_[c] = cap_p0_[c].z();
       cp1x_[c] = cap_p1_[c].x(), cp1y_[c] = cap_p1_[c].y(), cp1z_[c] = cap_p1_[c].z();
+      // The axis in the link's own frame is constant (a rigid link): its length and direction are
+      // computed once here, so that a cycle needs no square root or division per capsule for them.
+      // A degenerate axis (relative to the link's scale, as prepare_capsule() decides it in the
+      // world) makes the capsule a sphere: u = 0, L = 0.
+      const Vector3 axis = cap_p1_[c] - cap_p0_[c];
+      const Scalar eps = Eigen::NumTraits<Scalar>::epsilon();
+      const Scalar scale2 = Scalar(1) + cap_p0_[c].squaredNorm() + cap_p1_[c].squaredNorm();
+      const bool axis_ok = axis.squaredNorm() > Scalar(256) * eps * eps * scale2;
+      const Scalar length = axis_ok ? Scalar(sqrt(axis.squaredNorm())) : Scalar(0);
+      const Vector3 u = axis_ok ? Vector3(axis / length) : Vector3::Zero();
+      cul_x_[c] = u.x(), cul_y_[c] = u.y(), cul_z_[c] = u.z();
+      clength_[c] = length;  // the scalar passes recompute it every cycle from the world axis
+      flength_[c] = static_cast<float>(length);
+      frad_c_[c] = static_cast<float>(cap_radius_[c]);
+      cvalid_[c] = Scalar(1);  // an invalid frame fails the whole evaluation before any pair
     }
     const auto n = static_cast<std::size_t>(obstacle_capacity);
-    pairs_.resize(n * static_cast<std::size_t>(num_capsules));
+    if constexpr (detail::EsfSimd<Scalar>::kEnabled) {
+      // Phase 1 lists at most every pair, phase 2 the seed and at most every pair again.
+      constexpr std::size_t kLanes = static_cast<std::size_t>(detail::EsfLanes<Scalar>::N);
+      const std::size_t batches = 2 * ((n * static_cast<std::size_t>(num_capsules) + kLanes - 1) / kLanes) + 2;
+      batches_.resize(batches);
+      slot_status_.assign(batches * kLanes, 0);
+      pair_slot_.assign(n * static_cast<std::size_t>(num_capsules), 0);
+    } else {
+      pairs_.resize(n * static_cast<std::size_t>(num_capsules));
+    }
     pair_evaluated_.assign(n * static_cast<std::size_t>(num_capsules), 0);
     eval_list_.assign(n * static_cast<std::size_t>(num_capsules), 0);
     pair_d2_.assign(n * kCapsPadded, Scalar(0));  // rows padded to whole SIMD vectors
     pair_bound_.assign(n * kCapsPadded, Scalar(0));
+    pair_d2f_.assign(n * kCapsPadded, 0.0f);
+    pair_reachf_.assign(n * kCapsPadded, 0.0f);
     ox_.assign(n, Scalar(0));
     oy_.assign(n, Scalar(0));
     oz_.assign(n, Scalar(0));
     obstacle_reach_.assign(n, Scalar(0));
+    fox_.assign(n, 0.0f);
+    foy_.assign(n, 0.0f);
+    foz_.assign(n, 0.0f);
+    freach_o_.assign(n, 0.0f);
+    frad_o_.assign(n, 0.0f);
     reset();
   }
 
@@ -152,254 +290,15 @@ class WholeArmAvoidance {
   /// frame_velocities for this cycle), so that a controller runs FK once per cycle.
   AvoidanceStatus evaluate(const Chain& chain, const Data& data, const Obstacle<Scalar>* obstacles,
                            int num_obstacles) noexcept {
-    using std::sqrt;
     result_.esf_min_previous = have_previous_ ? result_.esf_min : Eigen::NumTraits<Scalar>::highest();
     if (num_obstacles < 0 || num_obstacles > capacity_ || (num_obstacles > 0 && obstacles == nullptr))
       return fail(AvoidanceStatus::kCapacityExceeded);
     num_obstacles_ = num_obstacles;
-
-    // Capsules in the base frame with their rigid-body motion (Eq. (5): v = v_k + w_k × (x − o_k)),
-    // for float and double in SIMD lanes, N capsules at a time (prepare_capsules_simd), otherwise
-    // in three scalar passes: (1) the end points and velocities (per frame), (2) the axis, its
-    // length and the velocity reach, (3) the prepared axes.
-    constexpr std::size_t kCaps = static_cast<std::size_t>(num_capsules);
-    Scalar check = Scalar(0);
     if constexpr (detail::EsfSimd<Scalar>::kEnabled) {
-      check = prepare_capsules_simd(data);
+      return evaluate_lanes(chain, data, obstacles, num_obstacles);
     } else {
-      for (std::size_t ci = 0; ci < kCaps; ++ci) {
-        // a = o_k + R_k p0, b = o_k + R_k p1 (what chain.capsule_segment computes, from the same
-        // Model::capsules), and v_a = v_k + w_k x (a - o_k), Eq. (5), in scalars.
-        const auto k = static_cast<std::size_t>(cap_frame_[ci]);
-        const Matrix3& R = data.R[k];
-        const Vector3& o = data.p[k];
-        const Vector3& p0 = cap_p0_[ci];
-        const Vector3& p1 = cap_p1_[ci];
-        const Scalar a0 = o.x() + (R(0, 0) * p0.x() + R(0, 1) * p0.y() + R(0, 2) * p0.z());
-        const Scalar a1 = o.y() + (R(1, 0) * p0.x() + R(1, 1) * p0.y() + R(1, 2) * p0.z());
-        const Scalar a2 = o.z() + (R(2, 0) * p0.x() + R(2, 1) * p0.y() + R(2, 2) * p0.z());
-        const Scalar b0 = o.x() + (R(0, 0) * p1.x() + R(0, 1) * p1.y() + R(0, 2) * p1.z());
-        const Scalar b1 = o.y() + (R(1, 0) * p1.x() + R(1, 1) * p1.y() + R(1, 2) * p1.z());
-        const Scalar b2 = o.z() + (R(2, 0) * p1.x() + R(2, 1) * p1.y() + R(2, 2) * p1.z());
-        const Vector3& w = data.w[k];
-        const Scalar rx = a0 - o.x(), ry = a1 - o.y(), rz = a2 - o.z();
-        const Scalar wx = w.x(), wy = w.y(), wz = w.z();
-        const Scalar vax = data.v[k].x() + (wy * rz - wz * ry), vay = data.v[k].y() + (wz * rx - wx * rz),
-                     vaz = data.v[k].z() + (wx * ry - wy * rx);
-        cax_[ci] = a0, cay_[ci] = a1, caz_[ci] = a2;
-        cbx_[ci] = b0, cby_[ci] = b1, cbz_[ci] = b2;
-        cwx_[ci] = wx, cwy_[ci] = wy, cwz_[ci] = wz;
-        cvx_[ci] = vax, cvy_[ci] = vay, cvz_[ci] = vaz;
-      }
-      {
-        // detail::prepare_capsule_into's arithmetic with selects for its branches (the same
-        // operations in the same order, so axis(c) is exactly prepare_capsule(capsule(c))), and the
-        // per-capsule part of the certified lower bound of every pair's ESF: for the axis point
-        // P(s) = a + s u, s in [0, L], |P - o| >= d_seg (the distance of o to the axis segment) and
-        // |v_O - v_P| <= |v_O| + max(|v_a|, |v_b|) (v_P is affine in s, its norm convex), so
-        // ESF >= d_seg - (reach_c + reach_o) with reach_c = radius + alpha max|v_P| and
-        // reach_o = radius_o + alpha |v_O| (the geometric distance obeys the same bound).
-        const Scalar eps = Eigen::NumTraits<Scalar>::epsilon();
-        const Scalar alpha = params_.alpha;
-        for (std::size_t ci = 0; ci < kCaps; ++ci) {
-          const Scalar a0 = cax_[ci], a1 = cay_[ci], a2 = caz_[ci], b0 = cbx_[ci], b1 = cby_[ci], b2 = cbz_[ci];
-          const Scalar v0 = cvx_[ci], v1 = cvy_[ci], v2 = cvz_[ci], ox = cwx_[ci], oy = cwy_[ci], oz = cwz_[ci];
-          const Scalar radius = cap_radius_[ci];
-          const Scalar chk = ((a0 + a1) + (a2 + b0)) + ((b1 + b2) + (v0 + v1)) + ((v2 + ox) + (oy + oz)) + radius;
-          const bool valid = ((chk - chk) == Scalar(0)) & (radius >= Scalar(0));  // & not &&: no branch, vectorised
-          const Scalar ax = b0 - a0, ay = b1 - a1, az = b2 - a2;
-          const Scalar length2 = ax * ax + ay * ay + az * az;
-          const Scalar scale2 = Scalar(1) + (a0 * a0 + a1 * a1 + a2 * a2) + (b0 * b0 + b1 * b1 + b2 * b2);
-          const bool axis_ok = valid & (length2 > Scalar(256) * eps * eps * scale2);
-          const Scalar length = sqrt(length2);
-          const Scalar inv_length = length * (Scalar(1) / length2);
-          const Scalar ux = ax * inv_length, uy = ay * inv_length, uz = az * inv_length;
-          const Scalar zero = Scalar(0);
-          cux_[ci] = axis_ok ? ux : zero;
-          cuy_[ci] = axis_ok ? uy : zero;
-          cuz_[ci] = axis_ok ? uz : zero;
-          ccx_[ci] = axis_ok ? Scalar(oy * uz - oz * uy) : zero;  // omega x u
-          ccy_[ci] = axis_ok ? Scalar(oz * ux - ox * uz) : zero;
-          ccz_[ci] = axis_ok ? Scalar(ox * uy - oy * ux) : zero;
-          clength_[ci] = axis_ok ? length : zero;
-          cvalid_[ci] = valid ? Scalar(1) : zero;
-          // v_b = v_a + omega x (b - a), from b - a directly (not via u). The bound's rounding is
-          // covered by the slack of phase 1.
-          const Scalar bx = v0 + (oy * az - oz * ay), by = v1 + (oz * ax - ox * az), bz = v2 + (ox * ay - oy * ax);
-          const Scalar va2 = v0 * v0 + v1 * v1 + v2 * v2;
-          const Scalar vb2 = bx * bx + by * by + bz * bz;
-          capsule_reach_[ci] = radius + alpha * sqrt(va2 < vb2 ? vb2 : va2);
-        }
+      return evaluate_scalar(chain, data, obstacles, num_obstacles);
     }
-      for (std::size_t ci = 0; ci < kCaps; ++ci) {
-        if (cvalid_[ci] == Scalar(0)) check = Eigen::NumTraits<Scalar>::quiet_NaN();
-        check += capsule_reach_[ci] + (cax_[ci] + cay_[ci] + caz_[ci]) + (cbx_[ci] + cby_[ci] + cbz_[ci]);
-      }
-    }
-    for (int j = 0; j < num_obstacles; ++j) {
-      const auto jj = static_cast<std::size_t>(j);
-      const Obstacle<Scalar>& o = obstacles[j];
-      ox_[jj] = o.center.x();
-      oy_[jj] = o.center.y();
-      oz_[jj] = o.center.z();
-      obstacle_reach_[jj] = o.radius + params_.alpha * sqrt(o.velocity.squaredNorm());
-      check += obstacle_reach_[jj] + o.center.sum() + o.radius;
-      if (!(o.radius >= Scalar(0))) check = Eigen::NumTraits<Scalar>::quiet_NaN();
-    }
-    if (!detail::esf_is_finite(check)) return fail(AvoidanceStatus::kInvalidInput);
-
-    // Phase 1: every pair whose lower bound does not exceed ρ0 is evaluated exactly; the others
-    // have ESF > ρ0 for certain (no Δp) and keep their bound for phase 2. Pairs are stored
-    // obstacle-major (index j * num_capsules + c), so that the bound of one obstacle against every
-    // capsule is one fixed-length, branch-free loop over the capsules' structure of arrays, which
-    // the compiler vectorises.
-    const Scalar rho0 = params_.rho0;
-    const Scalar slack = Scalar(64) * Eigen::NumTraits<Scalar>::epsilon();
-    const Scalar one_slack = Scalar(1) + slack;
-    const bool exact_all = params_.exact_all_pairs;
-    int evaluated = 0;
-    if constexpr (detail::EsfSimd<Scalar>::kEnabled) {
-      evaluated = bound_and_select_simd(num_obstacles, slack, exact_all);
-    } else {
-      for (int j = 0; j < num_obstacles; ++j) {
-        const auto jj = static_cast<std::size_t>(j);
-        const Scalar ox = ox_[jj], oy = oy_[jj], oz = oz_[jj], reach_o = obstacle_reach_[jj];
-        Scalar* const d2_row = pair_d2_.data() + jj * kCapsPadded;
-        Scalar* const bound_row = pair_bound_.data() + jj * kCapsPadded;
-        for (std::size_t c = 0; c < static_cast<std::size_t>(num_capsules); ++c) {
-          const Scalar rx = ox - cax_[c], ry = oy - cay_[c], rz = oz - caz_[c];
-          const Scalar ux = cux_[c], uy = cuy_[c], uz = cuz_[c], length = clength_[c];
-          const Scalar sigma = rx * ux + ry * uy + rz * uz;
-          const Scalar t = detail::esf_min(detail::esf_max(sigma, Scalar(0)), length);
-          const Scalar px = rx - t * ux, py = ry - t * uy, pz = rz - t * uz;
-          const Scalar r2 = rx * rx + ry * ry + rz * rz;
-          // d2: a certified lower bound of d_seg^2, the computed value less its rounding error (a
-          // few eps of |r|^2 + L^2), so that rounding can never cull a pair wrongly.
-          d2_row[c] = (px * px + py * py + pz * pz) - slack * (Scalar(1) + r2 + length * length);
-          bound_row[c] = (capsule_reach_[c] + reach_o) * one_slack;
-        }
-      }
-      // The pairs to evaluate, compacted branch-free into a list (j-major order), so that selecting
-      // them costs no mispredicted branch; the q̇0 pass below walks the same list.
-      const int num_pairs = num_obstacles * num_capsules;
-      for (int idx = 0; idx < num_pairs; ++idx) {
-        const auto i = static_cast<std::size_t>(idx);
-        const std::size_t bi = bound_index(idx % num_capsules, idx / num_capsules);
-        const Scalar limit = (rho0 + pair_bound_[bi]) * one_slack;
-        const bool needed = exact_all || !(pair_d2_[bi] > limit * limit);
-        pair_evaluated_[i] = static_cast<unsigned char>(needed);
-        eval_list_[static_cast<std::size_t>(evaluated)] = idx;
-        evaluated += needed ? 1 : 0;
-      }
-    }
-    bool have_best = evaluated > 0;
-    evaluate_listed_pairs(obstacles, 0, evaluated);
-    Scalar best = Eigen::NumTraits<Scalar>::highest();
-    int best_idx = -1;
-    for (int k = 0; k < evaluated; ++k) {
-      const int idx = eval_list_[static_cast<std::size_t>(k)];
-      const LinkEsf<Scalar>& e = pairs_[static_cast<std::size_t>(idx)];
-      const bool better = best_idx < 0 || e.esf < best;
-      best = better ? e.esf : best;
-      best_idx = better ? idx : best_idx;
-    }
-    int best_c = best_idx < 0 ? -1 : best_idx % num_capsules;
-    int best_j = best_idx < 0 ? -1 : best_idx / num_capsules;
-    // Phase 2 (only when nothing is within ρ0): the exact minimum among the skipped pairs, by
-    // branch and bound: a pair can only beat `best` when d_seg − bound < best.
-    if (num_obstacles > 0 && !(have_best && best <= rho0)) {
-      if (!have_best) {  // seed with the pair of smallest bounded margin
-        Scalar margin_best = Scalar(0);
-        for (int j = 0; j < num_obstacles; ++j) {
-          for (int c = 0; c < num_capsules; ++c) {
-            const std::size_t bi = bound_index(c, j);
-            const Scalar margin = pair_d2_[bi] - pair_bound_[bi] * pair_bound_[bi];
-            if (best_c < 0 || margin < margin_best) {
-              margin_best = margin;
-              best_c = c;
-              best_j = j;
-            }
-          }
-        }
-        const std::size_t idx = pair_index(best_c, best_j);
-        detail::link_esf_into(axis(best_c), obstacles[best_j], params_.alpha, pairs_[idx]);
-        pair_evaluated_[idx] = 1;
-        eval_list_[static_cast<std::size_t>(evaluated++)] = static_cast<int>(idx);
-        best = pairs_[idx].esf;
-        have_best = true;
-      }
-      for (int j = 0; j < num_obstacles; ++j) {
-        for (int c = 0; c < num_capsules; ++c) {
-          const std::size_t idx = pair_index(c, j);
-          if (pair_evaluated_[idx]) continue;
-          // lower bound < best  <=>  d_seg < best + bound (pair_d2_ is a lower bound of d_seg^2)
-          const std::size_t bi = bound_index(c, j);
-          const Scalar reach = (best + pair_bound_[bi]) * one_slack;
-          if (!(reach > Scalar(0)) || !(pair_d2_[bi] < reach * reach)) continue;
-          detail::link_esf_into(axis(c), obstacles[j], params_.alpha, pairs_[idx]);
-          pair_evaluated_[idx] = 1;
-          eval_list_[static_cast<std::size_t>(evaluated++)] = static_cast<int>(idx);
-          if (pairs_[idx].esf < best) {
-            best = pairs_[idx].esf;
-            best_c = c;
-            best_j = j;
-          }
-        }
-      }
-    }
-
-    // Eqs. (12)–(14): accumulate Δp_S per DH frame as a force F and a moment M about the base
-    // origin; then column i of J_{S,v} (z_{i−1} × (S − o_{i−1}), joint i moves frames >= i) gives
-    // Σ_S J_{S,v}ᵀ Δp_S = z_{i−1} · (M_{>=i} − o_{i−1} × F_{>=i}) in one backward pass.
-    for (auto& f : force_) f.setZero();
-    for (auto& m : moment_) m.setZero();
-    int active = 0;
-    bool invalid = false;
-    // Phase 2 appended only pairs certified > ρ0, so the active pairs are met in (j, c) order.
-    for (int n = 0; n < evaluated; ++n) {
-      const int idx = eval_list_[static_cast<std::size_t>(n)];
-      const auto k = static_cast<std::size_t>(cap_frame_[static_cast<std::size_t>(idx % num_capsules)]);
-      const LinkEsf<Scalar>& e = pairs_[static_cast<std::size_t>(idx)];
-      if (e.status == EsfStatus::kInvalidInput) invalid = true;
-      if (!(e.esf <= rho0)) continue;
-      ++active;
-      const Vector3 dp = repulsive_displacement(e.esf, e.gradient, rho0, params_.eta);
-      force_[k] += dp;
-      moment_[k] += e.point.cross(dp);
-    }
-    if (invalid) return fail(AvoidanceStatus::kInvalidInput);
-    Vector3 f_sum = Vector3::Zero();
-    Vector3 m_sum = Vector3::Zero();
-    if (active == 0) result_.qdot0.setZero();  // no pair within rho0: exactly zero (Eq. (12))
-    for (int i = active == 0 ? 0 : dof; i >= 1; --i) {
-      const auto k = static_cast<std::size_t>(i);
-      f_sum += force_[k];
-      m_sum += moment_[k];
-      const Vector3 z = data.R[k - 1].col(2);
-      result_.qdot0(i - 1) = params_.k_v * z.dot(m_sum - data.p[k - 1].cross(f_sum));
-    }
-
-    result_.active_pairs = active;
-    result_.evaluated_pairs = evaluated;
-    if (have_best) {
-      const std::size_t idx = pair_index(best_c, best_j);
-      result_.esf_min = best;
-      result_.closest_capsule = best_c;
-      result_.closest_frame = chain.capsule_frame(best_c);
-      result_.closest_obstacle = best_j;
-      result_.closest = pairs_[idx];
-    } else {
-      result_.esf_min = Eigen::NumTraits<Scalar>::highest();
-      result_.closest_capsule = result_.closest_frame = result_.closest_obstacle = -1;
-      result_.closest = LinkEsf<Scalar>();
-    }
-    if (!have_previous_) result_.esf_min_previous = result_.esf_min;
-    have_previous_ = true;
-    if (!detail::esf_is_finite(Scalar(result_.qdot0.sum()))) return fail(AvoidanceStatus::kInvalidInput);
-    result_.status = !(result_.esf_min > Scalar(0)) ? AvoidanceStatus::kContact
-                     : active > 0                   ? AvoidanceStatus::kActive
-                                                    : AvoidanceStatus::kClear;
-    return result_.status;
   }
 
   /// The outcome of the last evaluate().
@@ -417,18 +316,18 @@ class WholeArmAvoidance {
   }
   /// The ESF of the pair (capsule, obstacle) from the last evaluate() (meaningful when
   /// pair_evaluated()); an out-of-range pair returns a default result with kInvalidInput.
-  const LinkEsf<Scalar>& pair(int capsule, int obstacle) const noexcept {
+  // (Returned by value: the SIMD passes keep the results in their lanes, not as LinkEsf.)
+  LinkEsf<Scalar> pair(int capsule, int obstacle) const noexcept {
     if (!valid_pair(capsule, obstacle)) return invalid_pair_;
-    return pairs_[pair_index(capsule, obstacle)];
+    return pair_result(static_cast<int>(pair_index(capsule, obstacle)));
   }
-  /// The capsule with its motion as used in the last evaluate() (base frame).
-  // (Returned by value, assembled from the structure of arrays: evaluate() no longer stores every
-  // capsule a second time, field by field, for this accessor.)
+  /// The capsule with its motion as used in the last evaluate() (base frame; b = a + L u).
+  // (Returned by value, assembled from the structure of arrays.)
   MovingCapsule<Scalar> capsule(int c) const noexcept {
     const auto i = static_cast<std::size_t>(c < 0 ? 0 : (c >= num_capsules ? num_capsules - 1 : c));
     MovingCapsule<Scalar> cap;
     cap.a = Vector3(cax_[i], cay_[i], caz_[i]);
-    cap.b = Vector3(cbx_[i], cby_[i], cbz_[i]);
+    cap.b = Vector3(cax_[i] + clength_[i] * cux_[i], cay_[i] + clength_[i] * cuy_[i], caz_[i] + clength_[i] * cuz_[i]);
     cap.radius = cap_radius_[i];
     cap.velocity_a = Vector3(cvx_[i], cvy_[i], cvz_[i]);
     cap.omega = Vector3(cwx_[i], cwy_[i], cwz_[i]);
@@ -450,153 +349,31 @@ class WholeArmAvoidance {
   int num_obstacles() const noexcept { return num_obstacles_; }
 
  private:
+  /// The running ESF_min of an evaluation: the smallest ESF, ties to the smallest pair index (so
+  /// that the answer does not depend on which pairs the culling skipped).
+  struct Closest {
+    Scalar esf = Eigen::NumTraits<Scalar>::highest();
+    int index = -1;
+    void offer(const Scalar& e, int i) noexcept {
+      if (index < 0 || e < esf || (e == esf && i < index)) {
+        esf = e;
+        index = i;
+      }
+    }
+  };
+
   bool valid_pair(int capsule, int obstacle) const noexcept {
     return capsule >= 0 && capsule < num_capsules && obstacle >= 0 && obstacle < num_obstacles_;
   }
-  /// The capsule passes of evaluate() in SIMD lanes (detail::EsfLanes), N capsules at a time, all
-  /// in registers: the end points and velocities from the frames (gathered), then the same
-  /// operations as the scalar axis pass there (and as detail::prepare_capsule_into), with selects
-  /// for its branches, then the prepared axes and the capsules written out.
-  /// Returns a finiteness check of the capsules (NaN or inf when one is invalid).
-  Scalar prepare_capsules_simd(const Data& data) noexcept {
-    using L = detail::EsfLanes<Scalar>;
-    using V = typename L::V;
-    using M = typename L::M;
-    constexpr int kLanes = L::N;
-    const Scalar eps = Eigen::NumTraits<Scalar>::epsilon();
-    const V zero = L::splat(Scalar(0)), one = L::splat(Scalar(1));
-    const V tiny = L::splat(Scalar(256) * eps * eps), alpha = L::splat(params_.alpha);
-    const auto load = [](const auto& array, int base) {
-      V v;
-      std::memcpy(&v, array.data() + base, sizeof(V));
-      return v;
-    };
-    const auto store = [](auto& array, int base, const V& v) { std::memcpy(array.data() + base, &v, sizeof(V)); };
-    V check = zero;
-    const V nan = L::splat(Eigen::NumTraits<Scalar>::quiet_NaN());
-    for (int base = 0; base < num_capsules; base += kLanes) {
-      // Frame of each lane (padding lanes repeat the last capsule's frame).
-      const auto frame = [&](int l) {
-        const int c = base + l < num_capsules ? base + l : num_capsules - 1;
-        return static_cast<std::size_t>(cap_frame_[static_cast<std::size_t>(c)]);
-      };
-      const auto rot = [&](int i, int j) { return L::gather([&](int l) { return data.R[frame(l)](i, j); }); };
-      const auto pos = [&](int i) { return L::gather([&](int l) { return data.p[frame(l)](i); }); };
-      const auto ang = [&](int i) { return L::gather([&](int l) { return data.w[frame(l)](i); }); };
-      const auto lin = [&](int i) { return L::gather([&](int l) { return data.v[frame(l)](i); }); };
-      const V r00 = rot(0, 0), r01 = rot(0, 1), r02 = rot(0, 2), r10 = rot(1, 0), r11 = rot(1, 1), r12 = rot(1, 2);
-      const V r20 = rot(2, 0), r21 = rot(2, 1), r22 = rot(2, 2);
-      const V o0 = pos(0), o1 = pos(1), o2 = pos(2);
-      const V p0x = load(cp0x_, base), p0y = load(cp0y_, base), p0z = load(cp0z_, base);
-      const V p1x = load(cp1x_, base), p1y = load(cp1y_, base), p1z = load(cp1z_, base);
-      // a = o_k + R_k p0, b = o_k + R_k p1, v_a = v_k + w_k x (a - o_k) (Eq. (5)), as in the scalar pass.
-      const V a0 = o0 + (r00 * p0x + r01 * p0y + r02 * p0z);
-      const V a1 = o1 + (r10 * p0x + r11 * p0y + r12 * p0z);
-      const V a2 = o2 + (r20 * p0x + r21 * p0y + r22 * p0z);
-      const V b0 = o0 + (r00 * p1x + r01 * p1y + r02 * p1z);
-      const V b1 = o1 + (r10 * p1x + r11 * p1y + r12 * p1z);
-      const V b2 = o2 + (r20 * p1x + r21 * p1y + r22 * p1z);
-      const V ox = ang(0), oy = ang(1), oz = ang(2);
-      const V rx = a0 - o0, ry = a1 - o1, rz = a2 - o2;
-      const V v0 = lin(0) + (oy * rz - oz * ry), v1 = lin(1) + (oz * rx - ox * rz), v2 = lin(2) + (ox * ry - oy * rx);
-      const V radius = load(cap_radius_, base);
-      // The axis (prepare_capsule_into) and the velocity reach of the culling bound.
-      const V chk = ((a0 + a1) + (a2 + b0)) + ((b1 + b2) + (v0 + v1)) + ((v2 + ox) + (oy + oz)) + radius;
-      const M valid = L::eq(chk - chk, zero) & L::ge(radius, zero);
-      const V ax = b0 - a0, ay = b1 - a1, az = b2 - a2;
-      const V length2 = ax * ax + ay * ay + az * az;
-      const V scale2 = one + (a0 * a0 + a1 * a1 + a2 * a2) + (b0 * b0 + b1 * b1 + b2 * b2);
-      const M axis_ok = valid & L::gt(length2, tiny * scale2);
-      const V len = L::vsqrt(length2);
-      const V inv_length = len * (one / length2);
-      const V ux = L::sel(axis_ok, ax * inv_length, zero), uy = L::sel(axis_ok, ay * inv_length, zero),
-              uz = L::sel(axis_ok, az * inv_length, zero);
-      const V cx = L::sel(axis_ok, oy * uz - oz * uy, zero), cy = L::sel(axis_ok, oz * ux - ox * uz, zero),
-              cz = L::sel(axis_ok, ox * uy - oy * ux, zero);  // omega x u
-      const V length = L::sel(axis_ok, len, zero);
-      const V bx = v0 + (oy * az - oz * ay), by = v1 + (oz * ax - ox * az), bz = v2 + (ox * ay - oy * ax);
-      const V va2 = v0 * v0 + v1 * v1 + v2 * v2;
-      const V vb2 = bx * bx + by * by + bz * bz;
-      const V reach = radius + alpha * L::vsqrt(L::sel(L::lt(va2, vb2), vb2, va2));
-      store(cax_, base, a0);
-      store(cay_, base, a1);
-      store(caz_, base, a2);
-      store(cbx_, base, b0);
-      store(cby_, base, b1);
-      store(cbz_, base, b2);
-      store(cux_, base, ux);
-      store(cuy_, base, uy);
-      store(cuz_, base, uz);
-      store(ccx_, base, cx);
-      store(ccy_, base, cy);
-      store(ccz_, base, cz);
-      store(clength_, base, length);
-      store(capsule_reach_, base, reach);
-      store(cvalid_, base, L::sel(valid, one, zero));
-      store(cwx_, base, ox);
-      store(cwy_, base, oy);
-      store(cwz_, base, oz);
-      store(cvx_, base, v0);
-      store(cvy_, base, v1);
-      store(cvz_, base, v2);
-      check = check + L::sel(valid, reach + ((a0 + a1) + a2) + ((b0 + b1) + b2), nan);
-    }
-    Scalar sum = Scalar(0);
-    for (int l = 0; l < kLanes; ++l) sum += check[l];
-    return sum;
+  std::size_t pair_index(int capsule, int obstacle) const noexcept {
+    return static_cast<std::size_t>(obstacle) * static_cast<std::size_t>(num_capsules) +
+           static_cast<std::size_t>(capsule);
   }
-  /// Index of the pair (c, j) in pair_d2_ / pair_bound_ (rows padded to whole SIMD vectors).
+  /// Index of the pair (c, j) in the bound arrays (rows padded to whole SIMD vectors).
   std::size_t bound_index(int capsule, int obstacle) const noexcept {
     return static_cast<std::size_t>(obstacle) * kCapsPadded + static_cast<std::size_t>(capsule);
   }
-  /// Phase 1 of evaluate() in SIMD lanes: the certified lower bound of every pair (the scalar
-  /// loop's formulas, lane by lane), stored for phase 2, and the pairs that need the exact ESF
-  /// compacted into eval_list_ straight from the vector registers (a scalar reload of values just
-  /// stored as vectors would stall store-to-load forwarding). Returns the number of listed pairs.
-  int bound_and_select_simd(int num_obstacles, Scalar slack, bool exact_all) noexcept {
-    using L = detail::EsfLanes<Scalar>;
-    using V = typename L::V;
-    using M = typename L::M;
-    constexpr int kLanes = L::N;
-    const auto load = [](const auto& array, int base) {
-      V v;
-      std::memcpy(&v, array.data() + base, sizeof(V));
-      return v;
-    };
-    const V zero = L::splat(Scalar(0)), one = L::splat(Scalar(1)), vslack = L::splat(slack);
-    const V one_slack = L::splat(Scalar(1) + slack), rho0 = L::splat(params_.rho0);
-    const M all = L::mask(exact_all);
-    int evaluated = 0;
-    for (int j = 0; j < num_obstacles; ++j) {
-      const auto jj = static_cast<std::size_t>(j);
-      const V ox = L::splat(ox_[jj]), oy = L::splat(oy_[jj]), oz = L::splat(oz_[jj]);
-      const V reach_o = L::splat(obstacle_reach_[jj]);
-      for (int base = 0; base < num_capsules; base += kLanes) {
-        const V rx = ox - load(cax_, base), ry = oy - load(cay_, base), rz = oz - load(caz_, base);
-        const V ux = load(cux_, base), uy = load(cuy_, base), uz = load(cuz_, base), length = load(clength_, base);
-        const V sigma = rx * ux + ry * uy + rz * uz;
-        const V t = L::vmin(L::vmax(sigma, zero), length);
-        const V px = rx - t * ux, py = ry - t * uy, pz = rz - t * uz;
-        const V r2 = rx * rx + ry * ry + rz * rz;
-        const V d2 = (px * px + py * py + pz * pz) - vslack * (one + r2 + length * length);
-        const V bound = (load(capsule_reach_, base) + reach_o) * one_slack;
-        std::memcpy(pair_d2_.data() + bound_index(base, j), &d2, sizeof(V));
-        std::memcpy(pair_bound_.data() + bound_index(base, j), &bound, sizeof(V));
-        const V limit = (rho0 + bound) * one_slack;
-        const M needed = all | ~L::gt(d2, limit * limit);
-        L::each([&](int l) RLFD_ESF_LAMBDA_INLINE {
-          if (base + l >= num_capsules) return;
-          const int idx = j * num_capsules + base + l;
-          const bool take = needed[l] != 0;
-          pair_evaluated_[static_cast<std::size_t>(idx)] = static_cast<unsigned char>(take);
-          eval_list_[static_cast<std::size_t>(evaluated)] = idx;
-          evaluated += take ? 1 : 0;
-        });
-      }
-    }
-    return evaluated;
-  }
-  /// Capsule c prepared (exactly prepare_capsule(capsule(c))), assembled from the structure of arrays.
+  /// Capsule c prepared as a CapsuleAxis (what the scalar kernel takes), from the structure of arrays.
   CapsuleAxis<Scalar> axis(int c) const noexcept {
     const auto i = static_cast<std::size_t>(c);
     CapsuleAxis<Scalar> out;
@@ -609,53 +386,588 @@ class WholeArmAvoidance {
     out.valid = cvalid_[i] != Scalar(0);
     return out;
   }
-  /// The exact link ESF of the listed pairs eval_list_[begin, end) into pairs_: whole batches in
-  /// SIMD lanes (esf_batch.hpp, the same results as link_esf), a short tail pair by pair when
-  /// padding a batch would cost more than the scalar kernel.
-  void evaluate_listed_pairs(const Obstacle<Scalar>* obstacles, int begin, int end) noexcept {
-    int k = begin;
+  /// The exact ESF of the evaluated pair `index` (pair_index order) as a LinkEsf.
+  LinkEsf<Scalar> pair_result(int index) const noexcept {
     if constexpr (detail::EsfSimd<Scalar>::kEnabled) {
       constexpr int kLanes = detail::EsfLanes<Scalar>::N;
-      for (; k < end; k += kLanes) {
-        const int left = end - k;
-        if (left < kLanes && left * 5 < kLanes * 4) break;  // a short tail: scalar kernel
-        using L = detail::EsfLanes<Scalar>;
-        int cap[kLanes];
-        const Obstacle<Scalar>* ob[kLanes];
-        LinkEsf<Scalar>* res[kLanes];
-        for (int l = 0; l < kLanes; ++l) {
-          const int idx = eval_list_[static_cast<std::size_t>(l < left ? k + l : end - 1)];  // pad: repeat the last
-          cap[l] = idx % num_capsules;
-          ob[l] = obstacles + idx / num_capsules;
-          res[l] = &pairs_[static_cast<std::size_t>(idx)];
+      const int slot = pair_slot_[static_cast<std::size_t>(index)];
+      const detail::EsfBatchResult<Scalar>& r = batches_[static_cast<std::size_t>(slot / kLanes)];
+      const int l = slot % kLanes;
+      LinkEsf<Scalar> out;
+      out.esf = r.esf[l];
+      out.s = r.s[l];
+      out.point = Vector3(r.px[l], r.py[l], r.pz[l]);
+      out.point_velocity = Vector3(r.pvx[l], r.pvy[l], r.pvz[l]);
+      out.gradient = Vector3(r.gx[l], r.gy[l], r.gz[l]);
+      out.distance = r.distance[l];
+      out.status = static_cast<EsfStatus>(slot_status_[static_cast<std::size_t>(slot)]);
+      return out;
+    } else {
+      return pairs_[static_cast<std::size_t>(index)];
+    }
+  }
+  /// Δp_S of one pair (Eq. (12)) added to its capsule's force, and S × Δp_S to its moment.
+  void accumulate_pair(int capsule, const LinkEsf<Scalar>& e, int& active) noexcept {
+    if (!(e.esf <= params_.rho0)) return;
+    ++active;
+    const Vector3 dp = repulsive_displacement(e.esf, e.gradient, params_.rho0, params_.eta);
+    const auto c = static_cast<std::size_t>(capsule);
+    cfx_[c] += dp.x(), cfy_[c] += dp.y(), cfz_[c] += dp.z();
+    cmx_[c] += e.point.y() * dp.z() - e.point.z() * dp.y();
+    cmy_[c] += e.point.z() * dp.x() - e.point.x() * dp.z();
+    cmz_[c] += e.point.x() * dp.y() - e.point.y() * dp.x();
+  }
+
+  // ---------------------------------------------------------------------------------------------
+  // SIMD lanes (float, double)
+
+  /// evaluate() for float and double: the passes (1)–(5) of the class comment in SIMD lanes.
+  AvoidanceStatus evaluate_lanes(const Chain& chain, const Data& data, const Obstacle<Scalar>* obstacles,
+                                 int num_obstacles) noexcept {
+    using std::sqrt;
+    Scalar check = prepare_capsules_lanes(data);
+    // The obstacles' reach (radius + alpha |v_O|) and their single-precision image for the bound.
+    for (int j = 0; j < num_obstacles; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      const Obstacle<Scalar>& o = obstacles[j];
+      const Scalar reach = o.radius + params_.alpha * sqrt(o.velocity.squaredNorm());
+      check += reach + o.center.sum() + o.radius;
+      if (!(o.radius >= Scalar(0))) check = Eigen::NumTraits<Scalar>::quiet_NaN();
+      fox_[jj] = static_cast<float>(o.center.x());
+      foy_[jj] = static_cast<float>(o.center.y());
+      foz_[jj] = static_cast<float>(o.center.z());
+      const float scale = std::abs(fox_[jj]) + std::abs(foy_[jj]) + std::abs(foz_[jj]);
+      freach_o_[jj] = static_cast<float>(reach) * (1.0f + detail::kCullSlack) + detail::kCullSlack * scale;
+      frad_o_[jj] = static_cast<float>(o.radius);
+    }
+    if (!detail::esf_is_finite(check)) return fail(AvoidanceStatus::kInvalidInput);
+    for (std::size_t c = 0; c < kCapsPadded; ++c) cfx_[c] = cfy_[c] = cfz_[c] = cmx_[c] = cmy_[c] = cmz_[c] = Scalar(0);
+    batches_used_ = 0;
+
+    // (2) the bound and the list, (3) the listed pairs.
+    int evaluated = bound_and_select_lanes(num_obstacles);
+    Closest closest;
+    int active = 0;
+    bool invalid = false;
+    evaluate_pairs_lanes(obstacles, 0, evaluated, closest, active, invalid);
+    // (4) Only when nothing is within ρ0: the exact minimum among the skipped pairs, by branch
+    // and bound (a skipped pair can only beat the running minimum when its lower bound does).
+    if (num_obstacles > 0 && !(closest.index >= 0 && closest.esf <= params_.rho0)) {
+      // The running minimum, or, when nothing was listed, the smallest certified upper bound of a
+      // pair's ESF (one batch pass then, not a seed pair first and the candidates after it).
+      const Scalar best = closest.index >= 0 ? closest.esf : smallest_upper_bound_lanes(num_obstacles);
+      const int begin = evaluated;
+      evaluated = select_below_lanes(num_obstacles, best, evaluated);
+      evaluate_pairs_lanes(obstacles, begin, evaluated, closest, active, invalid);
+    }
+    if (invalid) return fail(AvoidanceStatus::kInvalidInput);
+    return finish(chain, data, active, evaluated, closest.index);
+  }
+
+  /// Pass (1) in SIMD lanes, N capsules at a time, all in registers: from the frames (gathered),
+  /// a = o_k + R_k p0, u = R_k u_local (the link frame's constant axis), c = omega x u and
+  /// v_a = v_k + w_k x (a − o_k) (Eq. (5)); the velocity reach of the culling bound; and the
+  /// single-precision image of the axis for the bound. The length, the radius and the validity
+  /// of the axis are constants of the model (constructor). Returns a finiteness check of the
+  /// capsules (NaN or inf when a frame is not finite).
+  Scalar prepare_capsules_lanes(const Data& data) noexcept {
+    using L = detail::EsfLanes<Scalar>;
+    using V = typename L::V;
+    constexpr int kLanes = L::N;
+    using F = typename detail::FloatLanesOf<kLanes>::T;
+    const V one = L::splat(Scalar(1));
+    const F fslack = F{} + detail::kCullSlack, fone_slack = F{} + (1.0f + detail::kCullSlack);
+    const F falpha = F{} + static_cast<float>(params_.alpha);
+    const auto load = [](const auto& array, int base) {
+      V v;
+      std::memcpy(&v, array.data() + base, sizeof(V));
+      return v;
+    };
+    const auto store = [](auto& array, int base, const V& v) { std::memcpy(array.data() + base, &v, sizeof(V)); };
+    const auto store_float = [](auto& array, int base, const V& v) {
+      const F f = __builtin_convertvector(v, F);
+      std::memcpy(array.data() + base, &f, sizeof(F));
+    };
+    V check = L::splat(Scalar(0));
+    for (int base = 0; base < num_capsules; base += kLanes) {
+      // Frame of each lane (padding lanes repeat the last capsule's frame).
+      const auto frame = [&](int l) {
+        const int c = base + l < num_capsules ? base + l : num_capsules - 1;
+        return static_cast<std::size_t>(cap_frame_[static_cast<std::size_t>(c)]);
+      };
+      const auto rot = [&](int i, int j) { return L::gather([&](int l) { return data.R[frame(l)](i, j); }); };
+      const auto pos = [&](int i) { return L::gather([&](int l) { return data.p[frame(l)](i); }); };
+      const auto ang = [&](int i) { return L::gather([&](int l) { return data.w[frame(l)](i); }); };
+      const auto lin = [&](int i) { return L::gather([&](int l) { return data.v[frame(l)](i); }); };
+      const V r00 = rot(0, 0), r01 = rot(0, 1), r02 = rot(0, 2), r10 = rot(1, 0), r11 = rot(1, 1), r12 = rot(1, 2);
+      const V r20 = rot(2, 0), r21 = rot(2, 1), r22 = rot(2, 2);
+      const V p0x = load(cp0x_, base), p0y = load(cp0y_, base), p0z = load(cp0z_, base);
+      const V ulx = load(cul_x_, base), uly = load(cul_y_, base), ulz = load(cul_z_, base);
+      const V rx = r00 * p0x + r01 * p0y + r02 * p0z;  // a - o_k = R_k p0
+      const V ry = r10 * p0x + r11 * p0y + r12 * p0z;
+      const V rz = r20 * p0x + r21 * p0y + r22 * p0z;
+      const V a0 = pos(0) + rx, a1 = pos(1) + ry, a2 = pos(2) + rz;
+      const V ux = r00 * ulx + r01 * uly + r02 * ulz;  // u = R_k u_local (0 for a degenerate axis)
+      const V uy = r10 * ulx + r11 * uly + r12 * ulz;
+      const V uz = r20 * ulx + r21 * uly + r22 * ulz;
+      const V ox = ang(0), oy = ang(1), oz = ang(2);
+      const V v0 = lin(0) + (oy * rz - oz * ry), v1 = lin(1) + (oz * rx - ox * rz), v2 = lin(2) + (ox * ry - oy * rx);
+      const V cx = oy * uz - oz * uy, cy = oz * ux - ox * uz, cz = ox * uy - oy * ux;  // omega x u
+      // The velocity reach: |v_P| <= max(|v_a|, |v_b|) on the axis (v_P is affine in s, its norm
+      // convex), v_b = v_a + L (omega x u).
+      const V length = load(clength_, base);
+      const V bx = v0 + length * cx, by = v1 + length * cy, bz = v2 + length * cz;
+      const V va2 = v0 * v0 + v1 * v1 + v2 * v2;
+      const V vb2 = bx * bx + by * by + bz * bz;
+      const V speed2 = L::vmax(va2, vb2);
+      store(cax_, base, a0);
+      store(cay_, base, a1);
+      store(caz_, base, a2);
+      store(cux_, base, ux);
+      store(cuy_, base, uy);
+      store(cuz_, base, uz);
+      store(ccx_, base, cx);
+      store(ccy_, base, cy);
+      store(ccz_, base, cz);
+      store(cwx_, base, ox);
+      store(cwy_, base, oy);
+      store(cwz_, base, oz);
+      store(cvx_, base, v0);
+      store(cvy_, base, v1);
+      store(cvz_, base, v2);
+      // The single-precision image for the bound: a, u, and reach_c = radius + alpha max|v_P|
+      // (a float square root: the bound needs no more), rounded up with a slack that also covers
+      // the float rounding of a, u and of the pair's distance, kCullSlack (1 + |a|_1 + L).
+      store_float(fax_, base, a0);
+      store_float(fay_, base, a1);
+      store_float(faz_, base, a2);
+      store_float(fux_, base, ux);
+      store_float(fuy_, base, uy);
+      store_float(fuz_, base, uz);
+      const V scale = one + (L::vabs(a0) + L::vabs(a1) + L::vabs(a2)) + length;
+      const F reach = __builtin_convertvector(load(cap_radius_, base), F) +
+                      falpha * detail::cull_sqrt(__builtin_convertvector(speed2, F));
+      const F freach = reach * fone_slack + fslack * __builtin_convertvector(scale, F);
+      std::memcpy(freach_c_.data() + base, &freach, sizeof(F));
+      // NaN or inf anywhere in the frames reaches a or the speeds (v_a, omega, u through v_b).
+      check = check + (speed2 + ((a0 + a1) + a2));
+    }
+    Scalar sum = Scalar(0);
+    for (int l = 0; l < kLanes; ++l) sum += check[l];
+    return sum;
+  }
+
+  /// Pass (2) in single-precision SIMD lanes (all capsules of one obstacle at a time): for each pair
+  /// the squared distance d2 of the obstacle centre to the axis segment and reach = reach_c + reach_o
+  /// (each rounded up, with the slack kCullSlack (1 + |a|_1 + L + |o|_1) for the float rounding), so
+  /// that the ESF of the pair is certainly >= sqrt(d2) − reach (ESF >= d_seg − radii − alpha
+  /// max|v_O − v_P|); the pairs with d2 <= (ρ0 + reach)^2 (all with exact_all_pairs) are listed in
+  /// eval_list_ (obstacle-major, increasing pair index), compacted branch-free. Returns the count.
+  int bound_and_select_lanes(int num_obstacles) noexcept {
+    using LF = detail::EsfLanes<float>;
+    using VF = typename LF::V;
+    using MF = typename LF::M;
+    constexpr int kLanes = LF::N;
+    const auto load = [](const float* p) {
+      VF v;
+      std::memcpy(&v, p, sizeof(VF));
+      return v;
+    };
+    const VF zero = VF{} + 0.0f;  // (x + splat: a broadcast, not lane inserts)
+    const VF rho0 = VF{} + static_cast<float>(params_.rho0) * (1.0f + detail::kCullSlack);
+    const unsigned all = params_.exact_all_pairs ? ~0u : 0u;
+    // Local pointers: the byte stores below would otherwise make the compiler reload every member.
+    unsigned char* const flags = pair_evaluated_.data();
+    int* const list = eval_list_.data();
+    float* const d2_out = pair_d2f_.data();
+    float* const reach_out = pair_reachf_.data();
+    int listed = 0;
+    for (int j = 0; j < num_obstacles; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      const VF ox = VF{} + fox_[jj], oy = VF{} + foy_[jj], oz = VF{} + foz_[jj];
+      const VF reach_o = VF{} + freach_o_[jj];
+      for (int base = 0; base < num_capsules; base += kLanes) {
+        const auto b = static_cast<std::size_t>(base);
+        const VF rx = ox - load(&fax_[b]), ry = oy - load(&fay_[b]), rz = oz - load(&faz_[b]);
+        const VF ux = load(&fux_[b]), uy = load(&fuy_[b]), uz = load(&fuz_[b]), length = load(&flength_[b]);
+        const VF sigma = rx * ux + ry * uy + rz * uz;
+        const VF t = LF::vmin(LF::vmax(sigma, zero), length);
+        const VF px = rx - t * ux, py = ry - t * uy, pz = rz - t * uz;
+        const VF d2 = px * px + py * py + pz * pz;
+        const VF reach = load(&freach_c_[b]) + reach_o;
+        std::memcpy(d2_out + bound_index(base, j), &d2, sizeof(VF));
+        std::memcpy(reach_out + bound_index(base, j), &reach, sizeof(VF));
+        const VF limit = rho0 + reach;
+        const MF beyond = LF::gt(d2, limit * limit);
+        const int lanes = num_capsules - base < kLanes ? num_capsules - base : kLanes;
+        unsigned needed = (~detail::cull_lane_bits(beyond) | all) & ((1u << lanes) - 1u);
+        const int idx0 = j * num_capsules + base;
+        const std::uint64_t bytes = detail::kCullByteTable[needed & 0xFFu];  // these lanes' flags
+        std::memcpy(flags + idx0, &bytes, static_cast<std::size_t>(lanes));
+        while (needed != 0u) {  // the listed lanes (few; none in most rows of a sparse scene)
+          list[listed++] = idx0 + detail::cull_lowest_bit(needed);
+          needed &= needed - 1u;
         }
-        // The capsules straight from the structure of arrays (no CapsuleAxis is stored).
-        const auto lane = [&](const auto& array) {
-          return L::gather([&](int l) { return array[static_cast<std::size_t>(cap[l])]; });
-        };
-        detail::EsfBatchCapsules<Scalar> caps;
-        caps.ax = lane(cax_), caps.ay = lane(cay_), caps.az = lane(caz_);
-        caps.ux = lane(cux_), caps.uy = lane(cuy_), caps.uz = lane(cuz_);
-        caps.cx = lane(ccx_), caps.cy = lane(ccy_), caps.cz = lane(ccz_);
-        caps.vax = lane(cvx_), caps.vay = lane(cvy_), caps.vaz = lane(cvz_);
-        caps.length = lane(clength_);
-        caps.radius = lane(cap_radius_);
-        caps.valid = L::gt(lane(cvalid_), L::splat(Scalar(0)));
-        detail::link_esf_batch_core<Scalar>(caps, ob, params_.alpha, res, [&](int l) {
-          detail::link_esf_into(axis(cap[l]), *ob[l], params_.alpha, *res[l]);
-        });
       }
     }
-    for (; k < end; ++k) {
-      const int idx = eval_list_[static_cast<std::size_t>(k)];
-      detail::link_esf_into(axis(idx % num_capsules), obstacles[idx / num_capsules], params_.alpha,
-                            pairs_[static_cast<std::size_t>(idx)]);
+    return listed;
+  }
+
+  /// Pass (4) when nothing was listed: the smallest certified upper bound of a pair's ESF,
+  /// ESF <= ESF(s_near) <= d_seg − radii + alpha max|v_O − v_P| <= sqrt(d2) + reach − 2 radii (1 − 2^-16)
+  /// (reach = radii + alpha (max|v_P| + |v_O|) inflated by kCullSlack, which also covers
+  /// d_seg − sqrt(d2)), rounded up by kCullSlack times the magnitudes involved.
+  Scalar smallest_upper_bound_lanes(int num_obstacles) const noexcept {
+    using LF = detail::EsfLanes<float>;
+    using VF = typename LF::V;
+    constexpr int kLanes = LF::N;
+    using detail::kCullSlack;
+    const auto load = [](const float* p) {
+      VF v;
+      std::memcpy(&v, p, sizeof(VF));
+      return v;
+    };
+    VF best = VF{} + Eigen::NumTraits<float>::highest();
+    const VF two_down = VF{} + 2.0f * (1.0f - kCullSlack), two = VF{} + 2.0f, slack = VF{} + kCullSlack;
+    for (int j = 0; j < num_obstacles; ++j) {
+      const VF radius_o = VF{} + frad_o_[static_cast<std::size_t>(j)];
+      for (int base = 0; base < num_capsules; base += kLanes) {
+        const std::size_t bi = bound_index(base, j);
+        const VF d = detail::cull_sqrt(load(&pair_d2f_[bi]));
+        const VF reach = load(&pair_reachf_[bi]);
+        const VF radii = load(&frad_c_[static_cast<std::size_t>(base)]) + radius_o;
+        const VF upper = (d + reach - two_down * radii) + slack * (d + reach + two * radii);
+        // Padding lanes (capsules beyond the last) do not count.
+        const VF lane = LF::gather([&](int l) { return static_cast<float>(base + l); });
+        best = LF::sel(LF::lt(lane, VF{} + static_cast<float>(num_capsules)), LF::vmin(best, upper), best);
+      }
     }
+    float m = best[0];
+    for (int l = 1; l < kLanes; ++l) m = best[l] < m ? best[l] : m;
+    return static_cast<Scalar>(m);
   }
-  std::size_t pair_index(int capsule, int obstacle) const noexcept {
-    return static_cast<std::size_t>(obstacle) * static_cast<std::size_t>(num_capsules) +
-           static_cast<std::size_t>(capsule);
+
+  /// Pass (4): appends to eval_list_ (from `listed` on) every pair not yet evaluated whose lower
+  /// bound sqrt(d2) − reach is below `best` (rounded up); returns the new count.
+  int select_below_lanes(int num_obstacles, const Scalar& best, int listed) noexcept {
+    using LF = detail::EsfLanes<float>;
+    using VF = typename LF::V;
+    using MF = typename LF::M;
+    constexpr int kLanes = LF::N;
+    const auto load = [](const float* p) {
+      VF v;
+      std::memcpy(&v, p, sizeof(VF));
+      return v;
+    };
+    float best_up = static_cast<float>(best);
+    best_up += (best_up < 0.0f ? -best_up : best_up) * detail::kCullSlack + 1e-30f;
+    const VF vbest = VF{} + best_up, zero = VF{} + 0.0f;
+    unsigned char* const flags = pair_evaluated_.data();
+    int* const list = eval_list_.data();
+    for (int j = 0; j < num_obstacles; ++j) {
+      for (int base = 0; base < num_capsules; base += kLanes) {
+        const std::size_t bi = bound_index(base, j);
+        const VF d2 = load(&pair_d2f_[bi]);
+        const VF reach = vbest + load(&pair_reachf_[bi]);
+        const MF below = LF::gt(reach, zero) & LF::lt(d2, reach * reach);
+        const unsigned bits = detail::cull_lane_bits(below);
+        if (bits == 0u) continue;
+        const int lanes = num_capsules - base < kLanes ? num_capsules - base : kLanes;
+        const int idx0 = j * num_capsules + base;
+        for (int l = 0; l < lanes; ++l) {
+          const unsigned take = ((bits >> l) & 1u) & (flags[idx0 + l] == 0 ? 1u : 0u);
+          flags[idx0 + l] = static_cast<unsigned char>(flags[idx0 + l] | take);
+          list[listed] = idx0 + l;
+          listed += static_cast<int>(take);
+        }
+      }
+    }
+    return listed;
   }
+
+  /// Pass (3): the exact link ESF (safety/esf_batch.hpp) of the listed pairs eval_list_[begin, end),
+  /// N pairs per batch (the last batch padded by repeating its last pair), into pairs_; Δp_S of
+  /// each pair within ρ0 accumulated per capsule from the result vectors (Eq. (12)), in list
+  /// order; ESF_min offered to `closest`. Lanes the fast kernel does not certify run the scalar
+  /// kernel (link_esf_into) on the same capsule data.
+  void evaluate_pairs_lanes(const Obstacle<Scalar>* obstacles, int begin, int end, Closest& closest, int& active,
+                            bool& invalid) noexcept {
+    using L = detail::EsfLanes<Scalar>;
+    using V = typename L::V;
+    using M = typename L::M;
+    constexpr int kLanes = L::N;
+    const V zero = L::splat(Scalar(0)), rho0 = L::splat(params_.rho0), eta = L::splat(params_.eta);
+    const Scalar alpha = params_.alpha;
+    V best = L::splat(Eigen::NumTraits<Scalar>::highest());
+    V best_position = L::splat(Scalar(-1));
+    const V iota = L::gather([](int l) { return Scalar(l); });
+    int* const slots = pair_slot_.data();
+    unsigned char* const statuses = slot_status_.data();
+    const int first_batch = batches_used_;
+    // Loop 1: the kernel, batch by batch (a tight loop: the results go straight to batches_).
+    const auto gather = [&](int k, detail::EsfBatchCapsules<Scalar>& caps, detail::EsfBatchObstacles<Scalar>& obs) {
+      const int left = end - k;
+      int cap[kLanes];
+      const Obstacle<Scalar>* ob[kLanes];
+      for (int l = 0; l < kLanes; ++l) {
+        const int idx = eval_list_[static_cast<std::size_t>(l < left ? k + l : end - 1)];  // pad: repeat the last
+        cap[l] = idx % num_capsules;
+        ob[l] = obstacles + idx / num_capsules;
+      }
+      const auto lane = [&](const auto& array) {
+        return L::gather([&](int l) { return array[static_cast<std::size_t>(cap[l])]; });
+      };
+      caps.ax = lane(cax_), caps.ay = lane(cay_), caps.az = lane(caz_);
+      caps.ux = lane(cux_), caps.uy = lane(cuy_), caps.uz = lane(cuz_);
+      caps.cx = lane(ccx_), caps.cy = lane(ccy_), caps.cz = lane(ccz_);
+      caps.vax = lane(cvx_), caps.vay = lane(cvy_), caps.vaz = lane(cvz_);
+      caps.length = lane(clength_);
+      caps.radius = lane(cap_radius_);
+      caps.valid = L::mask(true);  // an invalid capsule fails the evaluation before any pair
+      obs = detail::esf_batch_gather_obstacles<Scalar>(ob);
+    };
+    for (int k = begin; k < end; k += kLanes) {
+      // The results stay in their lanes: the next batch of batches_, slot batch * N + l.
+      // (link_esf_batch_lanes2, two batches interleaved, measured slower here: more spills.)
+      detail::EsfBatchCapsules<Scalar> caps;
+      detail::EsfBatchObstacles<Scalar> obs;
+      gather(k, caps, obs);
+      detail::link_esf_batch_lanes<Scalar>(caps, obs, alpha, batches_[static_cast<std::size_t>(batches_used_++)]);
+    }
+    // Loop 2: per batch, the uncertified lanes by the scalar kernel, Δp_S, the statuses, ESF_min.
+    for (int k = begin, batch = first_batch; k < end; k += kLanes, ++batch) {
+      const int left = end - k;
+      detail::EsfBatchResult<Scalar>& r = batches_[static_cast<std::size_t>(batch)];
+      // Δp_S = η (ρ0 − ESF)² ∂ESF/∂x where ESF <= ρ0 (Eq. (12)), and S × Δp_S, in the lanes.
+      const M act = L::ge(rho0, r.esf);  // ESF <= ρ0
+      const V gap = rho0 - r.esf;
+      const V w = eta * gap * gap;
+      const V dpx = L::sel(act, w * r.gx, zero), dpy = L::sel(act, w * r.gy, zero), dpz = L::sel(act, w * r.gz, zero);
+      const V mx = r.py * dpz - r.pz * dpy, my = r.pz * dpx - r.px * dpz, mz = r.px * dpy - r.py * dpx;
+      // ESF_min per lane by list position (within one call the list is in increasing pair index,
+      // so the first of equal values is the smallest index); padding lanes do not count.
+      const V position = L::splat(Scalar(k)) + iota;
+      const M lane_ok = L::lt(iota, L::splat(Scalar(left)));
+      const M take = lane_ok & ~r.special & L::lt(r.esf, best);
+      best = L::sel(take, r.esf, best);
+      best_position = L::sel(take, position, best_position);
+      const M special = r.special;
+      L::each([&](int l) RLFD_ESF_LAMBDA_INLINE {
+        if (l >= left) return;
+        const int slot = batch * kLanes + l;
+        const int idx = eval_list_[static_cast<std::size_t>(k + l)];
+        slots[idx] = slot;
+        const int c = idx % num_capsules;
+        if (L::get(special, l) != 0) {  // rare: the scalar kernel, its result put in the lane
+          LinkEsf<Scalar> out;
+          detail::link_esf_into(axis(c), obstacles[idx / num_capsules], alpha, out);
+          store_lane(r, l, out);
+          statuses[slot] = static_cast<unsigned char>(out.status);
+          invalid = invalid || out.status == EsfStatus::kInvalidInput;
+          accumulate_pair(c, out, active);
+          closest.offer(out.esf, idx);
+          return;
+        }
+        statuses[slot] = static_cast<unsigned char>(L::get(r.penetration, l) != 0 ? EsfStatus::kPenetration : EsfStatus::kOk);
+        active += L::get(act, l) != 0 ? 1 : 0;
+        const auto cc = static_cast<std::size_t>(c);
+        cfx_[cc] += L::get(dpx, l), cfy_[cc] += L::get(dpy, l), cfz_[cc] += L::get(dpz, l);
+        cmx_[cc] += L::get(mx, l), cmy_[cc] += L::get(my, l), cmz_[cc] += L::get(mz, l);
+      });
+    }
+    L::each([&](int l) RLFD_ESF_LAMBDA_INLINE {
+      if (L::get(best_position, l) >= Scalar(0))
+        closest.offer(L::get(best, l), eval_list_[static_cast<std::size_t>(L::get(best_position, l))]);
+    });
+  }
+
+  /// A scalar-kernel result written into lane l of a batch result.
+  static void store_lane(detail::EsfBatchResult<Scalar>& r, int l, const LinkEsf<Scalar>& e) noexcept {
+    r.esf[l] = e.esf;
+    r.s[l] = e.s;
+    r.px[l] = e.point.x(), r.py[l] = e.point.y(), r.pz[l] = e.point.z();
+    r.pvx[l] = e.point_velocity.x(), r.pvy[l] = e.point_velocity.y(), r.pvz[l] = e.point_velocity.z();
+    r.gx[l] = e.gradient.x(), r.gy[l] = e.gradient.y(), r.gz[l] = e.gradient.z();
+    r.distance[l] = e.distance;
+  }
+
+  // ---------------------------------------------------------------------------------------------
+  // Scalar passes (scalars without SIMD lanes)
+
+  /// evaluate() for other scalars: the same passes, pair by pair, in Scalar precision.
+  AvoidanceStatus evaluate_scalar(const Chain& chain, const Data& data, const Obstacle<Scalar>* obstacles,
+                                  int num_obstacles) noexcept {
+    using std::sqrt;
+    constexpr std::size_t kCaps = static_cast<std::size_t>(num_capsules);
+    Scalar check = Scalar(0);
+    for (std::size_t ci = 0; ci < kCaps; ++ci) {
+      // a = o_k + R_k p0, b = o_k + R_k p1 (what chain.capsule_segment computes, from the same
+      // Model::capsules), and v_a = v_k + w_k x (a - o_k), Eq. (5).
+      const auto k = static_cast<std::size_t>(cap_frame_[ci]);
+      const Matrix3& R = data.R[k];
+      const Vector3& o = data.p[k];
+      const Vector3 a = o + R * cap_p0_[ci];
+      const Vector3 b = o + R * cap_p1_[ci];
+      const Vector3& w = data.w[k];
+      const Vector3 va = data.v[k] + w.cross(a - o);
+      cax_[ci] = a.x(), cay_[ci] = a.y(), caz_[ci] = a.z();
+      cwx_[ci] = w.x(), cwy_[ci] = w.y(), cwz_[ci] = w.z();
+      cvx_[ci] = va.x(), cvy_[ci] = va.y(), cvz_[ci] = va.z();
+      // The prepared axis (prepare_capsule) and the capsule's reach for the culling bound: for
+      // the axis point P(s), |v_O - v_P| <= |v_O| + max(|v_a|, |v_b|) (v_P is affine in s).
+      MovingCapsule<Scalar> cap;
+      cap.a = a;
+      cap.b = b;
+      cap.radius = cap_radius_[ci];
+      cap.velocity_a = va;
+      cap.omega = w;
+      const CapsuleAxis<Scalar> ax = prepare_capsule(cap);
+      cux_[ci] = ax.u.x(), cuy_[ci] = ax.u.y(), cuz_[ci] = ax.u.z();
+      ccx_[ci] = ax.c.x(), ccy_[ci] = ax.c.y(), ccz_[ci] = ax.c.z();
+      clength_[ci] = ax.length;
+      cvalid_[ci] = ax.valid ? Scalar(1) : Scalar(0);
+      const Vector3 vb = va + w.cross(b - a);
+      const Scalar va2 = va.squaredNorm(), vb2 = vb.squaredNorm();
+      capsule_reach_[ci] = cap_radius_[ci] + params_.alpha * sqrt(va2 < vb2 ? vb2 : va2);
+      if (!ax.valid) check = Eigen::NumTraits<Scalar>::quiet_NaN();
+      check += capsule_reach_[ci] + a.sum() + b.sum();
+    }
+    for (int j = 0; j < num_obstacles; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      const Obstacle<Scalar>& o = obstacles[j];
+      ox_[jj] = o.center.x();
+      oy_[jj] = o.center.y();
+      oz_[jj] = o.center.z();
+      obstacle_reach_[jj] = o.radius + params_.alpha * sqrt(o.velocity.squaredNorm());
+      check += obstacle_reach_[jj] + o.center.sum() + o.radius;
+      if (!(o.radius >= Scalar(0))) check = Eigen::NumTraits<Scalar>::quiet_NaN();
+    }
+    if (!detail::esf_is_finite(check)) return fail(AvoidanceStatus::kInvalidInput);
+    for (std::size_t c = 0; c < kCapsPadded; ++c) cfx_[c] = cfy_[c] = cfz_[c] = cmx_[c] = cmy_[c] = cmz_[c] = Scalar(0);
+
+    // Pass (2): the certified lower bound d_seg − (reach_c + reach_o) of every pair, and the list.
+    const Scalar rho0 = params_.rho0;
+    const Scalar slack = Scalar(64) * Eigen::NumTraits<Scalar>::epsilon();
+    const Scalar one_slack = Scalar(1) + slack;
+    int evaluated = 0;
+    for (int j = 0; j < num_obstacles; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      for (std::size_t c = 0; c < kCaps; ++c) {
+        const Scalar rx = ox_[jj] - cax_[c], ry = oy_[jj] - cay_[c], rz = oz_[jj] - caz_[c];
+        const Scalar ux = cux_[c], uy = cuy_[c], uz = cuz_[c], length = clength_[c];
+        const Scalar sigma = rx * ux + ry * uy + rz * uz;
+        const Scalar t = detail::esf_min(detail::esf_max(sigma, Scalar(0)), length);
+        const Scalar px = rx - t * ux, py = ry - t * uy, pz = rz - t * uz;
+        const Scalar r2 = rx * rx + ry * ry + rz * rz;
+        // d2: a certified lower bound of d_seg^2, the computed value less its rounding error (a
+        // few eps of |r|^2 + L^2), so that rounding can never cull a pair wrongly.
+        const std::size_t bi = bound_index(static_cast<int>(c), j);
+        pair_d2_[bi] = (px * px + py * py + pz * pz) - slack * (Scalar(1) + r2 + length * length);
+        pair_bound_[bi] = (capsule_reach_[c] + obstacle_reach_[jj]) * one_slack;
+        const Scalar limit = (rho0 + pair_bound_[bi]) * one_slack;
+        const bool needed = params_.exact_all_pairs || !(pair_d2_[bi] > limit * limit);
+        const int idx = j * num_capsules + static_cast<int>(c);
+        pair_evaluated_[static_cast<std::size_t>(idx)] = static_cast<unsigned char>(needed);
+        if (needed) eval_list_[static_cast<std::size_t>(evaluated++)] = idx;
+      }
+    }
+    // Pass (3): the listed pairs.
+    Closest closest;
+    int active = 0;
+    bool invalid = false;
+    const auto evaluate_pair = [&](int idx) {
+      const int c = idx % num_capsules;
+      LinkEsf<Scalar>& e = pairs_[static_cast<std::size_t>(idx)];
+      detail::link_esf_into(axis(c), obstacles[idx / num_capsules], params_.alpha, e);
+      invalid = invalid || e.status == EsfStatus::kInvalidInput;
+      accumulate_pair(c, e, active);
+      closest.offer(e.esf, idx);
+    };
+    for (int k = 0; k < evaluated; ++k) evaluate_pair(eval_list_[static_cast<std::size_t>(k)]);
+    // Pass (4), only when nothing is within ρ0: branch and bound among the skipped pairs (a pair
+    // can only beat the running minimum when d_seg − bound does).
+    if (num_obstacles > 0 && !(closest.index >= 0 && closest.esf <= rho0)) {
+      if (closest.index < 0) {  // seed with the pair of smallest bounded margin
+        int seed = 0;
+        Scalar margin_best = Scalar(0);
+        for (int j = 0; j < num_obstacles; ++j)
+          for (int c = 0; c < num_capsules; ++c) {
+            const std::size_t bi = bound_index(c, j);
+            const Scalar margin = pair_d2_[bi] - pair_bound_[bi] * pair_bound_[bi];
+            if ((j == 0 && c == 0) || margin < margin_best) margin_best = margin, seed = j * num_capsules + c;
+          }
+        pair_evaluated_[static_cast<std::size_t>(seed)] = 1;
+        eval_list_[static_cast<std::size_t>(evaluated++)] = seed;
+        evaluate_pair(seed);
+      }
+      for (int j = 0; j < num_obstacles; ++j)
+        for (int c = 0; c < num_capsules; ++c) {
+          const std::size_t idx = pair_index(c, j);
+          if (pair_evaluated_[idx]) continue;
+          // lower bound < best  <=>  d_seg < best + bound (pair_d2_ is a lower bound of d_seg^2)
+          const std::size_t bi = bound_index(c, j);
+          const Scalar reach = (closest.esf + pair_bound_[bi]) * one_slack;
+          if (!(reach > Scalar(0)) || !(pair_d2_[bi] < reach * reach)) continue;
+          pair_evaluated_[idx] = 1;
+          eval_list_[static_cast<std::size_t>(evaluated++)] = static_cast<int>(idx);
+          evaluate_pair(static_cast<int>(idx));
+        }
+    }
+    if (invalid) return fail(AvoidanceStatus::kInvalidInput);
+    return finish(chain, data, active, evaluated, closest.index);
+  }
+
+  // ---------------------------------------------------------------------------------------------
+
+  /// Pass (5) and the result: the capsules' Σ Δp_S and Σ S × Δp_S (about the base origin) summed
+  /// per DH frame (in capsule order); column i of J_{S,v} is z_{i−1} × (S − o_{i−1}) (joint i moves
+  /// frames >= i), so Σ_S J_{S,v}ᵀ Δp_S = z_{i−1} · (M_{>=i} − o_{i−1} × F_{>=i}), Eqs. (13)–(14), in
+  /// one backward pass.
+  AvoidanceStatus finish(const Chain& chain, const Data& data, int active, int evaluated, int closest_index) noexcept {
+    if (active == 0) {
+      result_.qdot0.setZero();  // no pair within rho0: exactly zero (Eq. (12))
+    } else {
+      // F_{>=i} and M_{>=i} in scalars, frame by frame from the tip (capsules of a frame in
+      // capsule order); a capsule on the base frame 0 moves with no joint.
+      Scalar fx = Scalar(0), fy = Scalar(0), fz = Scalar(0), mx = Scalar(0), my = Scalar(0), mz = Scalar(0);
+      for (int i = dof; i >= 1; --i) {
+        const auto k = static_cast<std::size_t>(i);
+        for (int n = frame_capsule_begin_[k]; n < frame_capsule_begin_[k + 1]; ++n) {
+          const auto c = static_cast<std::size_t>(frame_capsules_[static_cast<std::size_t>(n)]);
+          fx += cfx_[c], fy += cfy_[c], fz += cfz_[c];
+          mx += cmx_[c], my += cmy_[c], mz += cmz_[c];
+        }
+        const Matrix3& R = data.R[k - 1];
+        const Vector3& o = data.p[k - 1];
+        // z_{i-1} . (M - o_{i-1} x F)
+        const Scalar ex = mx - (o.y() * fz - o.z() * fy), ey = my - (o.z() * fx - o.x() * fz),
+                     ez = mz - (o.x() * fy - o.y() * fx);
+        result_.qdot0(i - 1) = params_.k_v * (R(0, 2) * ex + R(1, 2) * ey + R(2, 2) * ez);
+      }
+    }
+    result_.active_pairs = active;
+    result_.evaluated_pairs = evaluated;
+    if (closest_index >= 0) {
+      const int c = closest_index % num_capsules, j = closest_index / num_capsules;
+      result_.closest = pair_result(closest_index);
+      result_.esf_min = result_.closest.esf;
+      result_.closest_capsule = c;
+      result_.closest_frame = chain.capsule_frame(c);
+      result_.closest_obstacle = j;
+    } else {
+      result_.esf_min = Eigen::NumTraits<Scalar>::highest();
+      result_.closest_capsule = result_.closest_frame = result_.closest_obstacle = -1;
+      result_.closest = LinkEsf<Scalar>();
+    }
+    if (!have_previous_) result_.esf_min_previous = result_.esf_min;
+    have_previous_ = true;
+    if (!detail::esf_is_finite(Scalar(result_.qdot0.sum()))) return fail(AvoidanceStatus::kInvalidInput);
+    result_.status = !(result_.esf_min > Scalar(0)) ? AvoidanceStatus::kContact
+                     : active > 0                   ? AvoidanceStatus::kActive
+                                                    : AvoidanceStatus::kClear;
+    return result_.status;
+  }
+
   /// Safe output: no avoidance motion and ESF_min = 0, which a controller treats as a stop.
   AvoidanceStatus fail(AvoidanceStatus status) noexcept {
     result_.qdot0.setZero();
@@ -682,20 +994,37 @@ class WholeArmAvoidance {
   std::array<int, static_cast<std::size_t>(num_capsules)> cap_frame_;
   /// Room for the per-capsule structure of arrays, rounded up to whole SIMD vectors (8 lanes).
   static constexpr std::size_t kCapsPadded = (static_cast<std::size_t>(num_capsules) + 7) / 8 * 8;
+  // Constant per capsule (link frame): radius, end points, axis direction and length.
   std::array<Scalar, kCapsPadded> cap_radius_{};
   std::array<Vector3, static_cast<std::size_t>(num_capsules)> cap_p0_, cap_p1_;
-  // Per-capsule terms of the culling bound, structure of arrays (axis start, direction, length).
-  std::array<Scalar, kCapsPadded> capsule_reach_{};
-  std::array<Scalar, kCapsPadded> cax_{}, cay_{}, caz_{}, cux_{}, cuy_{}, cuz_{}, clength_{};
-  // The capsules' end b, angular velocity, v_a, omega x u and validity (structure of arrays).
-  std::array<Scalar, kCapsPadded> cbx_{}, cby_{}, cbz_{}, cwx_{}, cwy_{}, cwz_{}, cvx_{}, cvy_{}, cvz_{};
-  std::array<Scalar, kCapsPadded> ccx_{}, ccy_{}, ccz_{}, cvalid_{};
-  std::array<Scalar, kCapsPadded> cp0x_{}, cp0y_{}, cp0z_{}, cp1x_{}, cp1y_{}, cp1z_{};  // capsule ends, frame coordinates
-  std::array<Vector3, static_cast<std::size_t>(dof + 1)> force_;
-  std::array<Vector3, static_cast<std::size_t>(dof + 1)> moment_;
-  std::vector<LinkEsf<Scalar>> pairs_;
+  std::array<Scalar, kCapsPadded> cp0x_{}, cp0y_{}, cp0z_{}, cp1x_{}, cp1y_{}, cp1z_{};
+  std::array<Scalar, kCapsPadded> cul_x_{}, cul_y_{}, cul_z_{};
+  // Per cycle, structure of arrays (base frame): a, u, omega x u, L, validity, omega, v_a (the
+  // SIMD passes keep L and the validity constant; b = a + L u).
+  std::array<Scalar, kCapsPadded> cax_{}, cay_{}, caz_{}, cux_{}, cuy_{}, cuz_{};
+  std::array<Scalar, kCapsPadded> ccx_{}, ccy_{}, ccz_{}, clength_{}, cvalid_{};
+  std::array<Scalar, kCapsPadded> cwx_{}, cwy_{}, cwz_{}, cvx_{}, cvy_{}, cvz_{};
+  // Per cycle, per capsule: Σ Δp_S (force) and Σ S × Δp_S (moment), Eq. (12).
+  std::array<Scalar, kCapsPadded> cfx_{}, cfy_{}, cfz_{}, cmx_{}, cmy_{}, cmz_{};
+  std::array<int, static_cast<std::size_t>(num_capsules)> frame_capsules_{};  ///< capsules grouped by frame
+  std::array<int, static_cast<std::size_t>(dof + 2)> frame_capsule_begin_{};  ///< frame k: [begin[k], begin[k+1])
+  std::vector<LinkEsf<Scalar>> pairs_;  ///< the scalar passes' pair results (pair_index order)
+  // The SIMD passes' pair results, in their lanes (batches_used_ batches this cycle);
+  // pair_slot_[pair index] = batch * N + lane, slot_status_[that slot] its EsfStatus.
+  using BatchResult = std::conditional_t<detail::EsfSimd<Scalar>::kEnabled, detail::EsfBatchResult<Scalar>, char>;
+  std::vector<BatchResult> batches_;
+  std::vector<unsigned char> slot_status_;
+  std::vector<int> pair_slot_;
+  int batches_used_ = 0;
   std::vector<unsigned char> pair_evaluated_;
   std::vector<int> eval_list_;  ///< indices of the exactly evaluated pairs, in evaluation order
+  // The single-precision culling bound of the SIMD passes: capsules (a, u, L, reach_c rounded up),
+  // obstacles (centre, reach_o rounded up) and per pair (d2, reach).
+  std::array<float, kCapsPadded> fax_{}, fay_{}, faz_{}, fux_{}, fuy_{}, fuz_{}, flength_{}, freach_c_{}, frad_c_{};
+  std::vector<float> fox_, foy_, foz_, freach_o_, frad_o_;
+  std::vector<float> pair_d2f_, pair_reachf_;
+  // The culling bound of the scalar passes, in Scalar precision.
+  std::array<Scalar, kCapsPadded> capsule_reach_{};
   std::vector<Scalar> pair_d2_, pair_bound_;
   std::vector<Scalar> ox_, oy_, oz_, obstacle_reach_;
 };

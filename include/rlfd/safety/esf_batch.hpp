@@ -1,27 +1,28 @@
 #pragma once
 /// \file
 /// The link ESF of several capsule–obstacle pairs at once, in SIMD lanes (Eqs. (8)–(11)): the same
-/// exact minimum as link_esf(CapsuleAxis, ...), bit for bit (to a few ulps where a compiler fuses
-/// multiply-adds differently in the two kernels), computed branch-free in GCC/Clang vector lanes so
-/// that random geometry costs no mispredicted branch. See docs/theory.md, section 5 ("Batched
-/// evaluation in SIMD lanes").
+/// exact minimum as link_esf(CapsuleAxis, ...) to rounding, computed branch-free in GCC/Clang vector
+/// lanes so that random geometry costs no mispredicted branch. See docs/theory.md, section 5
+/// ("Batched evaluation in SIMD lanes").
 ///
-/// How it stays identical to the scalar kernel (safety/esf.hpp, detail/esf_kernels.hpp):
-/// - every lane performs the scalar kernel's floating-point operations in the same order; the
-///   scalar branches become selects, and a quantity the scalar code computes only on one side of a
-///   branch is computed in every lane and selected;
-/// - the candidates: at most two local minima of f exist on [ta, tb], because the end point ta and
-///   the root of the negative piece exclude each other (one needs g(ta) >= 0, the other g(ta) < 0), and
-///   so do tb and the root of the positive piece; slot A holds ta or the negative root, slot B tb or
-///   the positive root, and the scalar kernel's candidate order (ta, tb, positive, negative root)
-///   and strict "<" decide ties exactly as there;
-/// - the certified Newton iteration of esf_convex_cubic_root runs a fixed number of masked steps in
-///   every lane (a lane that has stopped keeps its iterate): the sequence of iterates is the scalar
-///   one; one iteration per lane serves the piece in use. A lane whose iteration has not stopped
-///   after kEsfBatchNewtonSteps, a lane that needs both pieces (two interior minima), and every lane
-///   with an exceptional input (invalid input, degenerate segment, obstacle centre near the axis
-///   segment) is recomputed by the scalar kernel itself — rare on real scenes (1.3 % of random
-///   pairs), and never a different answer.
+/// The fast path (link_esf_batch_lanes; the scalar kernel, safety/esf.hpp and
+/// detail/esf_kernels.hpp, stays the reference and handles every other lane):
+/// - p = h^2 + alpha m0 > 0 (nearly every pair; p <= 0 is a receding obstacle faster than
+///   h^2/alpha): g(t) = t^3 + p t + q is strictly increasing, so f has exactly one local minimum
+///   on [ta, tb] — ta if g(ta) >= 0, tb if g(tb) <= 0, else the single real root of g. One
+///   candidate, one rho, one 1/rho (not the scalar kernel's up to four candidates);
+/// - the root: three Newton steps from the right (x0 = |q|/p) on the scaled cubic, in homogeneous
+///   form so that they cost ONE division, then a division-free certificate |G(x)| <= 32 eps |q|,
+///   which bounds |x - root| by 40 eps |x| (G' >= x^2 + p);
+/// - 1/rho^2 at the minimiser and at the segment point nearest to the centre from one division,
+///   rho and rho_near by two square roots: 2 divisions and 2 square roots per pair in all;
+/// - `special` lanes — invalid input, a degenerate segment, a centre on or near the axis segment
+///   (4x the scalar coincidence threshold, so that the classification never hinges on rounding),
+///   p <= 0, an uncertified root (kappa = q^2/p^3 >~ 0.3: a centre close to the axis line
+///   approached fast along it), an out-of-range product — are recomputed by the scalar kernel
+///   (measured: 1.2 % of the benchmark's random pairs, 0.15–0.75 % of the whole-arm scenes' pairs).
+/// The results differ from the scalar kernel's by rounding only (tested against it to tolerances
+/// derived from the scalar type, and against dense sampling of the segment).
 
 #include "rlfd/safety/esf.hpp"
 
@@ -29,6 +30,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <type_traits>
 #include <utility>
 
 #if defined(__SSE2__) || defined(__AVX__)
@@ -38,11 +40,8 @@
 namespace rlfd {
 namespace detail {
 
-/// Masked Newton steps run in every lane before a lane that has not stopped falls back to the
-/// scalar kernel (the iteration after the closed-form start x1 typically stops after 1–2 steps;
-/// measured on the benchmark's random pairs: 21 % of the lanes need the scalar kernel after 1 step,
-/// 1.3 % after 2, 0.7 % after 3; 2 is the fastest).
-constexpr int kEsfBatchNewtonSteps = 2;
+/// The root certificate |G(x)| <= kEsfBatchCertificate eps Q (see link_esf_batch_lanes).
+constexpr int kEsfBatchCertificate = 32;
 
 /// SIMD lanes of the batched kernel: GCC/Clang vector extensions (one 256-bit vector: 4 doubles or
 /// 8 floats; the compiler splits it into 128-bit halves without AVX). Only float and double have a
@@ -98,11 +97,93 @@ RLFD_ESF_INLINE EsfSimd<float>::V esf_simd_sqrt(EsfSimd<float>::V x) noexcept {
 #endif
 }
 
+/// Lane-wise b < a ? b : a (esf_min) and a < b ? b : a (esf_max): vminpd/vmaxpd return their
+/// second operand unless the first compares less/greater, which is exactly these selects.
+RLFD_ESF_INLINE EsfSimd<double>::V esf_simd_min(EsfSimd<double>::V a, EsfSimd<double>::V b) noexcept {
+#if defined(__AVX__)
+  return _mm256_min_pd(b, a);
+#elif defined(__SSE2__)
+  return _mm_min_pd(b, a);
+#else
+  return (EsfSimd<double>::V)((((EsfSimd<double>::M)(b < a)) & (EsfSimd<double>::M)b) |
+                              (~((EsfSimd<double>::M)(b < a)) & (EsfSimd<double>::M)a));
+#endif
+}
+RLFD_ESF_INLINE EsfSimd<double>::V esf_simd_max(EsfSimd<double>::V a, EsfSimd<double>::V b) noexcept {
+#if defined(__AVX__)
+  return _mm256_max_pd(b, a);
+#elif defined(__SSE2__)
+  return _mm_max_pd(b, a);
+#else
+  return (EsfSimd<double>::V)((((EsfSimd<double>::M)(a < b)) & (EsfSimd<double>::M)b) |
+                              (~((EsfSimd<double>::M)(a < b)) & (EsfSimd<double>::M)a));
+#endif
+}
+RLFD_ESF_INLINE EsfSimd<float>::V esf_simd_min(EsfSimd<float>::V a, EsfSimd<float>::V b) noexcept {
+#if defined(__AVX__)
+  return _mm256_min_ps(b, a);
+#elif defined(__SSE__)
+  return _mm_min_ps(b, a);
+#else
+  return (EsfSimd<float>::V)((((EsfSimd<float>::M)(b < a)) & (EsfSimd<float>::M)b) |
+                             (~((EsfSimd<float>::M)(b < a)) & (EsfSimd<float>::M)a));
+#endif
+}
+RLFD_ESF_INLINE EsfSimd<float>::V esf_simd_max(EsfSimd<float>::V a, EsfSimd<float>::V b) noexcept {
+#if defined(__AVX__)
+  return _mm256_max_ps(b, a);
+#elif defined(__SSE__)
+  return _mm_max_ps(b, a);
+#else
+  return (EsfSimd<float>::V)((((EsfSimd<float>::M)(a < b)) & (EsfSimd<float>::M)b) |
+                             (~((EsfSimd<float>::M)(a < b)) & (EsfSimd<float>::M)a));
+#endif
+}
+
+/// Bit l set when lane l of the mask is set (its sign bit).
+RLFD_ESF_INLINE int esf_simd_movemask(EsfSimd<double>::M m) noexcept {
+#if defined(__AVX__)
+  return _mm256_movemask_pd((__m256d)m);
+#elif defined(__SSE2__)
+  return _mm_movemask_pd((__m128d)m);
+#else
+  int r = 0;
+  for (int i = 0; i < EsfSimd<double>::kLanes; ++i) r |= (m[i] != 0 ? 1 : 0) << i;
+  return r;
+#endif
+}
+RLFD_ESF_INLINE int esf_simd_movemask(EsfSimd<float>::M m) noexcept {
+#if defined(__AVX__)
+  return _mm256_movemask_ps((__m256)m);
+#elif defined(__SSE__)
+  return _mm_movemask_ps((__m128)m);
+#else
+  int r = 0;
+  for (int i = 0; i < EsfSimd<float>::kLanes; ++i) r |= (m[i] != 0 ? 1 : 0) << i;
+  return r;
+#endif
+}
+
 #endif  // GCC / Clang vector extensions
 
+/// The exponent field of Scalar (as the lane mask's integer type) and twice the exponent bias:
+/// for x > 0 normal, bits(kTwiceBias - (bits(x) & kExponent)) is 2^-e with 2^e <= x < 2^(e+1).
+template <typename Scalar>
+struct EsfExponentBits;
+template <>
+struct EsfExponentBits<double> {
+  static constexpr long long kExponent = 0x7FF0000000000000LL;
+  static constexpr long long kTwiceBias = 0x7FE0000000000000LL;
+};
+template <>
+struct EsfExponentBits<float> {
+  static constexpr int kExponent = 0x7F800000;
+  static constexpr int kTwiceBias = 0x7F000000;
+};
+
 /// Lane-wise helpers of the batched kernel on the native vector (masks: all-ones / all-zero lanes).
-// (Two vectors interleaved per batch were measured too: no faster on Zen 1, the kernel is
-// throughput-bound, and padding a short list of pairs wastes twice as many lanes.)
+// (EsfLanes2 below runs two vectors side by side: ~15 % faster per pair on Zen 1, where one
+// vector's dependency chain leaves the pipes idle; link_esf_batch uses it for whole pairs of batches.)
 template <typename Scalar>
 struct EsfLanes {
   using Simd = EsfSimd<Scalar>;
@@ -122,11 +203,20 @@ struct EsfLanes {
   static RLFD_ESF_INLINE M lt(V a, V b) noexcept { return (M)(a < b); }
   static RLFD_ESF_INLINE M gt(V a, V b) noexcept { return (M)(a > b); }
   static RLFD_ESF_INLINE M ge(V a, V b) noexcept { return (M)(a >= b); }
+  static RLFD_ESF_INLINE M le(V a, V b) noexcept { return (M)(a <= b); }
   static RLFD_ESF_INLINE M eq(V a, V b) noexcept { return (M)(a == b); }
   /// m ? a : b, lane by lane.
   static RLFD_ESF_INLINE V sel(M m, V a, V b) noexcept { return (V)(((M)a & m) | ((M)b & ~m)); }
-  static RLFD_ESF_INLINE V vmax(V a, V b) noexcept { return sel(lt(a, b), b, a); }  // esf_max
-  static RLFD_ESF_INLINE V vmin(V a, V b) noexcept { return sel(lt(b, a), b, a); }  // esf_min
+  static RLFD_ESF_INLINE V vmax(V a, V b) noexcept { return esf_simd_max(a, b); }  // esf_max
+  static RLFD_ESF_INLINE V vmin(V a, V b) noexcept { return esf_simd_min(a, b); }  // esf_min
+  /// 2^-e for x > 0 normal with 2^e <= x < 2^(e+1) (exponent bits; no division).
+  static RLFD_ESF_INLINE V exp_scale(V x) noexcept {
+    return (V)(EsfExponentBits<Scalar>::kTwiceBias - ((M)x & EsfExponentBits<Scalar>::kExponent));
+  }
+  /// |x| (the sign bit cleared).
+  static RLFD_ESF_INLINE V vabs(V x) noexcept { return (V)((M)x & ~(M)splat(Scalar(-0.0))); }
+  /// x with the sign of y, for x >= 0 (the sign bit of y or-ed in).
+  static RLFD_ESF_INLINE V copysign(V x, V y) noexcept { return (V)((M)x | ((M)y & (M)splat(Scalar(-0.0)))); }
   static RLFD_ESF_INLINE V cubic(V t, V p, V q) noexcept { return t * (t * t + p) + q; }  // esf_cubic
   static RLFD_ESF_INLINE V vsqrt(V x) noexcept { return esf_simd_sqrt(x); }
   /// The vector {f(0), ..., f(N-1)} (built in registers, not through memory).
@@ -153,34 +243,12 @@ struct EsfLanes {
   static RLFD_ESF_INLINE void each(const F& f) noexcept {
     each_impl(f, std::make_integer_sequence<int, N>());
   }
-  static RLFD_ESF_INLINE bool any(M m) noexcept {
-    bool r = false;
-    for (int i = 0; i < N; ++i) r = r || m[i] != 0;
-    return r;
-  }
+  /// True when some lane of m is set (vmovmskpd/ps: in registers; a lane-by-lane loop would
+  /// go through memory, a vector store then scalar loads that cannot be forwarded from it).
+  static RLFD_ESF_INLINE bool any(M m) noexcept { return esf_simd_movemask(m) != 0; }
+  /// Bit l set when lane l of m is set.
+  static RLFD_ESF_INLINE int bits(M m) noexcept { return esf_simd_movemask(m); }
 };
-
-/// The masked (fixed-step) form of esf_convex_cubic_root's loop in every lane: a lane keeps its
-/// iterate once it has stopped (done); the update rules are those of the scalar loop, step by step.
-template <typename Scalar>
-RLFD_ESF_INLINE void esf_batch_newton(typename EsfLanes<Scalar>::V& x, typename EsfLanes<Scalar>::M& done,
-                                      typename EsfLanes<Scalar>::V p, typename EsfLanes<Scalar>::V q,
-                                      typename EsfLanes<Scalar>::V tol2) noexcept {
-  using L = EsfLanes<Scalar>;
-  using V = typename L::V;
-  using M = typename L::M;
-  const V zero = L::splat(Scalar(0)), three = L::splat(Scalar(3));
-  for (int it = 0; it < kEsfBatchNewtonSteps; ++it) {
-    const V gx = L::cubic(x, p, q);
-    const V slope = three * x * x + p;
-    const V step = gx / slope;
-    const V next = x - step;
-    const M go = ~done & L::gt(gx, zero) & L::gt(slope, zero) & L::lt(next, x);
-    x = L::sel(go, next, x);
-    // Stopped: a break condition of the scalar loop before the update, or the step criterion after it.
-    done = done | ~go | ~L::gt(step * step, tol2);
-  }
-}
 
 /// One prepared capsule (CapsuleAxis) per lane, as vectors.
 template <typename Scalar>
@@ -191,170 +259,453 @@ struct EsfBatchCapsules {
   M valid;
 };
 
-/// The batched kernel on gathered capsules: lane l is the pair (capsule lane l, *obstacles[l]) ->
-/// *outs[l], what link_esf_into() writes (bit for bit when the compiler contracts no a*b+c into an
-/// FMA, as in the tests; see docs/theory.md §5). Lanes that need the scalar kernel (exceptional
-/// input, an iteration not yet stopped, two interior roots) are handed to fallback(l), which must
-/// run link_esf_into() on that lane's pair. Lanes may repeat a pair (padding).
-template <typename Scalar, typename Fallback>
-RLFD_ESF_INLINE void link_esf_batch_core(const EsfBatchCapsules<Scalar>& caps, const Obstacle<Scalar>* const* obstacles,
-                                const Scalar& alpha, LinkEsf<Scalar>* const* outs, const Fallback& fallback) noexcept {
-  using L = EsfLanes<Scalar>;
+/// One obstacle per lane, as vectors (centre, velocity, radius).
+template <typename Scalar>
+struct EsfBatchObstacles {
+  using V = typename EsfLanes<Scalar>::V;
+  V cx, cy, cz, vx, vy, vz, radius;
+};
+
+/// The link ESF of one pair per lane, in registers: the fields of LinkEsf (point, point_velocity,
+/// gradient by component) and two masks. `penetration`: the lane's status is kPenetration (else
+/// kOk), meaningful where !special. `special`: lanes the caller must recompute with link_esf_into
+/// (invalid input, a degenerate segment, a centre on or near the axis segment, or anything the fast
+/// path does not certify); their values are unspecified.
+template <typename Scalar>
+struct EsfBatchResult {
+  using V = typename EsfLanes<Scalar>::V;
+  using M = typename EsfLanes<Scalar>::M;
+  V esf, s, px, py, pz, pvx, pvy, pvz, gx, gy, gz, distance;
+  M penetration;
+  M special;
+};
+
+/// The batched kernel on the lanes of L (EsfLanes: one native vector; EsfLanes2: two side by side),
+/// Caps/Obs/Res with members of L's vector and mask types (see link_esf_batch_lanes).
+template <typename L, typename Scalar, typename Caps, typename Obs, typename Res>
+RLFD_ESF_INLINE void esf_batch_kernel(const Caps& caps, const Obs& obs, const Scalar& alpha, Res& out) noexcept {
   using V = typename L::V;
   using M = typename L::M;
   const Scalar eps = Eigen::NumTraits<Scalar>::epsilon();
-  const V zero = L::splat(Scalar(0)), one = L::splat(Scalar(1)), two = L::splat(Scalar(2)),
-          three = L::splat(Scalar(3)), four = L::splat(Scalar(4));
-  const V va_alpha = L::splat(alpha), v_eps = L::splat(eps), v_tiny = L::splat(Scalar(256) * eps * eps);
-  // Gather the obstacles (structure of arrays, built in registers).
-  using O = Obstacle<Scalar>;
-  const auto lane = [&](auto field) { return L::gather([&](int l) { return field(*obstacles[l]); }); };
-  const V ax = caps.ax, ay = caps.ay, az = caps.az, ux = caps.ux, uy = caps.uy, uz = caps.uz;
-  const V cx = caps.cx, cy = caps.cy, cz = caps.cz, vax = caps.vax, vay = caps.vay, vaz = caps.vaz;
-  const V length = caps.length, crad = caps.radius;
-  const M ok_in = caps.valid;
-  const V ocx = lane([](const O& o) { return o.center.x(); });
-  const V ocy = lane([](const O& o) { return o.center.y(); });
-  const V ocz = lane([](const O& o) { return o.center.z(); });
-  const V ovx = lane([](const O& o) { return o.velocity.x(); });
-  const V ovy = lane([](const O& o) { return o.velocity.y(); });
-  const V ovz = lane([](const O& o) { return o.velocity.z(); });
-  const V orad = lane([](const O& o) { return o.radius; });
-  const V radii = crad + orad;
-  const V rx = ax - ocx, ry = ay - ocy, rz = az - ocz;
-  const V wx = ovx - vax, wy = ovy - vay, wz = ovz - vaz;
-  const V o2 = (ocx * ocx + ocy * ocy) + ocz * ocz;
-  const V check = (((ocx + ocy) + ocz) + orad) + ((ovx + ovy) + ovz) + va_alpha;
-  // The pair's geometry along the axis (link_esf_into).
-  const V r02 = rx * rx + ry * ry + rz * rz;
-  const V tiny2 = v_tiny * (one + r02 + length * length + o2);
-  const V sigma = rx * ux + ry * uy + rz * uz;
-  const V px = rx - sigma * ux, py = ry - sigma * uy, pz = rz - sigma * uz;
-  const V h2 = px * px + py * py + pz * pz;
-  const V n0 = rx * wx + ry * wy + rz * wz;
-  const V n1 = (ux * wx + uy * wy + uz * wz) - (rx * cx + ry * cy + rz * cz);
-  const V m0 = n0 - n1 * sigma;
-  const V ta = sigma;
-  const V tb = sigma + length;
-  const V t_near = L::sel(L::gt(ta, zero), ta, L::sel(L::lt(tb, zero), tb, zero));
+  const V zero = L::splat(Scalar(0)), one = L::splat(Scalar(1)), three = L::splat(Scalar(3));
+  const V va = L::splat(alpha);
+  // The pair's geometry along the axis: r0 = a - d_O, w0 = v_O - v_a, t = s + sigma (t = 0 at the
+  // foot of the perpendicular from d_O), h^2 = |r0 x u|^2 the squared distance centre–axis line,
+  // (r.v)(t) = m0 + n1 t.
+  const V rx = caps.ax - obs.cx, ry = caps.ay - obs.cy, rz = caps.az - obs.cz;
+  const V sigma = rx * caps.ux + ry * caps.uy + rz * caps.uz;
+  const V h2 = [&]() RLFD_ESF_LAMBDA_INLINE {
+    const V kx = ry * caps.uz - rz * caps.uy, ky = rz * caps.ux - rx * caps.uz, kz = rx * caps.uy - ry * caps.ux;
+    return kx * kx + ky * ky + kz * kz;
+  }();
+  const V wx = obs.vx - caps.vax, wy = obs.vy - caps.vay, wz = obs.vz - caps.vaz;
+  const V n1 = (caps.ux * wx + caps.uy * wy + caps.uz * wz) - (rx * caps.cx + ry * caps.cy + rz * caps.cz);
+  const V m0 = (rx * wx + ry * wy + rz * wz) - n1 * sigma;
+  // Special lanes (the mask `ok` is their complement, built as soon as its inputs exist, so that
+  // they need not stay live): bad input, a degenerate segment, a centre on or near the axis segment
+  // (4x the scalar kernel's threshold 256 eps^2 (1 + |r0|^2 + L^2 + |d_O|^2), |r0|^2 = sigma^2 + h^2,
+  // so that every lane the scalar kernel calls kCoincident is special whatever the rounding; the
+  // test is on rho_near^2 below), p <= 0, an interior root that is not certified, a product
+  // rho^2 rho_near^2 out of range.
+  // |d_O|^2 is finite exactly when the centre is (or so huge that its square overflows: special too).
+  const V o2 = obs.cx * obs.cx + obs.cy * obs.cy + obs.cz * obs.cz;
+  const V tiny2 =
+      L::splat(Scalar(1024) * eps * eps) * (((one + o2) + h2) + (sigma * sigma + caps.length * caps.length));
+  M ok = [&]() RLFD_ESF_LAMBDA_INLINE {
+    const V check = (o2 + obs.radius) + ((obs.vx + obs.vy) + obs.vz);
+    return caps.valid & L::ge(obs.radius, zero) & L::eq(check - check, zero) & L::gt(caps.length, zero);
+  }();
+  // The cubic g(t) = t^3 + p t - qn (qn = -q = alpha n1 h^2). Fast path p > 0: g' = 3t^2 + p > 0,
+  // g increases, and f has exactly one local minimum on [ta, tb]: ta if g(ta) >= 0, tb if
+  // g(tb) <= 0, else the only real root of g. Lanes with p <= 0 (a fast receding obstacle) are special.
+  const V p = h2 + va * m0;
+  const V qn = va * n1 * h2;
+  const V Q = L::vabs(qn);
+  // The root t = sign(qn) r, r >= 0 the root of G(x) = x^3 + p x - Q (for qn < 0 the mirrored
+  // cubic -g(-x)). With x = (Q/p) y it is the root y in (0, 1] of F(y) = kappa y^3 + y - 1,
+  // kappa = Q^2/p^3: F is increasing and convex on y >= 0 and F(1) = kappa >= 0, so Newton's
+  // method from y0 = 1 decreases monotonically onto it. Three Newton steps in homogeneous form
+  // y = N/D, y' = (2 c1 N^3 + c2 D^3) / (D (3 c1 N^2 + c2 D^2)), c1 : c2 = Q^2 : p^3 scaled by a
+  // power of two near 1/(3 Q^2 + p^3) (so that N, D stay within [1, 1e4] in any units), and ONE
+  // division: x3 = Q N3 / (p D3).
+  V x;
+  {
+    const V q2 = Q * Q, p3 = (p * p) * p;
+    const V scale = L::exp_scale(three * q2 + p3);  // 2^-e
+    const V c1 = q2 * scale, c2 = p3 * scale;
+    const V c1_2 = c1 + c1, c1_3 = c1_2 + c1;
+    const auto step = [&](V& n, V& d) RLFD_ESF_LAMBDA_INLINE {
+      const V n2 = n * n, d2 = d * d;
+      const V n_next = n2 * (c1_2 * n) + d2 * (c2 * d);
+      d = n2 * (c1_3 * d) + d2 * (c2 * d);
+      n = n_next;
+    };
+    V n = c1_2 + c2, d = c1_3 + c2;  // y1, Newton's step from y0 = 1
+    step(n, d);
+    step(n, d);
+    x = (Q * n) / (p * d);
+  }
+  // Root certificate, no division: for x >= 0, G(x) = (x - r)(x^2 + x r + r^2 + p), so
+  // |x - r| <= |G(x)| / (x^2 + p); G is computed to within ~8 eps Q (|x^3|, |p x| <= ~Q near the
+  // root), so |G| <= kEsfBatchCertificate eps Q certifies |x - r| <= (kEsfBatchCertificate + 8) eps
+  // Q / (x^2 + p) <= (kEsfBatchCertificate + 8) eps x: the root to a few dozen ulps of t.
+  const M certified = L::le(L::vabs(x * (x * x + p) - Q), L::splat(Scalar(kEsfBatchCertificate) * eps) * Q);
+  const V ta = sigma, tb = sigma + caps.length;
+  const M at_a = L::ge(ta * (ta * ta + p) - qn, zero), at_b = L::le(tb * (tb * tb + p) - qn, zero);
+  const V root = L::vmin(L::vmax(L::copysign(x, qn), ta), tb);  // sign(qn) x (x >= 0)
+  const V t_best = L::sel(at_a, ta, L::sel(at_b, tb, root));
+  const V t_near = L::vmin(L::vmax(ta, zero), tb);  // the segment point nearest to the centre
   const V rho_near2 = t_near * t_near + h2;
-  // Exceptional lanes go to the scalar kernel: bad input, a degenerate segment, a centre on or near
-  // the axis segment (4x the scalar threshold, so that the classification never depends on how the
-  // threshold itself was rounded).
-  const M fine = ok_in & ~L::lt(orad, zero) & L::eq(check - check, zero) & L::gt(length, zero) &
-                 L::gt(rho_near2, four * tiny2) & L::mask(alpha >= Scalar(0));
-  // esf_axis_minimum: the cubic, its pieces and the candidate roots.
-  const V p = h2 + va_alpha * m0;
-  const V q = -va_alpha * n1 * h2;
-  const V qm = -q;
-  // e = sqrt(-p/3) where p < 0 (a receding obstacle faster than h^2/alpha; rare), else 0.
-  V e = zero;
-  const M p_negative = L::lt(p, zero);
-  if (L::any(p_negative)) e = L::sel(p_negative, L::vsqrt(L::vmax(-p / three, zero)), zero);
-  const V ga = L::cubic(ta, p, q);
-  const V gb = L::cubic(tb, p, q);
-  const V abs_p = L::sel(L::lt(p, zero), -p, p);
-  const V p3 = p * p * p;
-  const V q2 = q * q;
-  // The pieces where g may have a root: the positive piece [max(e, ta), tb] of g, and the negative
-  // piece mirrored, [max(e, -tb), -ta] of x^3 + p x - q. A lane needs at most one of them in
-  // practice (both: two interior minima, a fast receding obstacle, < 0.1 % of random pairs; such a
-  // lane goes to the scalar kernel), so one masked Newton iteration serves both.
-  const V lo_pos = L::vmax(e, ta);
-  const M use_pos = L::lt(lo_pos, tb) & ~L::gt(L::sel(L::eq(lo_pos, ta), ga, L::cubic(lo_pos, p, q)), zero) &
-                    L::gt(gb, zero);
-  const V lo_neg = L::vmax(e, -tb);
-  const M use_neg = L::lt(lo_neg, -ta) &
-                    ~L::lt(L::sel(L::eq(lo_neg, -tb), gb, L::cubic(-lo_neg, p, q)), zero) & L::lt(ga, zero);
-  const V qq = L::sel(use_neg, qm, q);
-  const V lo = L::sel(use_neg, lo_neg, lo_pos);
-  const V hi = L::sel(use_neg, -ta, tb);
-  // esf_convex_cubic_root(p, qq, lo, hi): the start (x1, Newton's step from x0 = -qq/p, in closed
-  // form, or hi), then the masked Newton steps. (-q)^2 = q^2, so num and den serve both pieces.
-  const V x1 = -qq * (two * q2 + p3) / (p * (three * q2 + p3));
-  const M start_x1 = L::gt(p, zero) & L::lt(-qq, hi * p);
-  const V x_start = L::sel(start_x1, L::sel(L::lt(x1, lo), lo, x1), hi);
-  const M at_lo = ~L::gt(x_start, lo);
-  V x_root = L::sel(at_lo, lo, x_start);
-  M done = at_lo | ~(use_pos | use_neg);
-  esf_batch_newton<Scalar>(x_root, done, p, qq, v_eps * (x_start * x_start + abs_p));
-  const M special = ~fine | ~done | (use_pos & use_neg);  // exceptional, not yet certified, two roots
-  const V root = L::vmax(x_root, lo);
-  const V root_pos = root;
-  const V root_neg = -root;
-  // The two candidate slots (slot A: ta or the negative root, slot B: tb or the positive root;
-  // each pair excludes itself), f there, the best one in the scalar kernel's order and ties.
-  const M cand_a = ~L::lt(ga, zero);
-  const M cand_b = ~L::gt(gb, zero);
-  const M none = ~(cand_a | cand_b | use_pos | use_neg);  // the scalar fallback: ta, tb
-  const M slot_a = cand_a | use_neg | none;
-  const M slot_b = cand_b | use_pos | none;
-  const M a_is_ta = cand_a | none;
-  const V t_a = L::sel(a_is_ta, ta, root_neg);
-  const V t_b = L::sel(cand_b | none, tb, root_pos);
-  const V rho2_a = t_a * t_a + h2, rho2_b = t_b * t_b + h2;
-  const V rho_a = L::vsqrt(rho2_a), rho_b = L::vsqrt(rho2_b);
-  const V inv_a = rho_a * (one / rho2_a), inv_b = rho_b * (one / rho2_b);
-  const V f_a = rho_a - radii - va_alpha * (m0 + n1 * t_a) * inv_a;
-  const V f_b = rho_b - radii - va_alpha * (m0 + n1 * t_b) * inv_b;
-  // Scalar order: ta, tb, positive root, negative root; a later candidate wins only on "<".
-  const M take_b = ~slot_a | (slot_b & ((a_is_ta & L::lt(f_b, f_a)) | (~a_is_ta & ~L::lt(f_a, f_b))));
-  const V t_best = L::sel(take_b, t_b, t_a);
-  const V f_best = L::sel(take_b, f_b, f_a);
-  const V inv_rho_best = L::sel(take_b, inv_b, inv_a);
-  // The minimiser, the distance, the gradient (link_esf_into after esf_axis_minimum).
-  const V s_raw = L::vmin(L::vmax(t_best - sigma, zero), length);
-  const M at_near = L::eq(t_best, t_near);
-  const V rho_near = L::vsqrt(rho_near2);
-  const V dist_other = rho_near - radii;
-  const V distance = L::sel(at_near, rho_near2 * inv_rho_best - radii, dist_other);
-  const M report_pen = ~at_near & L::lt(dist_other, zero) & L::lt(dist_other, f_best);
-  const V s = L::sel(report_pen, t_near - sigma, s_raw);
-  const V esf0 = L::sel(report_pen, dist_other, f_best);
-  V inv_rho = inv_rho_best;
-  if (L::any(report_pen)) inv_rho = L::sel(report_pen, one / rho_near, inv_rho_best);  // penetration: rare
-  const V dx = s * ux, dy = s * uy, dz = s * uz;
-  const V hx = (rx + dx) * inv_rho, hy = (ry + dy) * inv_rho, hz = (rz + dz) * inv_rho;
-  const V vx = wx - s * cx, vy = wy - s * cy, vz = wz - s * cz;
-  const V hv = hx * vx + hy * vy + hz * vz;
-  const V k = va_alpha * inv_rho;
+  ok = ok & L::gt(rho_near2, tiny2) & L::gt(p, zero) & (at_a | at_b | certified);
+  // f at the minimiser and the geometric distance: two square roots, and one division for both
+  // 1/rho^2 (1/(rho^2 rho_near^2) times the other factor; one rounding more, < 2 ulp).
+  const V rho2 = t_best * t_best + h2;
+  const V prod = rho2 * rho_near2;
+  const V inv_prod = one / prod;
+  ok = ok & L::lt(prod, L::splat(Eigen::NumTraits<Scalar>::highest()));
+  const V rho = L::vsqrt(rho2), rho_near = L::vsqrt(rho_near2);
+  const V radii = caps.radius + obs.radius;
+  V inv_rho = rho * (rho_near2 * inv_prod);
+  V mv = m0 + n1 * t_best;  // (r.v) at the minimiser
+  const V f_best = (rho - radii) - (va * mv) * inv_rho;
+  const V distance = rho_near - radii;
+  // A penetrating obstacle whose field minimum lies elsewhere: report the penetration itself (the
+  // nearest point and esf = distance), as link_esf_into does (selects: a branch on "any lane"
+  // mispredicts on random batches and was measured slower).
   const M pen = L::lt(distance, zero);
-  const V esf = L::sel(pen & L::lt(distance, esf0), distance, esf0);
-  const V pxs = ax + dx, pys = ay + dy, pzs = az + dz;
-  const V vxs = vax + s * cx, vys = vay + s * cy, vzs = vaz + s * cz;
-  const V gxs = hx - k * (vx - hv * hx), gys = hy - k * (vy - hv * hy), gzs = hz - k * (vz - hv * hz);
-  // Scatter (scalar stores into the results, as link_esf_into does).
-  L::each([&](int l) RLFD_ESF_LAMBDA_INLINE {
-    LinkEsf<Scalar>& out = *outs[l];
-    out.esf = L::get(esf, l);
-    out.s = L::get(s, l);
-    out.point.x() = L::get(pxs, l);
-    out.point.y() = L::get(pys, l);
-    out.point.z() = L::get(pzs, l);
-    out.point_velocity.x() = L::get(vxs, l);
-    out.point_velocity.y() = L::get(vys, l);
-    out.point_velocity.z() = L::get(vzs, l);
-    out.gradient.x() = L::get(gxs, l);
-    out.gradient.y() = L::get(gys, l);
-    out.gradient.z() = L::get(gzs, l);
-    out.distance = L::get(distance, l);
-    out.status = L::get(pen, l) != 0 ? EsfStatus::kPenetration : EsfStatus::kOk;
-  });
-  // Exceptional or not yet certified lanes: the scalar kernel (the same answer by construction).
-  if (L::any(special))
-    for (int l = 0; l < L::N; ++l)
-      if (L::get(special, l) != 0) fallback(l);
+  const M below = pen & L::lt(distance, f_best);
+  const M at_near = below & ~L::eq(t_best, t_near);
+  const V t_rep = L::sel(at_near, t_near, t_best);
+  inv_rho = L::sel(at_near, rho_near * (rho2 * inv_prod), inv_rho);
+  mv = L::sel(at_near, m0 + n1 * t_near, mv);
+  // The point S, its velocity, and dESF/dx at S: e - k (v - (e.v) e) = e (1 + k e.v) - k v with
+  // e = r/|r|, k = alpha/|r|, r = S - d_O, v = v_O - v_S, and r.v = m0 + n1 t (linear along the axis).
+  const V s = L::vmin(L::vmax(t_rep - sigma, zero), caps.length);
+  const V k = va * inv_rho;
+  const V coef = inv_rho + inv_rho * (k * (mv * inv_rho));
+  out.gx = (rx + s * caps.ux) * coef - k * (wx - s * caps.cx);
+  out.gy = (ry + s * caps.uy) * coef - k * (wy - s * caps.cy);
+  out.gz = (rz + s * caps.uz) * coef - k * (wz - s * caps.cz);
+  out.s = s;
+  out.px = caps.ax + s * caps.ux, out.py = caps.ay + s * caps.uy, out.pz = caps.az + s * caps.uz;
+  out.pvx = caps.vax + s * caps.cx, out.pvy = caps.vay + s * caps.cy, out.pvz = caps.vaz + s * caps.cz;
+  out.esf = L::sel(below, distance, f_best);
+  out.distance = distance;
+  out.penetration = pen;
+  out.special = ~ok | L::mask(!(alpha >= Scalar(0)) || !esf_is_finite(alpha));
 }
 
-/// N pairs (*links[l], *obstacles[l]) -> *outs[l] (N = EsfLanes<Scalar>::N), each what
-/// link_esf_into() writes (see link_esf_batch_core).
+/// Link ESF, Eqs. (8)–(11), of the N pairs (capsule lane l, obstacle lane l), all in registers; no
+/// memory written. Every lane that is not `special` is a correct link ESF result, the same
+/// quantities as link_esf_into() to rounding; `penetration` == (distance < 0) there.
 template <typename Scalar>
-RLFD_ESF_INLINE void link_esf_batch_into(const CapsuleAxis<Scalar>* const* links, const Obstacle<Scalar>* const* obstacles,
-                                const Scalar& alpha, LinkEsf<Scalar>* const* outs) noexcept {
+RLFD_ESF_INLINE void link_esf_batch_lanes(const EsfBatchCapsules<Scalar>& caps, const EsfBatchObstacles<Scalar>& obs,
+                                          const Scalar& alpha, EsfBatchResult<Scalar>& out) noexcept {
+  esf_batch_kernel<EsfLanes<Scalar>>(caps, obs, alpha, out);
+}
+
+/// Two native vectors side by side (EsfLanes2): the same operations on both halves, interleaved
+/// instruction by instruction, so that two independent dependency chains are in flight (the
+/// kernel's chain — root, division, square root, gradient — is long for one vector alone).
+template <typename Scalar>
+struct EsfPackV {
+  typename EsfSimd<Scalar>::V a, b;
+};
+template <typename Scalar>
+struct EsfPackM {
+  typename EsfSimd<Scalar>::M a, b;
+};
+template <typename Scalar>
+RLFD_ESF_INLINE EsfPackV<Scalar> operator+(EsfPackV<Scalar> x, EsfPackV<Scalar> y) noexcept {
+  return {x.a + y.a, x.b + y.b};
+}
+template <typename Scalar>
+RLFD_ESF_INLINE EsfPackV<Scalar> operator-(EsfPackV<Scalar> x, EsfPackV<Scalar> y) noexcept {
+  return {x.a - y.a, x.b - y.b};
+}
+template <typename Scalar>
+RLFD_ESF_INLINE EsfPackV<Scalar> operator*(EsfPackV<Scalar> x, EsfPackV<Scalar> y) noexcept {
+  return {x.a * y.a, x.b * y.b};
+}
+template <typename Scalar>
+RLFD_ESF_INLINE EsfPackV<Scalar> operator/(EsfPackV<Scalar> x, EsfPackV<Scalar> y) noexcept {
+  return {x.a / y.a, x.b / y.b};
+}
+template <typename Scalar>
+RLFD_ESF_INLINE EsfPackV<Scalar> operator-(EsfPackV<Scalar> x) noexcept {
+  return {-x.a, -x.b};
+}
+template <typename Scalar>
+RLFD_ESF_INLINE EsfPackM<Scalar> operator&(EsfPackM<Scalar> x, EsfPackM<Scalar> y) noexcept {
+  return {x.a & y.a, x.b & y.b};
+}
+template <typename Scalar>
+RLFD_ESF_INLINE EsfPackM<Scalar> operator|(EsfPackM<Scalar> x, EsfPackM<Scalar> y) noexcept {
+  return {x.a | y.a, x.b | y.b};
+}
+template <typename Scalar>
+RLFD_ESF_INLINE EsfPackM<Scalar> operator~(EsfPackM<Scalar> x) noexcept {
+  return {~x.a, ~x.b};
+}
+
+/// The lane helpers of EsfLanes on two vectors (lanes 0..N1-1 in .a, N1..2 N1-1 in .b).
+template <typename Scalar>
+struct EsfLanes2 {
+  using L1 = EsfLanes<Scalar>;
+  using V = EsfPackV<Scalar>;
+  using M = EsfPackM<Scalar>;
+  static constexpr int N = 2 * L1::N;
+  static RLFD_ESF_INLINE V splat(Scalar s) noexcept {
+    const typename L1::V v = L1::splat(s);
+    return {v, v};
+  }
+  static RLFD_ESF_INLINE M mask(bool b) noexcept {
+    const typename L1::M m = L1::mask(b);
+    return {m, m};
+  }
+  static RLFD_ESF_INLINE M lt(V x, V y) noexcept { return {L1::lt(x.a, y.a), L1::lt(x.b, y.b)}; }
+  static RLFD_ESF_INLINE M gt(V x, V y) noexcept { return {L1::gt(x.a, y.a), L1::gt(x.b, y.b)}; }
+  static RLFD_ESF_INLINE M ge(V x, V y) noexcept { return {L1::ge(x.a, y.a), L1::ge(x.b, y.b)}; }
+  static RLFD_ESF_INLINE M le(V x, V y) noexcept { return {L1::le(x.a, y.a), L1::le(x.b, y.b)}; }
+  static RLFD_ESF_INLINE M eq(V x, V y) noexcept { return {L1::eq(x.a, y.a), L1::eq(x.b, y.b)}; }
+  static RLFD_ESF_INLINE V sel(M m, V x, V y) noexcept { return {L1::sel(m.a, x.a, y.a), L1::sel(m.b, x.b, y.b)}; }
+  static RLFD_ESF_INLINE V vmax(V x, V y) noexcept { return {L1::vmax(x.a, y.a), L1::vmax(x.b, y.b)}; }
+  static RLFD_ESF_INLINE V vmin(V x, V y) noexcept { return {L1::vmin(x.a, y.a), L1::vmin(x.b, y.b)}; }
+  static RLFD_ESF_INLINE V vabs(V x) noexcept { return {L1::vabs(x.a), L1::vabs(x.b)}; }
+  static RLFD_ESF_INLINE V copysign(V x, V y) noexcept { return {L1::copysign(x.a, y.a), L1::copysign(x.b, y.b)}; }
+  static RLFD_ESF_INLINE V vsqrt(V x) noexcept { return {L1::vsqrt(x.a), L1::vsqrt(x.b)}; }
+  static RLFD_ESF_INLINE V exp_scale(V x) noexcept { return {L1::exp_scale(x.a), L1::exp_scale(x.b)}; }
+  static RLFD_ESF_INLINE bool any(M m) noexcept { return L1::any(m.a | m.b); }
+};
+
+/// Two batches' inputs and results as pairs of vectors (the kernel's Caps/Obs/Res on EsfLanes2).
+template <typename Scalar>
+struct EsfBatchCapsules2 {
+  using V = EsfPackV<Scalar>;
+  using M = EsfPackM<Scalar>;
+  V ax, ay, az, ux, uy, uz, cx, cy, cz, vax, vay, vaz, length, radius;
+  M valid;
+};
+template <typename Scalar>
+struct EsfBatchObstacles2 {
+  using V = EsfPackV<Scalar>;
+  V cx, cy, cz, vx, vy, vz, radius;
+};
+template <typename Scalar>
+struct EsfBatchResult2 {
+  using V = EsfPackV<Scalar>;
+  using M = EsfPackM<Scalar>;
+  V esf, s, px, py, pz, pvx, pvy, pvz, gx, gy, gz, distance;
+  M penetration, special;
+};
+
+/// link_esf_batch_lanes on two batches at once (2 N pairs), interleaved: the same results as two
+/// calls, faster where the kernel's latency rather than its throughput bounds one vector.
+template <typename Scalar>
+RLFD_ESF_INLINE void link_esf_batch_lanes2(const EsfBatchCapsules<Scalar>& caps0, const EsfBatchObstacles<Scalar>& obs0,
+                                           const EsfBatchCapsules<Scalar>& caps1, const EsfBatchObstacles<Scalar>& obs1,
+                                           const Scalar& alpha, EsfBatchResult<Scalar>& out0,
+                                           EsfBatchResult<Scalar>& out1) noexcept {
+  EsfBatchCapsules2<Scalar> c;
+  c.ax = {caps0.ax, caps1.ax}, c.ay = {caps0.ay, caps1.ay}, c.az = {caps0.az, caps1.az};
+  c.ux = {caps0.ux, caps1.ux}, c.uy = {caps0.uy, caps1.uy}, c.uz = {caps0.uz, caps1.uz};
+  c.cx = {caps0.cx, caps1.cx}, c.cy = {caps0.cy, caps1.cy}, c.cz = {caps0.cz, caps1.cz};
+  c.vax = {caps0.vax, caps1.vax}, c.vay = {caps0.vay, caps1.vay}, c.vaz = {caps0.vaz, caps1.vaz};
+  c.length = {caps0.length, caps1.length}, c.radius = {caps0.radius, caps1.radius};
+  c.valid = {caps0.valid, caps1.valid};
+  EsfBatchObstacles2<Scalar> o;
+  o.cx = {obs0.cx, obs1.cx}, o.cy = {obs0.cy, obs1.cy}, o.cz = {obs0.cz, obs1.cz};
+  o.vx = {obs0.vx, obs1.vx}, o.vy = {obs0.vy, obs1.vy}, o.vz = {obs0.vz, obs1.vz};
+  o.radius = {obs0.radius, obs1.radius};
+  EsfBatchResult2<Scalar> r;
+  esf_batch_kernel<EsfLanes2<Scalar>>(c, o, alpha, r);
+  out0.esf = r.esf.a, out1.esf = r.esf.b, out0.s = r.s.a, out1.s = r.s.b;
+  out0.px = r.px.a, out1.px = r.px.b, out0.py = r.py.a, out1.py = r.py.b, out0.pz = r.pz.a, out1.pz = r.pz.b;
+  out0.pvx = r.pvx.a, out1.pvx = r.pvx.b, out0.pvy = r.pvy.a, out1.pvy = r.pvy.b;
+  out0.pvz = r.pvz.a, out1.pvz = r.pvz.b;
+  out0.gx = r.gx.a, out1.gx = r.gx.b, out0.gy = r.gy.a, out1.gy = r.gy.b, out0.gz = r.gz.a, out1.gz = r.gz.b;
+  out0.distance = r.distance.a, out1.distance = r.distance.b;
+  out0.penetration = r.penetration.a, out1.penetration = r.penetration.b;
+  out0.special = r.special.a, out1.special = r.special.b;
+}
+
+/// Lane `lane` of a batched result into a LinkEsf (scalar stores; every field written). Meaningful
+/// for lanes that are not `special`. Call it with a constant lane index (EsfLanes::each) so that
+/// each extract stays in registers.
+template <typename Scalar>
+RLFD_ESF_INLINE void esf_batch_store(const EsfBatchResult<Scalar>& r, int lane, LinkEsf<Scalar>& out) noexcept {
+  using L = EsfLanes<Scalar>;
+  out.esf = L::get(r.esf, lane);
+  out.s = L::get(r.s, lane);
+  out.point.x() = L::get(r.px, lane);
+  out.point.y() = L::get(r.py, lane);
+  out.point.z() = L::get(r.pz, lane);
+  out.point_velocity.x() = L::get(r.pvx, lane);
+  out.point_velocity.y() = L::get(r.pvy, lane);
+  out.point_velocity.z() = L::get(r.pvz, lane);
+  out.gradient.x() = L::get(r.gx, lane);
+  out.gradient.y() = L::get(r.gy, lane);
+  out.gradient.z() = L::get(r.gz, lane);
+  out.distance = L::get(r.distance, lane);
+  out.status = L::get(r.penetration, lane) != 0 ? EsfStatus::kPenetration : EsfStatus::kOk;
+}
+
+/// The obstacles *obstacles[l] gathered into lanes (built in registers).
+template <typename Scalar>
+RLFD_ESF_INLINE EsfBatchObstacles<Scalar> esf_batch_gather_obstacles(const Obstacle<Scalar>* const* obstacles) noexcept {
+  using L = EsfLanes<Scalar>;
+  using O = Obstacle<Scalar>;
+  const auto lane = [&](auto field) { return L::gather([&](int l) { return field(*obstacles[l]); }); };
+  EsfBatchObstacles<Scalar> o;
+  o.cx = lane([](const O& x) { return x.center.x(); });
+  o.cy = lane([](const O& x) { return x.center.y(); });
+  o.cz = lane([](const O& x) { return x.center.z(); });
+  o.vx = lane([](const O& x) { return x.velocity.x(); });
+  o.vy = lane([](const O& x) { return x.velocity.y(); });
+  o.vz = lane([](const O& x) { return x.velocity.z(); });
+  o.radius = lane([](const O& x) { return x.radius; });
+  return o;
+}
+
+#if defined(__AVX__) && (defined(__GNUC__) || defined(__clang__))
+#define RLFD_ESF_BATCH_TRANSPOSE 1
+/// Byte offset of a member within its object (constant-folded; the structs are not standard
+/// layout, so offsetof is not available).
+template <typename T, typename F>
+RLFD_ESF_INLINE std::ptrdiff_t esf_byte_offset(const T& object, const F& field) noexcept {
+  return reinterpret_cast<const char*>(&field) - reinterpret_cast<const char*>(&object);
+}
+/// True when CapsuleAxis<double>, Obstacle<double> and LinkEsf<double> keep their scalars packed in
+/// declaration order (Eigen's fixed-size 3-vectors are three contiguous doubles), which the
+/// transposes below read and write 16 bytes at a time. Folded to a constant by the compiler.
+RLFD_ESF_INLINE bool esf_batch_layout_packed() noexcept {
+  const CapsuleAxis<double> k;
+  const Obstacle<double> o;
+  const LinkEsf<double> e;
+  bool packed = true;
+  for (int i = 0; i < 3; ++i) {
+    packed = packed && esf_byte_offset(k, k.a(i)) == 8 * i && esf_byte_offset(k, k.u(i)) == 24 + 8 * i &&
+             esf_byte_offset(k, k.c(i)) == 48 + 8 * i && esf_byte_offset(k, k.velocity_a(i)) == 72 + 8 * i &&
+             esf_byte_offset(o, o.center(i)) == 8 * i && esf_byte_offset(o, o.velocity(i)) == 32 + 8 * i &&
+             esf_byte_offset(e, e.point(i)) == 16 + 8 * i && esf_byte_offset(e, e.point_velocity(i)) == 40 + 8 * i &&
+             esf_byte_offset(e, e.gradient(i)) == 64 + 8 * i;
+  }
+  return packed && esf_byte_offset(k, k.length) == 96 && esf_byte_offset(k, k.radius) == 104 &&
+         esf_byte_offset(o, o.radius) == 24 && esf_byte_offset(e, e.esf) == 0 && esf_byte_offset(e, e.s) == 8 &&
+         esf_byte_offset(e, e.distance) == 88;
+}
+/// Fields (f, f + 1) at byte offset `off` of four objects as two lane vectors: two 128-bit loads
+/// per half, vinsertf128 and unpcklpd/unpckhpd (a 4 x 2 transpose; no element inserts).
+RLFD_ESF_INLINE void esf_gather2(const char* p0, const char* p1, const char* p2, const char* p3, std::ptrdiff_t off,
+                                 EsfSimd<double>::V& f0, EsfSimd<double>::V& f1) noexcept {
+  const __m256d a = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(reinterpret_cast<const double*>(p0 + off))),
+                                         _mm_loadu_pd(reinterpret_cast<const double*>(p2 + off)), 1);
+  const __m256d b = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(reinterpret_cast<const double*>(p1 + off))),
+                                         _mm_loadu_pd(reinterpret_cast<const double*>(p3 + off)), 1);
+  f0 = _mm256_unpacklo_pd(a, b);
+  f1 = _mm256_unpackhi_pd(a, b);
+}
+/// The inverse: lane l of (f0, f1) to the 16 bytes at offset `off` of object l.
+RLFD_ESF_INLINE void esf_scatter2(char* p0, char* p1, char* p2, char* p3, std::ptrdiff_t off, EsfSimd<double>::V f0,
+                                  EsfSimd<double>::V f1) noexcept {
+  const __m256d lo = _mm256_unpacklo_pd(f0, f1), hi = _mm256_unpackhi_pd(f0, f1);
+  _mm_storeu_pd(reinterpret_cast<double*>(p0 + off), _mm256_castpd256_pd128(lo));
+  _mm_storeu_pd(reinterpret_cast<double*>(p2 + off), _mm256_extractf128_pd(lo, 1));
+  _mm_storeu_pd(reinterpret_cast<double*>(p1 + off), _mm256_castpd256_pd128(hi));
+  _mm_storeu_pd(reinterpret_cast<double*>(p3 + off), _mm256_extractf128_pd(hi, 1));
+}
+/// The same for CapsuleAxis<float>, Obstacle<float>, LinkEsf<float> (floats packed in order).
+RLFD_ESF_INLINE bool esf_batch_layout_packed_float() noexcept {
+  const CapsuleAxis<float> k;
+  const Obstacle<float> o;
+  const LinkEsf<float> e;
+  bool packed = true;
+  for (int i = 0; i < 3; ++i) {
+    packed = packed && esf_byte_offset(k, k.a(i)) == 4 * i && esf_byte_offset(k, k.u(i)) == 12 + 4 * i &&
+             esf_byte_offset(k, k.c(i)) == 24 + 4 * i && esf_byte_offset(k, k.velocity_a(i)) == 36 + 4 * i &&
+             esf_byte_offset(o, o.center(i)) == 4 * i && esf_byte_offset(o, o.velocity(i)) == 16 + 4 * i &&
+             esf_byte_offset(e, e.point(i)) == 8 + 4 * i && esf_byte_offset(e, e.point_velocity(i)) == 20 + 4 * i &&
+             esf_byte_offset(e, e.gradient(i)) == 32 + 4 * i;
+  }
+  return packed && esf_byte_offset(k, k.length) == 48 && esf_byte_offset(k, k.radius) == 52 &&
+         sizeof(CapsuleAxis<float>) >= 60 && esf_byte_offset(o, o.radius) == 12 && sizeof(Obstacle<float>) >= 28 &&
+         esf_byte_offset(e, e.esf) == 0 && esf_byte_offset(e, e.s) == 4 && esf_byte_offset(e, e.distance) == 44;
+}
+/// Fields (f, ..., f + 3) at byte offset `off` of eight objects as four lane vectors: one 128-bit
+/// load per object, vinsertf128 (objects l and l + 4 share a register), and a 4 x 4 transpose
+/// within the 128-bit halves (unpcklps/unpckhps, unpcklpd/unpckhpd).
+RLFD_ESF_INLINE void esf_gather4(const char* const* p, std::ptrdiff_t off, EsfSimd<float>::V& f0, EsfSimd<float>::V& f1,
+                                 EsfSimd<float>::V& f2, EsfSimd<float>::V& f3) noexcept {
+  const auto row = [&](int l) {
+    return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(reinterpret_cast<const float*>(p[l] + off))),
+                                _mm_loadu_ps(reinterpret_cast<const float*>(p[l + 4] + off)), 1);
+  };
+  const __m256 r0 = row(0), r1 = row(1), r2 = row(2), r3 = row(3);
+  const __m256d t0 = _mm256_castps_pd(_mm256_unpacklo_ps(r0, r1)), t1 = _mm256_castps_pd(_mm256_unpackhi_ps(r0, r1));
+  const __m256d t2 = _mm256_castps_pd(_mm256_unpacklo_ps(r2, r3)), t3 = _mm256_castps_pd(_mm256_unpackhi_ps(r2, r3));
+  f0 = _mm256_castpd_ps(_mm256_unpacklo_pd(t0, t2));
+  f1 = _mm256_castpd_ps(_mm256_unpackhi_pd(t0, t2));
+  f2 = _mm256_castpd_ps(_mm256_unpacklo_pd(t1, t3));
+  f3 = _mm256_castpd_ps(_mm256_unpackhi_pd(t1, t3));
+}
+/// The inverse: lane l of (f0, ..., f3) to the 16 bytes at offset `off` of object l.
+RLFD_ESF_INLINE void esf_scatter4(char* const* p, std::ptrdiff_t off, EsfSimd<float>::V f0, EsfSimd<float>::V f1,
+                                  EsfSimd<float>::V f2, EsfSimd<float>::V f3) noexcept {
+  const __m256d t0 = _mm256_castps_pd(_mm256_unpacklo_ps(f0, f1)), t1 = _mm256_castps_pd(_mm256_unpackhi_ps(f0, f1));
+  const __m256d t2 = _mm256_castps_pd(_mm256_unpacklo_ps(f2, f3)), t3 = _mm256_castps_pd(_mm256_unpackhi_ps(f2, f3));
+  const __m256 r[4] = {_mm256_castpd_ps(_mm256_unpacklo_pd(t0, t2)), _mm256_castpd_ps(_mm256_unpackhi_pd(t0, t2)),
+                       _mm256_castpd_ps(_mm256_unpacklo_pd(t1, t3)), _mm256_castpd_ps(_mm256_unpackhi_pd(t1, t3))};
+  for (int l = 0; l < 4; ++l) {
+    _mm_storeu_ps(reinterpret_cast<float*>(p[l] + off), _mm256_castps256_ps128(r[l]));
+    _mm_storeu_ps(reinterpret_cast<float*>(p[l + 4] + off), _mm256_extractf128_ps(r[l], 1));
+  }
+}
+#endif
+
+/// The capsules *links[l] and obstacles *obstacles[l] into lanes (l = 0..N-1): 4 x 2 transposes for
+/// double and 8 x 4 for float with AVX (packed layouts), element inserts otherwise.
+template <typename Scalar>
+RLFD_ESF_INLINE void esf_batch_gather(const CapsuleAxis<Scalar>* const* links, const Obstacle<Scalar>* const* obstacles,
+                                      EsfBatchCapsules<Scalar>& caps, EsfBatchObstacles<Scalar>& obs) noexcept {
   using L = EsfLanes<Scalar>;
   using K = CapsuleAxis<Scalar>;
   const auto lane = [&](auto field) { return L::gather([&](int l) { return field(*links[l]); }); };
-  EsfBatchCapsules<Scalar> caps;
+  caps.valid = L::gt(lane([](const K& k) { return k.valid ? Scalar(1) : Scalar(0); }), L::splat(Scalar(0)));
+#if defined(RLFD_ESF_BATCH_TRANSPOSE)
+  if constexpr (std::is_same<Scalar, double>::value) {
+    if (esf_batch_layout_packed()) {
+      const auto c = [&](int l) { return reinterpret_cast<const char*>(links[l]); };
+      const auto o = [&](int l) { return reinterpret_cast<const char*>(obstacles[l]); };
+      esf_gather2(c(0), c(1), c(2), c(3), 0, caps.ax, caps.ay);
+      esf_gather2(c(0), c(1), c(2), c(3), 16, caps.az, caps.ux);
+      esf_gather2(c(0), c(1), c(2), c(3), 32, caps.uy, caps.uz);
+      esf_gather2(c(0), c(1), c(2), c(3), 48, caps.cx, caps.cy);
+      esf_gather2(c(0), c(1), c(2), c(3), 64, caps.cz, caps.vax);
+      esf_gather2(c(0), c(1), c(2), c(3), 80, caps.vay, caps.vaz);
+      esf_gather2(c(0), c(1), c(2), c(3), 96, caps.length, caps.radius);
+      typename L::V unused;
+      esf_gather2(o(0), o(1), o(2), o(3), 0, obs.cx, obs.cy);
+      esf_gather2(o(0), o(1), o(2), o(3), 16, obs.cz, obs.radius);
+      esf_gather2(o(0), o(1), o(2), o(3), 32, obs.vx, obs.vy);
+      esf_gather2(o(0), o(1), o(2), o(3), 40, unused, obs.vz);
+      return;
+    }
+  } else if constexpr (std::is_same<Scalar, float>::value) {
+    if (esf_batch_layout_packed_float()) {
+      const char* c[8];
+      const char* o[8];
+      for (int l = 0; l < 8; ++l) c[l] = reinterpret_cast<const char*>(links[l]), o[l] = reinterpret_cast<const char*>(obstacles[l]);
+      typename L::V unused;
+      esf_gather4(c, 0, caps.ax, caps.ay, caps.az, caps.ux);
+      esf_gather4(c, 16, caps.uy, caps.uz, caps.cx, caps.cy);
+      esf_gather4(c, 32, caps.cz, caps.vax, caps.vay, caps.vaz);
+      esf_gather4(c, 44, unused, caps.length, caps.radius, unused);  // 44..60: within the object
+      esf_gather4(o, 0, obs.cx, obs.cy, obs.cz, obs.radius);
+      esf_gather4(o, 12, unused, obs.vx, obs.vy, obs.vz);
+      return;
+    }
+  }
+#endif
   caps.ax = lane([](const K& k) { return k.a.x(); });
   caps.ay = lane([](const K& k) { return k.a.y(); });
   caps.az = lane([](const K& k) { return k.a.z(); });
@@ -369,25 +720,100 @@ RLFD_ESF_INLINE void link_esf_batch_into(const CapsuleAxis<Scalar>* const* links
   caps.vaz = lane([](const K& k) { return k.velocity_a.z(); });
   caps.length = lane([](const K& k) { return k.length; });
   caps.radius = lane([](const K& k) { return k.radius; });
-  caps.valid = L::gt(lane([](const K& k) { return k.valid ? Scalar(1) : Scalar(0); }), L::splat(Scalar(0)));
-  link_esf_batch_core<Scalar>(caps, obstacles, alpha, outs,
-                              [&](int l) { link_esf_into(*links[l], *obstacles[l], alpha, *outs[l]); });
+  obs = esf_batch_gather_obstacles<Scalar>(obstacles);
+}
+
+/// A batched result into *outs[l] (4 x 2 transposes for double with AVX, scalar stores otherwise),
+/// then the special lanes by link_esf_into() itself.
+template <typename Scalar>
+RLFD_ESF_INLINE void esf_batch_scatter(const EsfBatchResult<Scalar>& r, const CapsuleAxis<Scalar>* const* links,
+                                       const Obstacle<Scalar>* const* obstacles, const Scalar& alpha,
+                                       LinkEsf<Scalar>* const* outs) noexcept {
+  using L = EsfLanes<Scalar>;
+  bool stored = false;
+#if defined(RLFD_ESF_BATCH_TRANSPOSE)
+  if constexpr (std::is_same<Scalar, double>::value) {
+    if (esf_batch_layout_packed()) {
+      const auto e = [&](int l) { return reinterpret_cast<char*>(outs[l]); };
+      esf_scatter2(e(0), e(1), e(2), e(3), 0, r.esf, r.s);
+      esf_scatter2(e(0), e(1), e(2), e(3), 16, r.px, r.py);
+      esf_scatter2(e(0), e(1), e(2), e(3), 32, r.pz, r.pvx);
+      esf_scatter2(e(0), e(1), e(2), e(3), 48, r.pvy, r.pvz);
+      esf_scatter2(e(0), e(1), e(2), e(3), 64, r.gx, r.gy);
+      esf_scatter2(e(0), e(1), e(2), e(3), 80, r.gz, r.distance);
+      const int pen = L::bits(r.penetration);
+      for (int l = 0; l < L::N; ++l) outs[l]->status = (pen >> l) & 1 ? EsfStatus::kPenetration : EsfStatus::kOk;
+      stored = true;
+    }
+  } else if constexpr (std::is_same<Scalar, float>::value) {
+    if (esf_batch_layout_packed_float()) {
+      char* e[8];
+      for (int l = 0; l < 8; ++l) e[l] = reinterpret_cast<char*>(outs[l]);
+      esf_scatter4(e, 0, r.esf, r.s, r.px, r.py);
+      esf_scatter4(e, 16, r.pz, r.pvx, r.pvy, r.pvz);
+      esf_scatter4(e, 32, r.gx, r.gy, r.gz, r.distance);
+      const int pen = L::bits(r.penetration);
+      for (int l = 0; l < L::N; ++l) outs[l]->status = (pen >> l) & 1 ? EsfStatus::kPenetration : EsfStatus::kOk;
+      stored = true;
+    }
+  }
+#endif
+  if (!stored) L::each([&](int l) RLFD_ESF_LAMBDA_INLINE { esf_batch_store<Scalar>(r, l, *outs[l]); });
+  const int special = L::bits(r.special);
+  if (special != 0)
+    for (int l = 0; l < L::N; ++l)
+      if ((special >> l) & 1) link_esf_into(*links[l], *obstacles[l], alpha, *outs[l]);
+}
+
+/// N pairs (*links[l], *obstacles[l]) -> *outs[l] (N = EsfLanes<Scalar>::N): gather, the lanes,
+/// scatter, the special lanes by link_esf_into(). Lanes may repeat a pair (padding).
+template <typename Scalar>
+RLFD_ESF_INLINE void link_esf_batch_into(const CapsuleAxis<Scalar>* const* links, const Obstacle<Scalar>* const* obstacles,
+                                         const Scalar& alpha, LinkEsf<Scalar>* const* outs) noexcept {
+  EsfBatchCapsules<Scalar> caps;
+  EsfBatchObstacles<Scalar> obs;
+  esf_batch_gather<Scalar>(links, obstacles, caps, obs);
+  EsfBatchResult<Scalar> r;
+  link_esf_batch_lanes<Scalar>(caps, obs, alpha, r);
+  esf_batch_scatter<Scalar>(r, links, obstacles, alpha, outs);
+}
+
+/// 2 N consecutive pairs links[i], obstacles[i] -> out[i] (two batches interleaved, lanes2).
+template <typename Scalar>
+RLFD_ESF_INLINE void link_esf_batch_into2(const CapsuleAxis<Scalar>* links, const Obstacle<Scalar>* obstacles,
+                                          const Scalar& alpha, LinkEsf<Scalar>* out) noexcept {
+  constexpr int kLanes = EsfLanes<Scalar>::N;
+  const CapsuleAxis<Scalar>* lk[2 * kLanes];
+  const Obstacle<Scalar>* ob[2 * kLanes];
+  LinkEsf<Scalar>* res[2 * kLanes];
+  for (int l = 0; l < 2 * kLanes; ++l) lk[l] = links + l, ob[l] = obstacles + l, res[l] = out + l;
+  EsfBatchCapsules<Scalar> caps0, caps1;
+  EsfBatchObstacles<Scalar> obs0, obs1;
+  esf_batch_gather<Scalar>(lk, ob, caps0, obs0);
+  esf_batch_gather<Scalar>(lk + kLanes, ob + kLanes, caps1, obs1);
+  EsfBatchResult<Scalar> r0, r1;
+  link_esf_batch_lanes2<Scalar>(caps0, obs0, caps1, obs1, alpha, r0, r1);
+  esf_batch_scatter<Scalar>(r0, lk, ob, alpha, res);
+  esf_batch_scatter<Scalar>(r1, lk + kLanes, ob + kLanes, alpha, res + kLanes);
 }
 
 }  // namespace detail
 
 /// Link ESF, Eqs. (8)–(11), of `count` independent pairs (links[i], obstacles[i]) -> out[i],
-/// evaluated detail::EsfLanes<Scalar>::N at a time in SIMD lanes (4 doubles / 8 floats with AVX,
-/// 2 / 4 without; other scalars pair by pair). Each result equals link_esf(links[i], obstacles[i], alpha) (bit for bit
-/// unless the compiler fuses multiply-adds differently in the two kernels, then to the last ulp).
-/// noexcept, allocation-free; count <= 0 does nothing.
+/// evaluated in SIMD lanes, 2 N pairs at a time while they last, then N (N = 4 doubles / 8 floats
+/// with AVX, 2 / 4 without; other scalars pair by pair). Each result is link_esf(links[i],
+/// obstacles[i], alpha) to rounding (the same status; lanes the fast path does not certify are the
+/// scalar kernel's own result). noexcept, allocation-free; count <= 0 does nothing.
 template <typename Scalar>
 void link_esf_batch(const CapsuleAxis<Scalar>* links, const Obstacle<Scalar>* obstacles, int count,
                     const Scalar& alpha, LinkEsf<Scalar>* out) noexcept {
   using Simd = detail::EsfSimd<Scalar>;
   if constexpr (Simd::kEnabled) {
     constexpr int kLanes = detail::EsfLanes<Scalar>::N;
-    for (int base = 0; base < count; base += kLanes) {
+    int base = 0;
+    for (; base + 2 * kLanes <= count; base += 2 * kLanes)  // two batches interleaved
+      detail::link_esf_batch_into2<Scalar>(links + base, obstacles + base, alpha, out + base);
+    for (; base < count; base += kLanes) {
       const CapsuleAxis<Scalar>* lk[kLanes];
       const Obstacle<Scalar>* ob[kLanes];
       LinkEsf<Scalar>* res[kLanes];
