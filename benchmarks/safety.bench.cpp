@@ -138,6 +138,50 @@ void BM_link_esf_throughput(benchmark::State& state) {
   state.SetLabel(batched ? "link_esf_batch, moving" : "scalar kernel, moving");
 }
 
+/// The pair kernel as the whole-arm evaluation runs it: the same kPairs pairs, already in SIMD
+/// lanes (structure of arrays, one EsfBatchCapsules / EsfBatchObstacles per N pairs, what
+/// WholeArmAvoidance gathers from its own arrays), through detail::link_esf_batch_lanes, the
+/// results kept in lanes; the lanes the fast path does not certify are recomputed by the scalar
+/// kernel inside the timed loop. Counter "per_pair": CPU time per pair.
+template <typename Scalar>
+void BM_link_esf_lanes(benchmark::State& state) {
+  using L = rlfd::detail::EsfLanes<Scalar>;
+  constexpr std::size_t kLanes = static_cast<std::size_t>(L::N);
+  std::vector<rlfd::MovingCapsule<Scalar>> capsules;
+  std::vector<rlfd::Obstacle<Scalar>> obstacles;
+  random_pairs(capsules, obstacles, true);
+  std::vector<rlfd::CapsuleAxis<Scalar>> prepared;
+  for (const auto& c : capsules) prepared.push_back(rlfd::prepare_capsule(c));
+  constexpr std::size_t kBatches = kPairs / kLanes;
+  std::vector<rlfd::detail::EsfBatchCapsules<Scalar>> caps(kBatches);
+  std::vector<rlfd::detail::EsfBatchObstacles<Scalar>> obs(kBatches);
+  std::vector<rlfd::detail::EsfBatchResult<Scalar>> out(kBatches);
+  for (std::size_t b = 0; b < kBatches; ++b) {
+    const rlfd::CapsuleAxis<Scalar>* lk[kLanes];
+    const rlfd::Obstacle<Scalar>* ob[kLanes];
+    for (std::size_t l = 0; l < kLanes; ++l) lk[l] = &prepared[b * kLanes + l], ob[l] = &obstacles[b * kLanes + l];
+    rlfd::detail::esf_batch_gather<Scalar>(lk, ob, caps[b], obs[b]);
+  }
+  const Scalar alpha = Scalar(0.03);
+  rlfd::LinkEsf<Scalar> fallback;
+  for (auto _ : state) {
+    for (std::size_t b = 0; b < kBatches; ++b) {
+      rlfd::detail::link_esf_batch_lanes<Scalar>(caps[b], obs[b], alpha, out[b]);
+      if (L::any(out[b].special))
+        for (std::size_t l = 0; l < kLanes; ++l)
+          if (out[b].special[static_cast<int>(l)] != 0) {
+            rlfd::detail::link_esf_into(prepared[b * kLanes + l], obstacles[b * kLanes + l], alpha, fallback);
+            benchmark::DoNotOptimize(fallback);
+          }
+    }
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["per_pair"] = benchmark::Counter(static_cast<double>(kBatches * kLanes),
+                                                  benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.SetLabel("lane kernel, pairs in lanes, moving");
+}
+
 /// Roofline of the pair kernel: the throughput of its divide/square-root unit. Per pair the
 /// batched kernel issues 2 divisions (the certified root, one 1/(rho^2 rho_near^2) for both
 /// 1/rho^2) and 2 square roots (rho at the minimiser and at the nearest point). Arg 0: sqrt,
@@ -312,6 +356,8 @@ BENCHMARK_TEMPLATE(BM_link_esf_prepared, double)->Arg(1)->Arg(0);
 BENCHMARK_TEMPLATE(BM_link_esf_prepared, float)->Arg(1);
 BENCHMARK_TEMPLATE(BM_link_esf_throughput, double)->Arg(0)->Arg(1);
 BENCHMARK_TEMPLATE(BM_link_esf_throughput, float)->Arg(0)->Arg(1);
+BENCHMARK_TEMPLATE(BM_link_esf_lanes, double);
+BENCHMARK_TEMPLATE(BM_link_esf_lanes, float);
 BENCHMARK_TEMPLATE(BM_roofline_div_sqrt, double)->Arg(0)->Arg(1);
 BENCHMARK_TEMPLATE(BM_roofline_div_sqrt, float)->Arg(0)->Arg(1);
 // Args: obstacles, every pair exact (0/1), sparse scene (0/1).

@@ -705,7 +705,8 @@ class WholeArmAvoidance {
     unsigned char* const statuses = slot_status_.data();
     const int first_batch = batches_used_;
     // Loop 1: the kernel, batch by batch (a tight loop: the results go straight to batches_).
-    const auto gather = [&](int k, detail::EsfBatchCapsules<Scalar>& caps, detail::EsfBatchObstacles<Scalar>& obs) {
+    const auto gather = [&](int k, detail::EsfBatchCapsules<Scalar>& caps,
+                             detail::EsfBatchObstacles<Scalar>& obs) RLFD_ESF_LAMBDA_INLINE {
       const int left = end - k;
       int cap[kLanes];
       const Obstacle<Scalar>* ob[kLanes];
