@@ -51,6 +51,19 @@ std::vector<rlfd::Obstacle<Scalar>> threshold_obstacles(const Chain<Scalar>& cha
   return out;
 }
 
+/// Joint positions inside the limits (5 %–95 % of each range).
+template <typename Scalar>
+Joints<Scalar> random_joints(const Chain<Scalar>& chain, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  Joints<Scalar> q;
+  for (int i = 0; i < Chain<Scalar>::dof; ++i) {
+    const double lo = static_cast<double>(chain.position_lower()(i));
+    const double hi = static_cast<double>(chain.position_upper()(i));
+    q(i) = static_cast<Scalar>(lo + (hi - lo) * (0.05 + 0.9 * unit(rng)));
+  }
+  return q;
+}
+
 }  // namespace
 
 TEMPLATE_TEST_CASE("whole arm: culled evaluation equals every-pair-exact evaluation", "[safety][avoidance][culling]",
@@ -64,15 +77,9 @@ TEMPLATE_TEST_CASE("whole arm: culled evaluation equals every-pair-exact evaluat
   rlfd::AvoidanceParams<Scalar> exact_params = params;
   exact_params.exact_all_pairs = true;
   rlfd::WholeArmAvoidance<rlfd::YumiLeftArm, Scalar> culled(params, 32), exact(exact_params, 32);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
   int culled_pairs = 0, near_threshold = 0, clear_scenes = 0;
   for (int scene = 0; scene < 300; ++scene) {
-    Joints<Scalar> q;
-    for (int i = 0; i < Chain<Scalar>::dof; ++i) {
-      const double lo = static_cast<double>(chain.position_lower()(i));
-      const double hi = static_cast<double>(chain.position_upper()(i));
-      q(i) = static_cast<Scalar>(lo + (hi - lo) * (0.05 + 0.9 * unit(rng)));
-    }
+    const Joints<Scalar> q = random_joints(chain, rng);
     const Joints<Scalar> qdot = (Joints<Scalar>::Random() * Scalar(1.5)).eval();
     const int count = 1 + scene % 32;
     // Some scenes entirely beyond rho0 (the branch and bound finds ESF_min), most around it.
@@ -123,7 +130,6 @@ TEMPLATE_TEST_CASE("whole arm: the culling stays certified far from the origin",
   rlfd::AvoidanceParams<Scalar> exact_params = params;
   exact_params.exact_all_pairs = true;
   rlfd::WholeArmAvoidance<rlfd::YumiLeftArm, Scalar> culled(params, 16), exact(exact_params, 16);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
   // Float resolves 2 mm at 30 km but the ESF of a link then carries that rounding: 30 m is its test.
   const std::vector<double> offsets = std::is_same<Scalar, float>::value ? std::vector<double>{30.0}
                                                                          : std::vector<double>{30.0, 1000.0, 30000.0};
@@ -131,12 +137,7 @@ TEMPLATE_TEST_CASE("whole arm: the culling stays certified far from the origin",
     const Eigen::Matrix<Scalar, 3, 1> shift = (Eigen::Vector3d(1.0, -0.6, 0.3) * offset).cast<Scalar>();
     int culled_pairs = 0;
     for (int scene = 0; scene < 60; ++scene) {
-      Joints<Scalar> q;
-      for (int i = 0; i < Chain<Scalar>::dof; ++i) {
-        const double lo = static_cast<double>(chain.position_lower()(i));
-        const double hi = static_cast<double>(chain.position_upper()(i));
-        q(i) = static_cast<Scalar>(lo + (hi - lo) * (0.05 + 0.9 * unit(rng)));
-      }
+      const Joints<Scalar> q = random_joints(chain, rng);
       const Joints<Scalar> qdot = (Joints<Scalar>::Random() * Scalar(1.5)).eval();
       const int count = 1 + scene % 16;
       auto obstacles = threshold_obstacles(chain, q, count, scene % 4 == 0 ? 0.2 : 0.0, 0.3, 1.0, rng);

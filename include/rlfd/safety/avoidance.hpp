@@ -99,23 +99,6 @@ template <>
 struct FloatLanesOf<8> {
   typedef float T __attribute__((vector_size(32)));
 };
-#endif
-
-#if defined(__GNUC__) || defined(__clang__)
-/// Bit l set where lane l of a float mask (all-ones / all-zero lanes) is set.
-RLFD_ESF_INLINE unsigned cull_lane_bits(EsfLanes<float>::M m) noexcept {
-#if defined(__AVX__)
-  static_assert(EsfLanes<float>::N == 8, "AVX: 8 float lanes");
-  return static_cast<unsigned>(_mm256_movemask_ps(reinterpret_cast<__m256>(m)));
-#elif defined(__SSE__)
-  static_assert(EsfLanes<float>::N == 4, "SSE: 4 float lanes");
-  return static_cast<unsigned>(_mm_movemask_ps(reinterpret_cast<__m128>(m)));
-#else
-  unsigned bits = 0;
-  for (int l = 0; l < EsfLanes<float>::N; ++l) bits |= (m[l] != 0 ? 1u : 0u) << l;
-  return bits;
-#endif
-}
 
 /// Lane-wise single-precision square root of the float image of a lane vector (for the bound).
 template <typename F>
@@ -421,6 +404,13 @@ class WholeArmAvoidance {
   // ---------------------------------------------------------------------------------------------
   // SIMD lanes (float, double)
 
+  /// One float vector (detail::EsfLanes<float>) from memory, unaligned.
+  static RLFD_ESF_INLINE typename detail::EsfLanes<float>::V load_floats(const float* p) noexcept {
+    typename detail::EsfLanes<float>::V v;
+    std::memcpy(&v, p, sizeof(v));
+    return v;
+  }
+
   /// evaluate() for float and double: the passes (1)–(5) of the class comment in SIMD lanes.
   AvoidanceStatus evaluate_lanes(const Chain& chain, const Data& data, const Obstacle<Scalar>* obstacles,
                                  int num_obstacles) noexcept {
@@ -568,11 +558,6 @@ class WholeArmAvoidance {
     using VF = typename LF::V;
     using MF = typename LF::M;
     constexpr int kLanes = LF::N;
-    const auto load = [](const float* p) {
-      VF v;
-      std::memcpy(&v, p, sizeof(VF));
-      return v;
-    };
     const VF zero = VF{} + 0.0f;  // (x + splat: a broadcast, not lane inserts)
     const VF rho0 = VF{} + static_cast<float>(params_.rho0) * (1.0f + detail::kCullSlack);
     const unsigned all = params_.exact_all_pairs ? ~0u : 0u;
@@ -588,19 +573,19 @@ class WholeArmAvoidance {
       const VF reach_o = VF{} + freach_o_[jj];
       for (int base = 0; base < num_capsules; base += kLanes) {
         const auto b = static_cast<std::size_t>(base);
-        const VF rx = ox - load(&fax_[b]), ry = oy - load(&fay_[b]), rz = oz - load(&faz_[b]);
-        const VF ux = load(&fux_[b]), uy = load(&fuy_[b]), uz = load(&fuz_[b]), length = load(&flength_[b]);
+        const VF rx = ox - load_floats(&fax_[b]), ry = oy - load_floats(&fay_[b]), rz = oz - load_floats(&faz_[b]);
+        const VF ux = load_floats(&fux_[b]), uy = load_floats(&fuy_[b]), uz = load_floats(&fuz_[b]), length = load_floats(&flength_[b]);
         const VF sigma = rx * ux + ry * uy + rz * uz;
         const VF t = LF::vmin(LF::vmax(sigma, zero), length);
         const VF px = rx - t * ux, py = ry - t * uy, pz = rz - t * uz;
         const VF d2 = px * px + py * py + pz * pz;
-        const VF reach = load(&freach_c_[b]) + reach_o;
+        const VF reach = load_floats(&freach_c_[b]) + reach_o;
         std::memcpy(d2_out + bound_index(base, j), &d2, sizeof(VF));
         std::memcpy(reach_out + bound_index(base, j), &reach, sizeof(VF));
         const VF limit = rho0 + reach;
         const MF beyond = LF::gt(d2, limit * limit);
         const int lanes = num_capsules - base < kLanes ? num_capsules - base : kLanes;
-        unsigned needed = (~detail::cull_lane_bits(beyond) | all) & ((1u << lanes) - 1u);
+        unsigned needed = (~static_cast<unsigned>(LF::bits(beyond)) | all) & ((1u << lanes) - 1u);
         const int idx0 = j * num_capsules + base;
         const std::uint64_t bytes = detail::kCullByteTable[needed & 0xFFu];  // these lanes' flags
         std::memcpy(flags + idx0, &bytes, static_cast<std::size_t>(lanes));
@@ -622,20 +607,15 @@ class WholeArmAvoidance {
     using VF = typename LF::V;
     constexpr int kLanes = LF::N;
     using detail::kCullSlack;
-    const auto load = [](const float* p) {
-      VF v;
-      std::memcpy(&v, p, sizeof(VF));
-      return v;
-    };
     VF best = VF{} + Eigen::NumTraits<float>::highest();
     const VF two_down = VF{} + 2.0f * (1.0f - kCullSlack), two = VF{} + 2.0f, slack = VF{} + kCullSlack;
     for (int j = 0; j < num_obstacles; ++j) {
       const VF radius_o = VF{} + frad_o_[static_cast<std::size_t>(j)];
       for (int base = 0; base < num_capsules; base += kLanes) {
         const std::size_t bi = bound_index(base, j);
-        const VF d = detail::cull_sqrt(load(&pair_d2f_[bi]));
-        const VF reach = load(&pair_reachf_[bi]);
-        const VF radii = load(&frad_c_[static_cast<std::size_t>(base)]) + radius_o;
+        const VF d = detail::cull_sqrt(load_floats(&pair_d2f_[bi]));
+        const VF reach = load_floats(&pair_reachf_[bi]);
+        const VF radii = load_floats(&frad_c_[static_cast<std::size_t>(base)]) + radius_o;
         const VF upper = (d + reach - two_down * radii) + slack * (d + reach + two * radii);
         // Padding lanes (capsules beyond the last) do not count.
         const VF lane = LF::gather([&](int l) { return static_cast<float>(base + l); });
@@ -654,11 +634,6 @@ class WholeArmAvoidance {
     using VF = typename LF::V;
     using MF = typename LF::M;
     constexpr int kLanes = LF::N;
-    const auto load = [](const float* p) {
-      VF v;
-      std::memcpy(&v, p, sizeof(VF));
-      return v;
-    };
     float best_up = static_cast<float>(best);
     best_up += (best_up < 0.0f ? -best_up : best_up) * detail::kCullSlack + 1e-30f;
     const VF vbest = VF{} + best_up, zero = VF{} + 0.0f;
@@ -667,10 +642,10 @@ class WholeArmAvoidance {
     for (int j = 0; j < num_obstacles; ++j) {
       for (int base = 0; base < num_capsules; base += kLanes) {
         const std::size_t bi = bound_index(base, j);
-        const VF d2 = load(&pair_d2f_[bi]);
-        const VF reach = vbest + load(&pair_reachf_[bi]);
+        const VF d2 = load_floats(&pair_d2f_[bi]);
+        const VF reach = vbest + load_floats(&pair_reachf_[bi]);
         const MF below = LF::gt(reach, zero) & LF::lt(d2, reach * reach);
-        const unsigned bits = detail::cull_lane_bits(below);
+        const unsigned bits = static_cast<unsigned>(LF::bits(below));
         if (bits == 0u) continue;
         const int lanes = num_capsules - base < kLanes ? num_capsules - base : kLanes;
         const int idx0 = j * num_capsules + base;
