@@ -224,7 +224,7 @@ class WholeArmAvoidance {
     }
     const auto n = static_cast<std::size_t>(obstacle_capacity);
     if constexpr (detail::EsfSimd<Scalar>::kEnabled) {
-      // Phase 1 lists at most every pair, phase 2 the seed and at most every pair again.
+      // Batches per evaluate(): pass (3) at most every pair, pass (4) at most every pair again.
       constexpr std::size_t kLanes = static_cast<std::size_t>(detail::EsfLanes<Scalar>::N);
       const std::size_t batches = 2 * ((n * static_cast<std::size_t>(num_capsules) + kLanes - 1) / kLanes) + 2;
       batches_.resize(batches);
@@ -661,8 +661,8 @@ class WholeArmAvoidance {
   }
 
   /// Pass (3): the exact link ESF (safety/esf_batch.hpp) of the listed pairs eval_list_[begin, end),
-  /// N pairs per batch (the last batch padded by repeating its last pair), into pairs_; Δp_S of
-  /// each pair within ρ0 accumulated per capsule from the result vectors (Eq. (12)), in list
+  /// N pairs per batch (the last batch padded by repeating its last pair), the results kept in the
+  /// lanes of batches_; Δp_S of each pair within ρ0 accumulated per capsule from them (Eq. (12)), in list
   /// order; ESF_min offered to `closest`. Lanes the fast kernel does not certify run the scalar
   /// kernel (link_esf_into) on the same capsule data.
   void evaluate_pairs_lanes(const Obstacle<Scalar>* obstacles, int begin, int end, Closest& closest, int& active,
