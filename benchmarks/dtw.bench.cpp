@@ -199,17 +199,17 @@ void BM_PoseCostStripsLegacy(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(n * n), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// Roofline 1: square-root throughput over a 1024-element array in L1 (vectorised vsqrtpd / vsqrtps).
-// "time/elem" is CPU time per element.
-template <typename S>
-void BM_RooflineSqrt(benchmark::State& state) {
+/// Rooflines 1 and 2: the throughput of one element-wise operation over a 1024-element array in L1
+/// (vectorised), "time/elem" = CPU time per element.
+template <typename S, typename Op>
+void roofline_elementwise(benchmark::State& state, const Op& op) {
   const Index n = 1024;
   std::vector<S> x(static_cast<std::size_t>(n)), y(static_cast<std::size_t>(n));
   for (Index t = 0; t < n; ++t) x[static_cast<std::size_t>(t)] = S(0.001) * static_cast<S>(t + 1);
   for (auto _ : state) {
     const S* RLFD_DTW_RESTRICT in = x.data();
     S* RLFD_DTW_RESTRICT out = y.data();
-    for (Index t = 0; t < n; ++t) out[t] = std::sqrt(in[t]);
+    for (Index t = 0; t < n; ++t) out[t] = op(in[t]);
     benchmark::DoNotOptimize(y.data());
     benchmark::ClobberMemory();
   }
@@ -217,21 +217,16 @@ void BM_RooflineSqrt(benchmark::State& state) {
                                                    benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
+// Roofline 1: square-root throughput (vsqrtpd / vsqrtps).
+template <typename S>
+void BM_RooflineSqrt(benchmark::State& state) {
+  roofline_elementwise<S>(state, [](S v) { return std::sqrt(v); });
+}
+
 // Roofline 2: division throughput (vdivpd / vdivps) over the same array.
 template <typename S>
 void BM_RooflineDiv(benchmark::State& state) {
-  const Index n = 1024;
-  std::vector<S> x(static_cast<std::size_t>(n)), y(static_cast<std::size_t>(n));
-  for (Index t = 0; t < n; ++t) x[static_cast<std::size_t>(t)] = S(0.001) * static_cast<S>(t + 1);
-  for (auto _ : state) {
-    const S* RLFD_DTW_RESTRICT in = x.data();
-    S* RLFD_DTW_RESTRICT out = y.data();
-    for (Index t = 0; t < n; ++t) out[t] = S(1) / (in[t] + S(1));
-    benchmark::DoNotOptimize(y.data());
-    benchmark::ClobberMemory();
-  }
-  state.counters["time/elem"] = benchmark::Counter(static_cast<double>(n),
-                                                   benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  roofline_elementwise<S>(state, [](S v) { return S(1) / (v + S(1)); });
 }
 
 // Roofline 3: floating-point operation throughput: 16 independent multiply-adds plus 3 adds per element

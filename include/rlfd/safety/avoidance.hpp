@@ -230,24 +230,24 @@ class WholeArmAvoidance {
       batches_.resize(batches);
       slot_status_.assign(batches * kLanes, 0);
       pair_slot_.assign(n * static_cast<std::size_t>(num_capsules), 0);
+      pair_d2f_.assign(n * kCapsPadded, 0.0f);  // rows padded to whole SIMD vectors
+      pair_reachf_.assign(n * kCapsPadded, 0.0f);
+      fox_.assign(n, 0.0f);
+      foy_.assign(n, 0.0f);
+      foz_.assign(n, 0.0f);
+      freach_o_.assign(n, 0.0f);
+      frad_o_.assign(n, 0.0f);
     } else {
       pairs_.resize(n * static_cast<std::size_t>(num_capsules));
+      pair_d2_.assign(n * kCapsPadded, Scalar(0));
+      pair_bound_.assign(n * kCapsPadded, Scalar(0));
+      ox_.assign(n, Scalar(0));
+      oy_.assign(n, Scalar(0));
+      oz_.assign(n, Scalar(0));
+      obstacle_reach_.assign(n, Scalar(0));
     }
     pair_evaluated_.assign(n * static_cast<std::size_t>(num_capsules), 0);
     eval_list_.assign(n * static_cast<std::size_t>(num_capsules), 0);
-    pair_d2_.assign(n * kCapsPadded, Scalar(0));  // rows padded to whole SIMD vectors
-    pair_bound_.assign(n * kCapsPadded, Scalar(0));
-    pair_d2f_.assign(n * kCapsPadded, 0.0f);
-    pair_reachf_.assign(n * kCapsPadded, 0.0f);
-    ox_.assign(n, Scalar(0));
-    oy_.assign(n, Scalar(0));
-    oz_.assign(n, Scalar(0));
-    obstacle_reach_.assign(n, Scalar(0));
-    fox_.assign(n, 0.0f);
-    foy_.assign(n, 0.0f);
-    foz_.assign(n, 0.0f);
-    freach_o_.assign(n, 0.0f);
-    frad_o_.assign(n, 0.0f);
     reset();
   }
 
@@ -375,15 +375,9 @@ class WholeArmAvoidance {
       constexpr int kLanes = detail::EsfLanes<Scalar>::N;
       const int slot = pair_slot_[static_cast<std::size_t>(index)];
       const detail::EsfBatchResult<Scalar>& r = batches_[static_cast<std::size_t>(slot / kLanes)];
-      const int l = slot % kLanes;
       LinkEsf<Scalar> out;
-      out.esf = r.esf[l];
-      out.s = r.s[l];
-      out.point = Vector3(r.px[l], r.py[l], r.pz[l]);
-      out.point_velocity = Vector3(r.pvx[l], r.pvy[l], r.pvz[l]);
-      out.gradient = Vector3(r.gx[l], r.gy[l], r.gz[l]);
-      out.distance = r.distance[l];
-      out.status = static_cast<EsfStatus>(slot_status_[static_cast<std::size_t>(slot)]);
+      detail::esf_batch_store<Scalar>(r, slot % kLanes, out);
+      out.status = static_cast<EsfStatus>(slot_status_[static_cast<std::size_t>(slot)]);  // special lanes too
       return out;
     } else {
       return pairs_[static_cast<std::size_t>(index)];
