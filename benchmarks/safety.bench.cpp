@@ -215,13 +215,65 @@ void BM_roofline_div_sqrt(benchmark::State& state) {
 /// YuMi scenes: joint positions inside the limits, joint rates up to 0.5 rad/s, obstacles (radius
 /// 2–7 cm, speed up to 0.5 m/s) beside random links. "cluttered": their surfaces 0–30 cm from the
 /// capsule, so that about a quarter of the pairs is within rho0 = 0.1 m; "sparse": 10–80 cm, a
-/// shared cell where obstacles come close now and then.
+/// shared cell where obstacles come close now and then (other links are often nearer than the
+/// one an obstacle is placed by: a third of these scenes have no pair within rho0, and a quarter has
+/// a contact); "clear": 20–80 cm, and no obstacle surface within 15 cm of any capsule (no pair
+/// within rho0: the state of most control cycles, where only ESF_min is needed).
+enum class SceneKind { kCluttered = 0, kSparse = 1, kClear = 2 };
+
+const char* scene_name(SceneKind kind) {
+  return kind == SceneKind::kCluttered ? "cluttered, " : kind == SceneKind::kSparse ? "sparse, " : "clear, ";
+}
+
 struct Scene {
   Eigen::Matrix<double, 7, 1> q, qdot;
   std::vector<rlfd::Obstacle<double>> obstacles;
 };
 
-std::vector<Scene> yumi_scenes(int num_obstacles, bool sparse) {
+/// Distance from p to the segment a–b.
+double segment_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d ab = b - a;
+  const double l2 = ab.squaredNorm();
+  const double t = l2 > 0.0 ? std::clamp((p - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
+std::vector<Scene> yumi_scenes(int num_obstacles, SceneKind kind) {
+  if (kind == SceneKind::kClear) {  // its own generator (rejection), so the other two stay as they were
+    using Chain = rlfd::SerialChain<Model, double>;
+    const Chain chain;
+    Chain::Data data;
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    std::vector<Scene> scenes(kScenes);
+    for (auto& s : scenes) {
+      for (int i = 0; i < 7; ++i) {
+        const double lo = chain.position_lower()(i), hi = chain.position_upper()(i);
+        s.q(i) = lo + (hi - lo) * (0.1 + 0.8 * unit(rng));
+        s.qdot(i) = 0.5 * (2.0 * unit(rng) - 1.0);
+      }
+      chain.forward_kinematics(s.q, data);
+      while (static_cast<int>(s.obstacles.size()) < num_obstacles) {
+        const int c = static_cast<int>(unit(rng) * Chain::num_capsules) % Chain::num_capsules;
+        Eigen::Vector3d a, b;
+        chain.capsule_segment(data, c, a, b);
+        const Eigen::Vector3d dir = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
+        rlfd::Obstacle<double> o;
+        o.radius = 0.02 + 0.05 * unit(rng);
+        o.center = a + unit(rng) * (b - a) + dir * (chain.capsule_radius(c) + o.radius + 0.2 + 0.6 * unit(rng));
+        o.velocity = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)) * (0.5 / std::sqrt(3.0));
+        bool clear = true;
+        for (int k = 0; k < Chain::num_capsules; ++k) {
+          chain.capsule_segment(data, k, a, b);
+          clear = clear && segment_distance(a, b, o.center) - chain.capsule_radius(k) - o.radius >= 0.15;
+        }
+        if (clear) s.obstacles.push_back(o);
+      }
+    }
+    return scenes;
+  }
+  const bool sparse = kind == SceneKind::kSparse;
   using Chain = rlfd::SerialChain<Model, double>;
   const Chain chain;
   Chain::Data data;
@@ -256,12 +308,12 @@ void BM_whole_arm(benchmark::State& state) {
   using Chain = rlfd::SerialChain<Model, Scalar>;
   const int m = static_cast<int>(state.range(0));
   const bool exact_all = state.range(1) != 0;
-  const bool sparse = state.range(2) != 0;
+  const auto kind = static_cast<SceneKind>(state.range(2));
   const Chain chain;
   rlfd::AvoidanceParams<Scalar> params;
   params.exact_all_pairs = exact_all;
   rlfd::WholeArmAvoidance<Model, Scalar> avoidance(params, m);
-  const auto scenes_d = yumi_scenes(m, sparse);
+  const auto scenes_d = yumi_scenes(m, kind);
   struct S {
     typename Chain::JointVector q, qdot;
     std::vector<rlfd::Obstacle<Scalar>> obstacles;
@@ -293,7 +345,7 @@ void BM_whole_arm(benchmark::State& state) {
   state.counters["pairs"] = static_cast<double>(m * Chain::num_capsules);
   state.counters["active"] = active / static_cast<double>(kScenes);
   state.counters["exact"] = evaluated / static_cast<double>(kScenes);
-  state.SetLabel(std::string(sparse ? "sparse, " : "cluttered, ") + (exact_all ? "every pair exact" : "certified culling"));
+  state.SetLabel(std::string(scene_name(kind)) + (exact_all ? "every pair exact" : "certified culling"));
 }
 
 /// The real use in a controller: the kinematics (FK and frame velocities) are computed once per
@@ -304,12 +356,12 @@ void BM_whole_arm_data(benchmark::State& state) {
   using Chain = rlfd::SerialChain<Model, Scalar>;
   const int m = static_cast<int>(state.range(0));
   const bool exact_all = state.range(1) != 0;
-  const bool sparse = state.range(2) != 0;
+  const auto kind = static_cast<SceneKind>(state.range(2));
   const Chain chain;
   rlfd::AvoidanceParams<Scalar> params;
   params.exact_all_pairs = exact_all;
   rlfd::WholeArmAvoidance<Model, Scalar> avoidance(params, m);
-  const auto scenes_d = yumi_scenes(m, sparse);
+  const auto scenes_d = yumi_scenes(m, kind);
   struct S {
     typename Chain::Data data;
     std::vector<rlfd::Obstacle<Scalar>> obstacles;
@@ -344,8 +396,7 @@ void BM_whole_arm_data(benchmark::State& state) {
   state.counters["pairs"] = static_cast<double>(m * Chain::num_capsules);
   state.counters["active"] = active / static_cast<double>(kScenes);
   state.counters["exact"] = evaluated / static_cast<double>(kScenes);
-  state.SetLabel(std::string("kinematics given, ") + (sparse ? "sparse, " : "cluttered, ") +
-                 (exact_all ? "every pair exact" : "certified culling"));
+  state.SetLabel(std::string("kinematics given, ") + scene_name(kind) + (exact_all ? "every pair exact" : "certified culling"));
 }
 
 }  // namespace
@@ -360,7 +411,7 @@ BENCHMARK_TEMPLATE(BM_link_esf_lanes, double);
 BENCHMARK_TEMPLATE(BM_link_esf_lanes, float);
 BENCHMARK_TEMPLATE(BM_roofline_div_sqrt, double)->Arg(0)->Arg(1);
 BENCHMARK_TEMPLATE(BM_roofline_div_sqrt, float)->Arg(0)->Arg(1);
-// Args: obstacles, every pair exact (0/1), sparse scene (0/1).
+// Args: obstacles, every pair exact (0/1), scene (0 cluttered, 1 sparse, 2 clear).
 BENCHMARK_TEMPLATE(BM_whole_arm, double)
     ->Args({1, 0, 0})
     ->Args({8, 0, 0})
@@ -370,7 +421,8 @@ BENCHMARK_TEMPLATE(BM_whole_arm, double)
     ->Args({1, 0, 1})
     ->Args({8, 0, 1})
     ->Args({64, 0, 1})
-    ->Args({8, 1, 1});
+    ->Args({8, 1, 1})
+    ->Args({8, 0, 2});
 BENCHMARK_TEMPLATE(BM_whole_arm, float)->Args({8, 0, 0})->Args({8, 0, 1});
 BENCHMARK_TEMPLATE(BM_whole_arm_data, double)
     ->Args({0, 0, 0})
@@ -380,5 +432,8 @@ BENCHMARK_TEMPLATE(BM_whole_arm_data, double)
     ->Args({8, 1, 0})
     ->Args({1, 0, 1})
     ->Args({8, 0, 1})
-    ->Args({64, 0, 1});
-BENCHMARK_TEMPLATE(BM_whole_arm_data, float)->Args({8, 0, 0})->Args({8, 0, 1});
+    ->Args({64, 0, 1})
+    ->Args({1, 0, 2})
+    ->Args({8, 0, 2})
+    ->Args({64, 0, 2});
+BENCHMARK_TEMPLATE(BM_whole_arm_data, float)->Args({8, 0, 0})->Args({8, 0, 1})->Args({8, 0, 2});

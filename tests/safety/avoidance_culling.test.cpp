@@ -168,3 +168,60 @@ TEMPLATE_TEST_CASE("whole arm: the culling stays certified far from the origin",
     if (offset <= 1000.0) CHECK(culled_pairs > 100);
   }
 }
+
+// Clear scenes (every pair's lower bound beyond rho0: q̇0 = 0) take one batch pass for ESF_min:
+// the pairs whose lower bound is below the smallest certified upper bound. Oracle: every pair exact,
+// also far from the origin, where the single-precision slack of both bounds is coarse.
+TEMPLATE_TEST_CASE("whole arm: clear scenes find the exact ESF_min in one pass", "[safety][avoidance][culling]",
+                   float, double) {
+  using Scalar = TestType;
+  const Chain<Scalar> chain;
+  std::mt19937_64 rng(1618);
+  rlfd::AvoidanceParams<Scalar> params;
+  params.alpha = Scalar(0.03);
+  params.rho0 = Scalar(0.1);
+  rlfd::AvoidanceParams<Scalar> exact_params = params;
+  exact_params.exact_all_pairs = true;
+  rlfd::WholeArmAvoidance<rlfd::YumiLeftArm, Scalar> culled(params, 16), exact(exact_params, 16);
+  const std::vector<double> offsets = std::is_same<Scalar, float>::value ? std::vector<double>{0.0, 30.0}
+                                                                         : std::vector<double>{0.0, 30.0, 1000.0};
+  for (const double offset : offsets) {
+    const Eigen::Matrix<Scalar, 3, 1> shift = (Eigen::Vector3d(-0.4, 1.0, 0.7) * offset).cast<Scalar>();
+    int clear_scenes = 0, evaluated = 0, all_pairs = 0;
+    for (int scene = 0; scene < 150; ++scene) {
+      const Joints<Scalar> q = random_joints(chain, rng);
+      const Joints<Scalar> qdot = (Joints<Scalar>::Random() * Scalar(0.5)).eval();
+      const int count = 1 + scene % 16;
+      auto obstacles = threshold_obstacles(chain, q, count, 0.3, 0.8, 0.5, rng);
+      typename Chain<Scalar>::Data data;
+      chain.forward_kinematics(q, data);
+      chain.frame_velocities(qdot, data);
+      for (auto& p : data.p) p += shift;
+      data.p_tool += shift;
+      for (auto& o : obstacles) o.center += shift;
+      INFO("offset " << offset << " scene " << scene);
+      REQUIRE(culled.evaluate(chain, data, obstacles.data(), count) ==
+              exact.evaluate(chain, data, obstacles.data(), count));
+      const auto& rc = culled.result();
+      const auto& re = exact.result();
+      CHECK(rc.esf_min == re.esf_min);
+      CHECK(rc.closest_capsule == re.closest_capsule);
+      CHECK(rc.closest_obstacle == re.closest_obstacle);
+      CHECK(rc.closest.esf == re.closest.esf);
+      CHECK(rc.qdot0 == re.qdot0);
+      CHECK(rc.active_pairs == re.active_pairs);
+      if (re.active_pairs != 0) continue;
+      ++clear_scenes;
+      evaluated += rc.evaluated_pairs;
+      all_pairs += re.evaluated_pairs;
+      CHECK(rc.evaluated_pairs >= 1);  // ESF_min is always an exact pair
+      for (int c = 0; c < Chain<Scalar>::num_capsules; ++c)
+        for (int j = 0; j < count; ++j)
+          if (!culled.pair_evaluated(c, j)) CHECK(exact.pair(c, j).esf >= rc.esf_min);
+    }
+    INFO("offset " << offset);
+    CHECK(clear_scenes > 100);
+    // Near the origin the bounds are tight: a small fraction of the pairs is evaluated.
+    if (offset <= 30.0) CHECK(evaluated * 4 < all_pairs);
+  }
+}

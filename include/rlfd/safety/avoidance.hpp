@@ -113,6 +113,21 @@ RLFD_ESF_INLINE F cull_sqrt(F x) noexcept {
   for (int l = 0; l < static_cast<int>(sizeof(F) / sizeof(float)); ++l) r[l] = std::sqrt(x[l]);
   return r;
 }
+
+/// The vector with every lane x (one broadcast: `VF{} + x` also adds the zero vector, which the
+/// compiler may not fold away, since -0 + 0 = +0).
+template <typename F>
+RLFD_ESF_INLINE F cull_splat(float x) noexcept {
+#if defined(__AVX__)
+  if constexpr (sizeof(F) == 32) return reinterpret_cast<F>(_mm256_set1_ps(x));
+#endif
+#if defined(__SSE__)
+  if constexpr (sizeof(F) == 16) return reinterpret_cast<F>(_mm_set1_ps(x));
+#endif
+  F r{};
+  for (int l = 0; l < static_cast<int>(sizeof(F) / sizeof(float)); ++l) r[l] = x;
+  return r;
+}
 #endif
 
 /// Index of the lowest set bit (bits != 0).
@@ -141,6 +156,19 @@ constexpr std::array<std::uint64_t, 256> cull_byte_table() noexcept {
   return table;
 }
 inline constexpr std::array<std::uint64_t, 256> kCullByteTable = cull_byte_table();
+
+/// The lane numbers of the set bits of every 8-bit mask, increasing, one per byte from the lowest
+/// byte (the rest 0): the branch-free compaction of the culling pass's list.
+constexpr std::array<std::uint64_t, 256> cull_lane_table() noexcept {
+  std::array<std::uint64_t, 256> table{};
+  for (unsigned bits = 0; bits < 256; ++bits) {
+    unsigned n = 0;
+    for (unsigned l = 0; l < 8; ++l)
+      if ((bits >> l) & 1u) table[bits] |= static_cast<std::uint64_t>(l) << (8 * n++);
+  }
+  return table;
+}
+inline constexpr std::array<std::uint64_t, 256> kCullLaneTable = cull_lane_table();
 
 /// 2^-16: the relative and absolute slack of the single-precision culling bound (it covers the
 /// float rounding of positions, axes, reaches and the comparison itself with a wide margin).
@@ -187,17 +215,6 @@ class WholeArmAvoidance {
     check_argument(obstacle_capacity >= 0, "WholeArmAvoidance: obstacle_capacity must be >= 0 (got ",
                    obstacle_capacity, ")");
     capacity_ = obstacle_capacity;
-    // The capsules of each DH frame (capsule order), for the backward pass of Eq. (14).
-    {
-      int n = 0;
-      for (std::size_t k = 0; k <= static_cast<std::size_t>(dof); ++k) {
-        frame_capsule_begin_[k] = n;
-        for (int c = 0; c < num_capsules; ++c)
-          if (Model::capsules[static_cast<std::size_t>(c)].frame == static_cast<int>(k))
-            frame_capsules_[static_cast<std::size_t>(n++)] = c;
-      }
-      frame_capsule_begin_[static_cast<std::size_t>(dof) + 1] = n;
-    }
     for (std::size_t c = 0; c < static_cast<std::size_t>(num_capsules); ++c) {
       const CapsuleSpec& spec = Model::capsules[c];
       cap_frame_[c] = spec.frame;
@@ -232,11 +249,13 @@ class WholeArmAvoidance {
       pair_slot_.assign(n * static_cast<std::size_t>(num_capsules), 0);
       pair_d2f_.assign(n * kCapsPadded, 0.0f);  // rows padded to whole SIMD vectors
       pair_reachf_.assign(n * kCapsPadded, 0.0f);
-      fox_.assign(n, 0.0f);
-      foy_.assign(n, 0.0f);
-      foz_.assign(n, 0.0f);
-      freach_o_.assign(n, 0.0f);
-      frad_o_.assign(n, 0.0f);
+      const std::size_t n_padded = (n + 7) / 8 * 8;  // whole float vectors (prepare_obstacles_lanes)
+      fox_.assign(n_padded, 0.0f);
+      foy_.assign(n_padded, 0.0f);
+      foz_.assign(n_padded, 0.0f);
+      freach_o_.assign(n_padded, 0.0f);
+      frad_o_.assign(n_padded, 0.0f);
+      fspeed2_o_.assign(n_padded, 0.0f);
     } else {
       pairs_.resize(n * static_cast<std::size_t>(num_capsules));
       pair_d2_.assign(n * kCapsPadded, Scalar(0));
@@ -247,7 +266,7 @@ class WholeArmAvoidance {
       obstacle_reach_.assign(n, Scalar(0));
     }
     pair_evaluated_.assign(n * static_cast<std::size_t>(num_capsules), 0);
-    eval_list_.assign(n * static_cast<std::size_t>(num_capsules), 0);
+    eval_list_.assign(n * static_cast<std::size_t>(num_capsules) + 8, 0);  // + 8: whole-vector stores
     reset();
   }
 
@@ -383,16 +402,17 @@ class WholeArmAvoidance {
       return pairs_[static_cast<std::size_t>(index)];
     }
   }
-  /// Δp_S of one pair (Eq. (12)) added to its capsule's force, and S × Δp_S to its moment.
+  /// Δp_S of one pair (Eq. (12)) added to the force of its capsule's DH frame, and S × Δp_S to
+  /// that frame's moment.
   void accumulate_pair(int capsule, const LinkEsf<Scalar>& e, int& active) noexcept {
     if (!(e.esf <= params_.rho0)) return;
     ++active;
     const Vector3 dp = repulsive_displacement(e.esf, e.gradient, params_.rho0, params_.eta);
-    const auto c = static_cast<std::size_t>(capsule);
-    cfx_[c] += dp.x(), cfy_[c] += dp.y(), cfz_[c] += dp.z();
-    cmx_[c] += e.point.y() * dp.z() - e.point.z() * dp.y();
-    cmy_[c] += e.point.z() * dp.x() - e.point.x() * dp.z();
-    cmz_[c] += e.point.x() * dp.y() - e.point.y() * dp.x();
+    Scalar* const acc = frame_acc_[static_cast<std::size_t>(cap_frame_[static_cast<std::size_t>(capsule)])].data();
+    acc[0] += dp.x(), acc[1] += dp.y(), acc[2] += dp.z();
+    acc[3] += e.point.y() * dp.z() - e.point.z() * dp.y();
+    acc[4] += e.point.z() * dp.x() - e.point.x() * dp.z();
+    acc[5] += e.point.x() * dp.y() - e.point.y() * dp.x();
   }
 
   // ---------------------------------------------------------------------------------------------
@@ -409,23 +429,9 @@ class WholeArmAvoidance {
   AvoidanceStatus evaluate_lanes(const Chain& chain, const Data& data, const Obstacle<Scalar>* obstacles,
                                  int num_obstacles) noexcept {
     using std::sqrt;
-    Scalar check = prepare_capsules_lanes(data);
-    // The obstacles' reach (radius + alpha |v_O|) and their single-precision image for the bound.
-    for (int j = 0; j < num_obstacles; ++j) {
-      const auto jj = static_cast<std::size_t>(j);
-      const Obstacle<Scalar>& o = obstacles[j];
-      const Scalar reach = o.radius + params_.alpha * sqrt(o.velocity.squaredNorm());
-      check += reach + o.center.sum() + o.radius;
-      if (!(o.radius >= Scalar(0))) check = Eigen::NumTraits<Scalar>::quiet_NaN();
-      fox_[jj] = static_cast<float>(o.center.x());
-      foy_[jj] = static_cast<float>(o.center.y());
-      foz_[jj] = static_cast<float>(o.center.z());
-      const float scale = std::abs(fox_[jj]) + std::abs(foy_[jj]) + std::abs(foz_[jj]);
-      freach_o_[jj] = static_cast<float>(reach) * (1.0f + detail::kCullSlack) + detail::kCullSlack * scale;
-      frad_o_[jj] = static_cast<float>(o.radius);
-    }
+    Scalar check = prepare_capsules_lanes(data) + prepare_obstacles_lanes(obstacles, num_obstacles);
     if (!detail::esf_is_finite(check)) return fail(AvoidanceStatus::kInvalidInput);
-    for (std::size_t c = 0; c < kCapsPadded; ++c) cfx_[c] = cfy_[c] = cfz_[c] = cmx_[c] = cmy_[c] = cmz_[c] = Scalar(0);
+    for (auto& acc : frame_acc_) acc.fill(Scalar(0));
     batches_used_ = 0;
 
     // (2) the bound and the list, (3) the listed pairs.
@@ -433,10 +439,22 @@ class WholeArmAvoidance {
     Closest closest;
     int active = 0;
     bool invalid = false;
-    evaluate_pairs_lanes(obstacles, 0, evaluated, closest, active, invalid);
+    bool min_certified = false;  // ESF_min found by the clear-scene pass below
+    if (evaluated == 0 && num_obstacles > 0) {
+      // A clear scene (every lower bound > ρ0, so q̇0 = 0): pass (4) at once, one batch pass, below
+      // U, the smallest certified upper bound of a pair's ESF. The minimum m found is <= U (the pair
+      // that gives U is listed), and then exact: every other pair's ESF is >= its lower bound >= U.
+      // (Checked all the same: should rounding ever break it, the general pass (4) below runs.)
+      const Scalar upper = smallest_upper_bound_lanes(num_obstacles);
+      evaluated = select_below_lanes(num_obstacles, upper, 0);
+      evaluate_pairs_lanes(obstacles, 0, evaluated, closest, active, invalid);
+      min_certified = closest.index >= 0 && closest.esf <= upper;
+    } else {
+      evaluate_pairs_lanes(obstacles, 0, evaluated, closest, active, invalid);
+    }
     // (4) Only when nothing is within ρ0: the exact minimum among the skipped pairs, by branch
     // and bound (a skipped pair can only beat the running minimum when its lower bound does).
-    if (num_obstacles > 0 && !(closest.index >= 0 && closest.esf <= params_.rho0)) {
+    if (num_obstacles > 0 && !min_certified && !(closest.index >= 0 && closest.esf <= params_.rho0)) {
       // The running minimum, or, when nothing was listed, the smallest certified upper bound of a
       // pair's ESF (one batch pass then, not a seed pair first and the candidates after it).
       const Scalar best = closest.index >= 0 ? closest.esf : smallest_upper_bound_lanes(num_obstacles);
@@ -447,6 +465,96 @@ class WholeArmAvoidance {
     if (invalid) return fail(AvoidanceStatus::kInvalidInput);
     return finish(chain, data, active, evaluated, closest.index);
   }
+
+  // ---------------------------------------------------------------------------------------------
+  // Lane transposes for the gathers of pass (1) and of the batches of pass (3): whole 16-byte
+  // pieces of N objects into lanes, 2 doubles or 4 floats per piece, by 128-bit loads, vinsertf128
+  // pairing objects l and l + N/2, and unpcklpd/unpckhpd (unpcklps/unpckhps) within the 128-bit
+  // halves: no element inserts, no vperm2f128 (slow on Zen 1).
+
+  /// Scalars in one 16-byte piece (2 doubles, 4 floats; 1 for the wider scalars, which have no lanes).
+  static constexpr int kPiece = sizeof(Scalar) < 16 ? static_cast<int>(16 / sizeof(Scalar)) : 1;
+
+  /// f[i] = {scalar i of the 16 bytes at p[l] + off, l = 0..N-1}, i < kPiece.
+  template <typename V>
+  static RLFD_ESF_INLINE void lanes_load(const char* const* p, std::ptrdiff_t off, V (&f)[kPiece]) noexcept {
+    using L = detail::EsfLanes<Scalar>;
+    constexpr int kLanes = L::N;
+#if defined(__AVX__) && (defined(__GNUC__) || defined(__clang__))
+    if constexpr (std::is_same<Scalar, double>::value && kLanes == 4) {
+      const auto d = [&](int l) { return reinterpret_cast<const double*>(p[l] + off); };
+      const __m256d a = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(d(0))), _mm_loadu_pd(d(2)), 1);
+      const __m256d b = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(d(1))), _mm_loadu_pd(d(3)), 1);
+      f[0] = _mm256_unpacklo_pd(a, b);
+      f[1] = _mm256_unpackhi_pd(a, b);
+      return;
+    } else if constexpr (std::is_same<Scalar, float>::value && kLanes == 8) {
+      const auto row = [&](int l) {
+        return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(reinterpret_cast<const float*>(p[l] + off))),
+                                    _mm_loadu_ps(reinterpret_cast<const float*>(p[l + 4] + off)), 1);
+      };
+      const __m256 r0 = row(0), r1 = row(1), r2 = row(2), r3 = row(3);
+      const __m256d t0 = _mm256_castps_pd(_mm256_unpacklo_ps(r0, r1)), t1 = _mm256_castps_pd(_mm256_unpackhi_ps(r0, r1));
+      const __m256d t2 = _mm256_castps_pd(_mm256_unpacklo_ps(r2, r3)), t3 = _mm256_castps_pd(_mm256_unpackhi_ps(r2, r3));
+      f[0] = _mm256_castpd_ps(_mm256_unpacklo_pd(t0, t2));
+      f[1] = _mm256_castpd_ps(_mm256_unpackhi_pd(t0, t2));
+      f[2] = _mm256_castpd_ps(_mm256_unpacklo_pd(t1, t3));
+      f[3] = _mm256_castpd_ps(_mm256_unpackhi_pd(t1, t3));
+      return;
+    }
+#elif defined(__SSE2__) && (defined(__GNUC__) || defined(__clang__))
+    if constexpr (std::is_same<Scalar, double>::value && kLanes == 2) {
+      const __m128d a = _mm_loadu_pd(reinterpret_cast<const double*>(p[0] + off));
+      const __m128d b = _mm_loadu_pd(reinterpret_cast<const double*>(p[1] + off));
+      f[0] = _mm_unpacklo_pd(a, b);
+      f[1] = _mm_unpackhi_pd(a, b);
+      return;
+    } else if constexpr (std::is_same<Scalar, float>::value && kLanes == 4) {
+      const auto row = [&](int l) { return _mm_loadu_ps(reinterpret_cast<const float*>(p[l] + off)); };
+      const __m128 t0 = _mm_unpacklo_ps(row(0), row(1)), t1 = _mm_unpackhi_ps(row(0), row(1));
+      const __m128 t2 = _mm_unpacklo_ps(row(2), row(3)), t3 = _mm_unpackhi_ps(row(2), row(3));
+      f[0] = _mm_movelh_ps(t0, t2);
+      f[1] = _mm_movehl_ps(t2, t0);
+      f[2] = _mm_movelh_ps(t1, t3);
+      f[3] = _mm_movehl_ps(t3, t1);
+      return;
+    }
+#endif
+    for (int i = 0; i < kPiece; ++i)
+      f[i] = L::gather([&](int l) {
+        Scalar s;
+        std::memcpy(&s, p[l] + off + static_cast<std::ptrdiff_t>(i * static_cast<int>(sizeof(Scalar))), sizeof(Scalar));
+        return s;
+      });
+  }
+
+  /// Byte offset of a member within its object (the Eigen types are not standard layout, so no
+  /// offsetof; folded to a constant).
+  template <typename T, typename F>
+  static RLFD_ESF_INLINE std::ptrdiff_t byte_offset(const T& object, const F& field) noexcept {
+    return reinterpret_cast<const char*>(&field) - reinterpret_cast<const char*>(&object);
+  }
+  /// True when the batches may gather the obstacles by 16-byte pieces: Obstacle<Scalar> keeps its
+  /// scalars packed in order (centre, radius, velocity), as Eigen's fixed-size 3-vectors do.
+  static RLFD_ESF_INLINE bool obstacle_packed() noexcept {
+    const Obstacle<Scalar> o;
+    constexpr std::ptrdiff_t s = static_cast<std::ptrdiff_t>(sizeof(Scalar));
+    return sizeof(Obstacle<Scalar>) == 7 * sizeof(Scalar) && byte_offset(o, o.center(0)) == 0 &&
+           byte_offset(o, o.center(1)) == s && byte_offset(o, o.center(2)) == 2 * s && byte_offset(o, o.radius) == 3 * s &&
+           byte_offset(o, o.velocity(0)) == 4 * s && byte_offset(o, o.velocity(1)) == 5 * s &&
+           byte_offset(o, o.velocity(2)) == 6 * s;
+  }
+  /// True when pass (1) gathers the frames by 16-byte pieces: float (pass (1) alone: 51 -> 48 ns
+  /// with AVX, 51 -> 45 ns with SSE; double gains nothing), R column-major and packed, the
+  /// 3-vectors packed (a 3-vector is read from 4 bytes before it: every p, v, w array follows
+  /// another member of Data, so the reads stay within the object).
+  static constexpr bool kFramePieces =
+      std::is_same<Scalar, float>::value && sizeof(Matrix3) == 9 * sizeof(Scalar) && !Matrix3::IsRowMajor &&
+      sizeof(Vector3) == 3 * sizeof(Scalar) &&
+      std::is_same<typename decltype(Data::R)::value_type, Matrix3>::value &&
+      std::is_same<typename decltype(Data::p)::value_type, Vector3>::value &&
+      std::is_same<typename decltype(Data::v)::value_type, Vector3>::value &&
+      std::is_same<typename decltype(Data::w)::value_type, Vector3>::value;
 
   /// Pass (1) in SIMD lanes, N capsules at a time, all in registers: from the frames (gathered),
   /// a = o_k + R_k p0, u = R_k u_local (the link frame's constant axis), c = omega x u and
@@ -473,30 +581,92 @@ class WholeArmAvoidance {
       std::memcpy(array.data() + base, &f, sizeof(F));
     };
     V check = L::splat(Scalar(0));
+    F speed2f[(num_capsules + kLanes - 1) / kLanes], scalef[(num_capsules + kLanes - 1) / kLanes];
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC unroll 4  // (Clang's loop pragmas warn when they cannot unroll: left to Clang)
+#endif
     for (int base = 0; base < num_capsules; base += kLanes) {
-      // Frame of each lane (padding lanes repeat the last capsule's frame).
+      // Frame of each lane (padding lanes repeat the last capsule's frame), from the model: a
+      // constant once the loop is unrolled, so that every load below has a constant offset.
       const auto frame = [&](int l) {
         const int c = base + l < num_capsules ? base + l : num_capsules - 1;
-        return static_cast<std::size_t>(cap_frame_[static_cast<std::size_t>(c)]);
+        return static_cast<std::size_t>(Model::capsules[static_cast<std::size_t>(c)].frame);
       };
-      const auto rot = [&](int i, int j) { return L::gather([&](int l) { return data.R[frame(l)](i, j); }); };
-      const auto pos = [&](int i) { return L::gather([&](int l) { return data.p[frame(l)](i); }); };
-      const auto ang = [&](int i) { return L::gather([&](int l) { return data.w[frame(l)](i); }); };
-      const auto lin = [&](int i) { return L::gather([&](int l) { return data.v[frame(l)](i); }); };
-      const V r00 = rot(0, 0), r01 = rot(0, 1), r02 = rot(0, 2), r10 = rot(1, 0), r11 = rot(1, 1), r12 = rot(1, 2);
-      const V r20 = rot(2, 0), r21 = rot(2, 1), r22 = rot(2, 2);
+      // Float frames by 16-byte pieces (lanes_load, kFramePieces): R column-major (r00 r10 r20 r01
+      // | r11 r21 r02 r12 | r22), p, v, w as the 16 bytes from 4 before them (within Data, where
+      // every p, v, w array follows another member); double frames element by element (at the
+      // constant offsets that measured as fast as pieces with AVX and faster with SSE2).
+      // Each is loaded where it is first used and every result stored as soon as it is final,
+      // which keeps the live vectors within the 16 registers (spills cost memory operations,
+      // which with the latency of one block's chain bound this pass on Zen 1).
+      [[maybe_unused]] constexpr std::ptrdiff_t s = static_cast<std::ptrdiff_t>(sizeof(Scalar));
+      const auto vec = [&](const auto& array, V& x, V& y, V& z) RLFD_ESF_LAMBDA_INLINE {
+        if constexpr (kFramePieces) {
+          const char* q[kLanes];
+          for (int l = 0; l < kLanes; ++l) q[l] = reinterpret_cast<const char*>(array[frame(l)].data());
+          V f[kPiece];
+          lanes_load(q, -s, f), x = f[1], y = f[2], z = f[3];
+        } else {
+          x = L::gather([&](int l) { return array[frame(l)](0); });
+          y = L::gather([&](int l) { return array[frame(l)](1); });
+          z = L::gather([&](int l) { return array[frame(l)](2); });
+        }
+      };
+      V r00, r01, r02, r10, r11, r12, r20, r21, r22;
+      if constexpr (kFramePieces) {
+        const char* fr[kLanes];
+        for (int l = 0; l < kLanes; ++l) fr[l] = reinterpret_cast<const char*>(data.R[frame(l)].data());
+        V f[kPiece];
+        lanes_load(fr, 0, f), r00 = f[0], r10 = f[1], r20 = f[2], r01 = f[3];
+        lanes_load(fr, 4 * s, f), r11 = f[0], r21 = f[1], r02 = f[2], r12 = f[3];
+        lanes_load(fr, 5 * s, f), r22 = f[3];
+      } else {
+        const auto rot = [&](int i, int j) { return L::gather([&](int l) { return data.R[frame(l)](i, j); }); };
+        r00 = rot(0, 0), r01 = rot(0, 1), r02 = rot(0, 2), r10 = rot(1, 0), r11 = rot(1, 1), r12 = rot(1, 2);
+        r20 = rot(2, 0), r21 = rot(2, 1), r22 = rot(2, 2);
+      }
       const V p0x = load(cp0x_, base), p0y = load(cp0y_, base), p0z = load(cp0z_, base);
       const V ulx = load(cul_x_, base), uly = load(cul_y_, base), ulz = load(cul_z_, base);
       const V rx = r00 * p0x + r01 * p0y + r02 * p0z;  // a - o_k = R_k p0
       const V ry = r10 * p0x + r11 * p0y + r12 * p0z;
       const V rz = r20 * p0x + r21 * p0y + r22 * p0z;
-      const V a0 = pos(0) + rx, a1 = pos(1) + ry, a2 = pos(2) + rz;
       const V ux = r00 * ulx + r01 * uly + r02 * ulz;  // u = R_k u_local (0 for a degenerate axis)
       const V uy = r10 * ulx + r11 * uly + r12 * ulz;
       const V uz = r20 * ulx + r21 * uly + r22 * ulz;
-      const V ox = ang(0), oy = ang(1), oz = ang(2);
-      const V v0 = lin(0) + (oy * rz - oz * ry), v1 = lin(1) + (oz * rx - ox * rz), v2 = lin(2) + (ox * ry - oy * rx);
+      store(cux_, base, ux);
+      store(cuy_, base, uy);
+      store(cuz_, base, uz);
+      // The single-precision image for the bound: a, u, and reach_c = radius + alpha max|v_P|
+      // (a float square root: the bound needs no more), rounded up with a slack that also covers
+      // the float rounding of a, u and of the pair's distance, kCullSlack (1 + |a|_1 + L).
+      store_float(fux_, base, ux);
+      store_float(fuy_, base, uy);
+      store_float(fuz_, base, uz);
+      V px, py, pz;
+      vec(data.p, px, py, pz);
+      const V a0 = px + rx, a1 = py + ry, a2 = pz + rz;
+      store(cax_, base, a0);
+      store(cay_, base, a1);
+      store(caz_, base, a2);
+      store_float(fax_, base, a0);
+      store_float(fay_, base, a1);
+      store_float(faz_, base, a2);
+      const V abs_a = L::vabs(a0) + L::vabs(a1) + L::vabs(a2), sum_a = (a0 + a1) + a2;
+      V ox, oy, oz;
+      vec(data.w, ox, oy, oz);
+      store(cwx_, base, ox);
+      store(cwy_, base, oy);
+      store(cwz_, base, oz);
       const V cx = oy * uz - oz * uy, cy = oz * ux - ox * uz, cz = ox * uy - oy * ux;  // omega x u
+      store(ccx_, base, cx);
+      store(ccy_, base, cy);
+      store(ccz_, base, cz);
+      V lx, ly, lz;
+      vec(data.v, lx, ly, lz);
+      const V v0 = lx + (oy * rz - oz * ry), v1 = ly + (oz * rx - ox * rz), v2 = lz + (ox * ry - oy * rx);
+      store(cvx_, base, v0);
+      store(cvy_, base, v1);
+      store(cvz_, base, v2);
       // The velocity reach: |v_P| <= max(|v_a|, |v_b|) on the axis (v_P is affine in s, its norm
       // convex), v_b = v_a + L (omega x u).
       const V length = load(clength_, base);
@@ -504,41 +674,57 @@ class WholeArmAvoidance {
       const V va2 = v0 * v0 + v1 * v1 + v2 * v2;
       const V vb2 = bx * bx + by * by + bz * bz;
       const V speed2 = L::vmax(va2, vb2);
-      store(cax_, base, a0);
-      store(cay_, base, a1);
-      store(caz_, base, a2);
-      store(cux_, base, ux);
-      store(cuy_, base, uy);
-      store(cuz_, base, uz);
-      store(ccx_, base, cx);
-      store(ccy_, base, cy);
-      store(ccz_, base, cz);
-      store(cwx_, base, ox);
-      store(cwy_, base, oy);
-      store(cwz_, base, oz);
-      store(cvx_, base, v0);
-      store(cvy_, base, v1);
-      store(cvz_, base, v2);
-      // The single-precision image for the bound: a, u, and reach_c = radius + alpha max|v_P|
-      // (a float square root: the bound needs no more), rounded up with a slack that also covers
-      // the float rounding of a, u and of the pair's distance, kCullSlack (1 + |a|_1 + L).
-      store_float(fax_, base, a0);
-      store_float(fay_, base, a1);
-      store_float(faz_, base, a2);
-      store_float(fux_, base, ux);
-      store_float(fuy_, base, uy);
-      store_float(fuz_, base, uz);
-      const V scale = one + (L::vabs(a0) + L::vabs(a1) + L::vabs(a2)) + length;
-      const F reach = __builtin_convertvector(load(cap_radius_, base), F) +
-                      falpha * detail::cull_sqrt(__builtin_convertvector(speed2, F));
-      const F freach = reach * fone_slack + fslack * __builtin_convertvector(scale, F);
-      std::memcpy(freach_c_.data() + base, &freach, sizeof(F));
+      const V scale = one + abs_a + length;
+      speed2f[base / kLanes] = __builtin_convertvector(speed2, F);
+      scalef[base / kLanes] = __builtin_convertvector(scale, F);
       // NaN or inf anywhere in the frames reaches a or the speeds (v_a, omega, u through v_b).
-      check = check + (speed2 + ((a0 + a1) + a2));
+      check = check + (speed2 + sum_a);
+    }
+    // reach_c after the loop: the square root's latency then ends no block's dependency chain.
+    for (int base = 0; base < num_capsules; base += kLanes) {
+      const F reach = __builtin_convertvector(load(cap_radius_, base), F) + falpha * detail::cull_sqrt(speed2f[base / kLanes]);
+      const F freach = reach * fone_slack + fslack * scalef[base / kLanes];
+      std::memcpy(freach_c_.data() + base, &freach, sizeof(F));
     }
     Scalar sum = Scalar(0);
     for (int l = 0; l < kLanes; ++l) sum += check[l];
     return sum;
+  }
+
+  /// The obstacles' single-precision image for the bound of pass (2): centre, radius, and reach_o =
+  /// radius + alpha |v_O| rounded up (the float roundings of the radius, |v_O|^2, the square root
+  /// and the products, a few 2^-24 relative, are covered by the factor 1 + kCullSlack), plus
+  /// kCullSlack |o|_1 for the float rounding of the centre. The reaches are computed 8 obstacles
+  /// per float vector (one square root instruction for 8). Returns a finiteness check (NaN or inf
+  /// for a non-finite obstacle or a negative radius).
+  Scalar prepare_obstacles_lanes(const Obstacle<Scalar>* obstacles, int num_obstacles) noexcept {
+    using LF = detail::EsfLanes<float>;
+    using VF = typename LF::V;
+    constexpr int kLanes = LF::N;
+    Scalar check = Scalar(0);
+    for (int j = 0; j < num_obstacles; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      const Obstacle<Scalar>& o = obstacles[j];
+      const Scalar v2 = o.velocity.squaredNorm();
+      check += (v2 + o.center.sum()) + o.radius;
+      if (!(o.radius >= Scalar(0))) check = Eigen::NumTraits<Scalar>::quiet_NaN();
+      fox_[jj] = static_cast<float>(o.center.x());
+      foy_[jj] = static_cast<float>(o.center.y());
+      foz_[jj] = static_cast<float>(o.center.z());
+      frad_o_[jj] = static_cast<float>(o.radius);
+      fspeed2_o_[jj] = static_cast<float>(v2);
+    }
+    // Whole vectors: the arrays are padded to them (the padding lanes are never read as pairs).
+    const VF alpha = detail::cull_splat<VF>(static_cast<float>(params_.alpha));
+    const VF one_slack = detail::cull_splat<VF>(1.0f + detail::kCullSlack), slack = detail::cull_splat<VF>(detail::kCullSlack);
+    for (int j = 0; j < num_obstacles; j += kLanes) {
+      const auto b = static_cast<std::size_t>(j);
+      const VF reach = load_floats(&frad_o_[b]) + alpha * detail::cull_sqrt(load_floats(&fspeed2_o_[b]));
+      const VF scale = LF::vabs(load_floats(&fox_[b])) + LF::vabs(load_floats(&foy_[b])) + LF::vabs(load_floats(&foz_[b]));
+      const VF rounded_up = reach * one_slack + slack * scale;
+      std::memcpy(&freach_o_[b], &rounded_up, sizeof(VF));
+    }
+    return check;
   }
 
   /// Pass (2) in single-precision SIMD lanes (all capsules of one obstacle at a time): for each pair
@@ -552,8 +738,8 @@ class WholeArmAvoidance {
     using VF = typename LF::V;
     using MF = typename LF::M;
     constexpr int kLanes = LF::N;
-    const VF zero = VF{} + 0.0f;  // (x + splat: a broadcast, not lane inserts)
-    const VF rho0 = VF{} + static_cast<float>(params_.rho0) * (1.0f + detail::kCullSlack);
+    const VF zero = detail::cull_splat<VF>(0.0f);
+    const VF rho0 = detail::cull_splat<VF>(static_cast<float>(params_.rho0) * (1.0f + detail::kCullSlack));
     const unsigned all = params_.exact_all_pairs ? ~0u : 0u;
     // Local pointers: the byte stores below would otherwise make the compiler reload every member.
     unsigned char* const flags = pair_evaluated_.data();
@@ -563,8 +749,8 @@ class WholeArmAvoidance {
     int listed = 0;
     for (int j = 0; j < num_obstacles; ++j) {
       const auto jj = static_cast<std::size_t>(j);
-      const VF ox = VF{} + fox_[jj], oy = VF{} + foy_[jj], oz = VF{} + foz_[jj];
-      const VF reach_o = VF{} + freach_o_[jj];
+      const VF ox = detail::cull_splat<VF>(fox_[jj]), oy = detail::cull_splat<VF>(foy_[jj]), oz = detail::cull_splat<VF>(foz_[jj]);
+      const VF reach_o = detail::cull_splat<VF>(freach_o_[jj]);
       for (int base = 0; base < num_capsules; base += kLanes) {
         const auto b = static_cast<std::size_t>(base);
         const VF rx = ox - load_floats(&fax_[b]), ry = oy - load_floats(&fay_[b]), rz = oz - load_floats(&faz_[b]);
@@ -583,16 +769,28 @@ class WholeArmAvoidance {
         const int idx0 = j * num_capsules + base;
         const std::uint64_t bytes = detail::kCullByteTable[needed & 0xFFu];  // these lanes' flags
         std::memcpy(flags + idx0, &bytes, static_cast<std::size_t>(lanes));
+#if defined(__AVX2__)
+        // The listed lanes' pair indices, compacted without a branch: the lane numbers of the set
+        // bits from a table, widened to 8 ints, idx0 added, one store (eval_list_ has 8 ints of
+        // room beyond the last pair), and the count by popcount.
+        const __m256i lane_numbers = _mm256_cvtepu8_epi32(
+            _mm_cvtsi64_si128(static_cast<long long>(detail::kCullLaneTable[needed & 0xFFu])));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(list + listed),
+                            _mm256_add_epi32(lane_numbers, _mm256_set1_epi32(idx0)));
+        listed += __builtin_popcount(needed);
+#else
         while (needed != 0u) {  // the listed lanes (few; none in most rows of a sparse scene)
           list[listed++] = idx0 + detail::cull_lowest_bit(needed);
           needed &= needed - 1u;
         }
+#endif
       }
     }
     return listed;
   }
 
-  /// Pass (4) when nothing was listed: the smallest certified upper bound of a pair's ESF,
+  /// Pass (4) when nothing is within ρ0 and nothing was evaluated: the smallest certified upper
+  /// bound of a pair's ESF,
   /// ESF <= ESF(s_near) <= d_seg − radii + alpha max|v_O − v_P| <= sqrt(d2) + reach − 2 radii (1 − 2^-16)
   /// (reach = radii + alpha (max|v_P| + |v_O|) inflated by kCullSlack, which also covers
   /// d_seg − sqrt(d2)), rounded up by kCullSlack times the magnitudes involved.
@@ -601,10 +799,11 @@ class WholeArmAvoidance {
     using VF = typename LF::V;
     constexpr int kLanes = LF::N;
     using detail::kCullSlack;
-    VF best = VF{} + Eigen::NumTraits<float>::highest();
-    const VF two_down = VF{} + 2.0f * (1.0f - kCullSlack), two = VF{} + 2.0f, slack = VF{} + kCullSlack;
+    VF best = detail::cull_splat<VF>(Eigen::NumTraits<float>::highest());
+    const VF two_down = detail::cull_splat<VF>(2.0f * (1.0f - kCullSlack)), two = detail::cull_splat<VF>(2.0f),
+             slack = detail::cull_splat<VF>(kCullSlack);
     for (int j = 0; j < num_obstacles; ++j) {
-      const VF radius_o = VF{} + frad_o_[static_cast<std::size_t>(j)];
+      const VF radius_o = detail::cull_splat<VF>(frad_o_[static_cast<std::size_t>(j)]);
       for (int base = 0; base < num_capsules; base += kLanes) {
         const std::size_t bi = bound_index(base, j);
         const VF d = detail::cull_sqrt(load_floats(&pair_d2f_[bi]));
@@ -613,7 +812,7 @@ class WholeArmAvoidance {
         const VF upper = (d + reach - two_down * radii) + slack * (d + reach + two * radii);
         // Padding lanes (capsules beyond the last) do not count.
         const VF lane = LF::gather([&](int l) { return static_cast<float>(base + l); });
-        best = LF::sel(LF::lt(lane, VF{} + static_cast<float>(num_capsules)), LF::vmin(best, upper), best);
+        best = LF::sel(LF::lt(lane, detail::cull_splat<VF>(static_cast<float>(num_capsules))), LF::vmin(best, upper), best);
       }
     }
     float m = best[0];
@@ -630,7 +829,7 @@ class WholeArmAvoidance {
     constexpr int kLanes = LF::N;
     float best_up = static_cast<float>(best);
     best_up += (best_up < 0.0f ? -best_up : best_up) * detail::kCullSlack + 1e-30f;
-    const VF vbest = VF{} + best_up, zero = VF{} + 0.0f;
+    const VF vbest = detail::cull_splat<VF>(best_up), zero = detail::cull_splat<VF>(0.0f);
     unsigned char* const flags = pair_evaluated_.data();
     int* const list = eval_list_.data();
     for (int j = 0; j < num_obstacles; ++j) {
@@ -643,12 +842,28 @@ class WholeArmAvoidance {
         if (bits == 0u) continue;
         const int lanes = num_capsules - base < kLanes ? num_capsules - base : kLanes;
         const int idx0 = j * num_capsules + base;
+#if defined(__AVX2__)
+        // Branch-free, as in bound_and_select_lanes: the lanes not yet flagged (the flag bytes, 0
+        // or 1, gathered into bits by one multiplication), flagged, and listed from the lane table.
+        std::uint64_t flag_bytes = 0;
+        std::memcpy(&flag_bytes, flags + idx0, static_cast<std::size_t>(lanes));
+        const auto flagged = static_cast<unsigned>((flag_bytes * 0x0102040810204080ULL) >> 56);
+        const unsigned take = bits & ~flagged & ((1u << lanes) - 1u);
+        flag_bytes |= detail::kCullByteTable[take];
+        std::memcpy(flags + idx0, &flag_bytes, static_cast<std::size_t>(lanes));
+        const __m256i lane_numbers =
+            _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(static_cast<long long>(detail::kCullLaneTable[take])));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(list + listed),
+                            _mm256_add_epi32(lane_numbers, _mm256_set1_epi32(idx0)));
+        listed += __builtin_popcount(take);
+#else
         for (int l = 0; l < lanes; ++l) {
           const unsigned take = ((bits >> l) & 1u) & (flags[idx0 + l] == 0 ? 1u : 0u);
           flags[idx0 + l] = static_cast<unsigned char>(flags[idx0 + l] | take);
           list[listed] = idx0 + l;
           listed += static_cast<int>(take);
         }
+#endif
       }
     }
     return listed;
@@ -694,7 +909,23 @@ class WholeArmAvoidance {
       caps.length = lane(clength_);
       caps.radius = lane(cap_radius_);
       caps.valid = L::mask(true);  // an invalid capsule fails the evaluation before any pair
-      obs = detail::esf_batch_gather_obstacles<Scalar>(ob);
+      if (obstacle_packed()) {  // the obstacles by 16-byte pieces (lanes_load), within each object
+        const char* o[kLanes];
+        for (int l = 0; l < kLanes; ++l) o[l] = reinterpret_cast<const char*>(ob[l]);
+        constexpr std::ptrdiff_t s = static_cast<std::ptrdiff_t>(sizeof(Scalar));
+        V f[kPiece];
+        if constexpr (kPiece == 2) {
+          lanes_load(o, 0, f), obs.cx = f[0], obs.cy = f[1];
+          lanes_load(o, 2 * s, f), obs.cz = f[0], obs.radius = f[1];
+          lanes_load(o, 4 * s, f), obs.vx = f[0], obs.vy = f[1];
+          lanes_load(o, 5 * s, f), obs.vz = f[1];
+        } else {
+          lanes_load(o, 0, f), obs.cx = f[0], obs.cy = f[1], obs.cz = f[2], obs.radius = f[3];
+          lanes_load(o, 3 * s, f), obs.vx = f[1], obs.vy = f[2], obs.vz = f[3];
+        }
+      } else {
+        obs = detail::esf_batch_gather_obstacles<Scalar>(ob);
+      }
     };
     for (int k = begin; k < end; k += kLanes) {
       // The results stay in their lanes: the next batch of batches_, slot batch * N + l.
@@ -722,12 +953,13 @@ class WholeArmAvoidance {
       best = L::sel(take, r.esf, best);
       best_position = L::sel(take, position, best_position);
       const M special = r.special;
+      const FrameSums sums(dpx, dpy, dpz, mx, my, mz);
       L::each([&](int l) RLFD_ESF_LAMBDA_INLINE {
         if (l >= left) return;
         const int slot = batch * kLanes + l;
         const int idx = eval_list_[static_cast<std::size_t>(k + l)];
         slots[idx] = slot;
-        const int c = idx % num_capsules;
+        const int c = static_cast<int>(static_cast<unsigned>(idx) % static_cast<unsigned>(num_capsules));
         if (L::get(special, l) != 0) {  // rare: the scalar kernel, its result put in the lane
           LinkEsf<Scalar> out;
           detail::link_esf_into(axis(c), obstacles[idx / num_capsules], alpha, out);
@@ -740,9 +972,7 @@ class WholeArmAvoidance {
         }
         statuses[slot] = static_cast<unsigned char>(L::get(r.penetration, l) != 0 ? EsfStatus::kPenetration : EsfStatus::kOk);
         active += L::get(act, l) != 0 ? 1 : 0;
-        const auto cc = static_cast<std::size_t>(c);
-        cfx_[cc] += L::get(dpx, l), cfy_[cc] += L::get(dpy, l), cfz_[cc] += L::get(dpz, l);
-        cmx_[cc] += L::get(mx, l), cmy_[cc] += L::get(my, l), cmz_[cc] += L::get(mz, l);
+        sums.add_lane(l, frame_acc_[static_cast<std::size_t>(cap_frame_[static_cast<std::size_t>(c)])].data());
       });
     }
     L::each([&](int l) RLFD_ESF_LAMBDA_INLINE {
@@ -750,6 +980,53 @@ class WholeArmAvoidance {
         closest.offer(L::get(best, l), eval_list_[static_cast<std::size_t>(L::get(best_position, l))]);
     });
   }
+
+  /// One batch's Δp_S and S × Δp_S by lane, for adding to the frames' sums (frame_acc_ rows: force,
+  /// moment). With AVX and double lanes, the six vectors are transposed once (unpack, no lane
+  /// crossing) into three pairs per lane, so that a lane adds with three 2-wide additions instead
+  /// of six extracts and scalar additions; the sums are the same, lane by lane in the same order.
+  struct FrameSums {
+    using V = typename detail::EsfLanes<Scalar>::V;
+#if defined(__AVX__)
+    static constexpr bool kPairs = std::is_same<Scalar, double>::value && detail::EsfLanes<Scalar>::N == 4;
+#else
+    static constexpr bool kPairs = false;
+#endif
+    RLFD_ESF_INLINE FrameSums(const V& fx, const V& fy, const V& fz, const V& mx, const V& my, const V& mz) noexcept
+        : fx_(fx), fy_(fy), fz_(fz), mx_(mx), my_(my), mz_(mz) {
+#if defined(__AVX__)
+      if constexpr (kPairs) {
+        // unpacklo: lanes 0 (low half) and 2 (high half); unpackhi: lanes 1 and 3.
+        const __m256d xy0 = _mm256_unpacklo_pd((__m256d)fx, (__m256d)fy), xy1 = _mm256_unpackhi_pd((__m256d)fx, (__m256d)fy);
+        const __m256d zm0 = _mm256_unpacklo_pd((__m256d)fz, (__m256d)mx), zm1 = _mm256_unpackhi_pd((__m256d)fz, (__m256d)mx);
+        const __m256d mm0 = _mm256_unpacklo_pd((__m256d)my, (__m256d)mz), mm1 = _mm256_unpackhi_pd((__m256d)my, (__m256d)mz);
+        pair_[0][0] = _mm256_castpd256_pd128(xy0), pair_[0][1] = _mm256_castpd256_pd128(zm0), pair_[0][2] = _mm256_castpd256_pd128(mm0);
+        pair_[1][0] = _mm256_castpd256_pd128(xy1), pair_[1][1] = _mm256_castpd256_pd128(zm1), pair_[1][2] = _mm256_castpd256_pd128(mm1);
+        pair_[2][0] = _mm256_extractf128_pd(xy0, 1), pair_[2][1] = _mm256_extractf128_pd(zm0, 1), pair_[2][2] = _mm256_extractf128_pd(mm0, 1);
+        pair_[3][0] = _mm256_extractf128_pd(xy1, 1), pair_[3][1] = _mm256_extractf128_pd(zm1, 1), pair_[3][2] = _mm256_extractf128_pd(mm1, 1);
+      }
+#endif
+    }
+    /// acc[0..5] += (force, moment) of lane l.
+    RLFD_ESF_INLINE void add_lane(int l, Scalar* acc) const noexcept {
+#if defined(__AVX__)
+      if constexpr (kPairs) {
+        for (int i = 0; i < 3; ++i)
+          _mm_storeu_pd(reinterpret_cast<double*>(acc) + 2 * i,
+                        _mm_add_pd(_mm_loadu_pd(reinterpret_cast<const double*>(acc) + 2 * i), pair_[l][i]));
+        return;
+      }
+#endif
+      acc[0] += fx_[l], acc[1] += fy_[l], acc[2] += fz_[l];
+      acc[3] += mx_[l], acc[4] += my_[l], acc[5] += mz_[l];
+    }
+
+   private:
+    V fx_, fy_, fz_, mx_, my_, mz_;
+#if defined(__AVX__)
+    __m128d pair_[4][3];
+#endif
+  };
 
   /// A scalar-kernel result written into lane l of a batch result.
   static void store_lane(detail::EsfBatchResult<Scalar>& r, int l, const LinkEsf<Scalar>& e) noexcept {
@@ -813,7 +1090,7 @@ class WholeArmAvoidance {
       if (!(o.radius >= Scalar(0))) check = Eigen::NumTraits<Scalar>::quiet_NaN();
     }
     if (!detail::esf_is_finite(check)) return fail(AvoidanceStatus::kInvalidInput);
-    for (std::size_t c = 0; c < kCapsPadded; ++c) cfx_[c] = cfy_[c] = cfz_[c] = cmx_[c] = cmy_[c] = cmz_[c] = Scalar(0);
+    for (auto& acc : frame_acc_) acc.fill(Scalar(0));
 
     // Pass (2): the certified lower bound d_seg − (reach_c + reach_o) of every pair, and the list.
     const Scalar rho0 = params_.rho0;
@@ -889,24 +1166,22 @@ class WholeArmAvoidance {
 
   // ---------------------------------------------------------------------------------------------
 
-  /// Pass (5) and the result: the capsules' Σ Δp_S and Σ S × Δp_S (about the base origin) summed
-  /// per DH frame (in capsule order); column i of J_{S,v} is z_{i−1} × (S − o_{i−1}) (joint i moves
-  /// frames >= i), so Σ_S J_{S,v}ᵀ Δp_S = z_{i−1} · (M_{>=i} − o_{i−1} × F_{>=i}), Eqs. (13)–(14), in
-  /// one backward pass.
+  /// Pass (5) and the result: Σ Δp_S and Σ S × Δp_S (about the base origin) per DH frame, F_k and
+  /// M_k (accumulated by the passes (3)–(4)); column i of J_{S,v} is z_{i−1} × (S − o_{i−1}) (joint i
+  /// moves frames >= i), so Σ_S J_{S,v}ᵀ Δp_S = z_{i−1} · (M_{>=i} − o_{i−1} × F_{>=i}), Eqs. (13)–(14),
+  /// in one backward pass over the frames.
   AvoidanceStatus finish(const Chain& chain, const Data& data, int active, int evaluated, int closest_index) noexcept {
     if (active == 0) {
       result_.qdot0.setZero();  // no pair within rho0: exactly zero (Eq. (12))
     } else {
-      // F_{>=i} and M_{>=i} in scalars, frame by frame from the tip (capsules of a frame in
-      // capsule order); a capsule on the base frame 0 moves with no joint.
+      // F_{>=i} and M_{>=i} in scalars, frame by frame from the tip (a fixed trip count: the
+      // compiler unrolls it); a capsule on the base frame 0 moves with no joint.
       Scalar fx = Scalar(0), fy = Scalar(0), fz = Scalar(0), mx = Scalar(0), my = Scalar(0), mz = Scalar(0);
       for (int i = dof; i >= 1; --i) {
         const auto k = static_cast<std::size_t>(i);
-        for (int n = frame_capsule_begin_[k]; n < frame_capsule_begin_[k + 1]; ++n) {
-          const auto c = static_cast<std::size_t>(frame_capsules_[static_cast<std::size_t>(n)]);
-          fx += cfx_[c], fy += cfy_[c], fz += cfz_[c];
-          mx += cmx_[c], my += cmy_[c], mz += cmz_[c];
-        }
+        const Scalar* const acc = frame_acc_[k].data();
+        fx += acc[0], fy += acc[1], fz += acc[2];
+        mx += acc[3], my += acc[4], mz += acc[5];
         const Matrix3& R = data.R[k - 1];
         const Vector3& o = data.p[k - 1];
         // z_{i-1} . (M - o_{i-1} x F)
@@ -974,10 +1249,9 @@ class WholeArmAvoidance {
   std::array<Scalar, kCapsPadded> cax_{}, cay_{}, caz_{}, cux_{}, cuy_{}, cuz_{};
   std::array<Scalar, kCapsPadded> ccx_{}, ccy_{}, ccz_{}, clength_{}, cvalid_{};
   std::array<Scalar, kCapsPadded> cwx_{}, cwy_{}, cwz_{}, cvx_{}, cvy_{}, cvz_{};
-  // Per cycle, per capsule: Σ Δp_S (force) and Σ S × Δp_S (moment), Eq. (12).
-  std::array<Scalar, kCapsPadded> cfx_{}, cfy_{}, cfz_{}, cmx_{}, cmy_{}, cmz_{};
-  std::array<int, static_cast<std::size_t>(num_capsules)> frame_capsules_{};  ///< capsules grouped by frame
-  std::array<int, static_cast<std::size_t>(dof + 2)> frame_capsule_begin_{};  ///< frame k: [begin[k], begin[k+1])
+  /// Per cycle, per DH frame k (0..dof): Σ Δp_S (force, [0..2]) and Σ S × Δp_S (moment, [3..5]) of
+  /// the points S on the capsules of frame k, Eq. (12); [6..7] pad a row to 8 scalars.
+  std::array<std::array<Scalar, 8>, static_cast<std::size_t>(dof) + 1> frame_acc_{};
   std::vector<LinkEsf<Scalar>> pairs_;  ///< the scalar passes' pair results (pair_index order)
   // The SIMD passes' pair results, in their lanes (batches_used_ batches this cycle);
   // pair_slot_[pair index] = batch * N + lane, slot_status_[that slot] its EsfStatus.
@@ -991,7 +1265,7 @@ class WholeArmAvoidance {
   // The single-precision culling bound of the SIMD passes: capsules (a, u, L, reach_c rounded up),
   // obstacles (centre, reach_o rounded up) and per pair (d2, reach).
   std::array<float, kCapsPadded> fax_{}, fay_{}, faz_{}, fux_{}, fuy_{}, fuz_{}, flength_{}, freach_c_{}, frad_c_{};
-  std::vector<float> fox_, foy_, foz_, freach_o_, frad_o_;
+  std::vector<float> fox_, foy_, foz_, freach_o_, frad_o_, fspeed2_o_;
   std::vector<float> pair_d2f_, pair_reachf_;
   // The culling bound of the scalar passes, in Scalar precision.
   std::array<Scalar, kCapsPadded> capsule_reach_{};

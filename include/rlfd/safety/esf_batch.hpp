@@ -182,8 +182,9 @@ struct EsfExponentBits<float> {
 };
 
 /// Lane-wise helpers of the batched kernel on the native vector (masks: all-ones / all-zero lanes).
-// (EsfLanes2 below runs two vectors side by side: ~15 % faster per pair on Zen 1, where one
-// vector's dependency chain leaves the pipes idle; link_esf_batch uses it for whole pairs of batches.)
+// (EsfLanes2 below runs two vectors side by side: faster per pair on Zen 1 for float, where one
+// vector's dependency chain leaves the pipes idle; link_esf_batch uses it for whole pairs of float
+// batches, and for double without AVX.)
 template <typename Scalar>
 struct EsfLanes {
   using Simd = EsfSimd<Scalar>;
@@ -219,6 +220,13 @@ struct EsfLanes {
   static RLFD_ESF_INLINE V copysign(V x, V y) noexcept { return (V)((M)x | ((M)y & (M)splat(Scalar(-0.0)))); }
   static RLFD_ESF_INLINE V cubic(V t, V p, V q) noexcept { return t * (t * t + p) + q; }  // esf_cubic
   static RLFD_ESF_INLINE V vsqrt(V x) noexcept { return esf_simd_sqrt(x); }
+  /// x itself, hidden from the compiler (no instruction): a product it must not contract into an FMA.
+  static RLFD_ESF_INLINE V opaque(V x) noexcept {
+#if defined(__SSE2__)
+    __asm__("" : "+x"(x));
+#endif
+    return x;
+  }
   /// The vector {f(0), ..., f(N-1)} (built in registers, not through memory).
   template <typename F, std::size_t... I>
   static RLFD_ESF_INLINE V gather_impl(const F& f, std::index_sequence<I...>) noexcept {
@@ -227,6 +235,16 @@ struct EsfLanes {
   template <typename F>
   static RLFD_ESF_INLINE V gather(const F& f) noexcept {
     return gather_impl(f, std::make_index_sequence<static_cast<std::size_t>(N)>());
+  }
+  /// The mask {b(0), ..., b(N-1)} of bools (integer negation, no branch).
+  template <typename F, std::size_t... I>
+  static RLFD_ESF_INLINE M gather_mask_impl(const F& b, std::index_sequence<I...>) noexcept {
+    using E = typename std::remove_reference<decltype(std::declval<M>()[0])>::type;
+    return M{static_cast<E>(-static_cast<E>(b(static_cast<int>(I))))...};
+  }
+  template <typename F>
+  static RLFD_ESF_INLINE M gather_mask(const F& b) noexcept {
+    return gather_mask_impl(b, std::make_index_sequence<static_cast<std::size_t>(N)>());
   }
   template <typename T>
   static RLFD_ESF_INLINE auto get(T v, int l) noexcept {
@@ -307,13 +325,17 @@ RLFD_ESF_INLINE void esf_batch_kernel(const Caps& caps, const Obs& obs, const Sc
   // so that every lane the scalar kernel calls kCoincident is special whatever the rounding; the
   // test is on rho_near^2 below), p <= 0, an interior root that is not certified, a product
   // rho^2 rho_near^2 out of range.
-  // |d_O|^2 is finite exactly when the centre is (or so huge that its square overflows: special too).
-  const V o2 = obs.cx * obs.cx + obs.cy * obs.cy + obs.cz * obs.cz;
-  const V tiny2 =
-      L::splat(Scalar(1024) * eps * eps) * (((one + o2) + h2) + (sigma * sigma + caps.length * caps.length));
+  // A centre that is not finite (or so huge that its square overflows) makes tiny2 inf or NaN, so
+  // that the test rho_near^2 > tiny2 fails: special too.
+  const V tiny2 = [&]() RLFD_ESF_LAMBDA_INLINE {
+    const V o2 = obs.cx * obs.cx + (obs.cy * obs.cy + (obs.cz * obs.cz + one));  // 1 + |d_O|^2
+    return L::splat(Scalar(1024) * eps * eps) * (o2 + (caps.length * caps.length + (sigma * sigma + h2)));
+  }();
+  // The other inputs in one test: chk - chk is 0 when the obstacle's velocity and radius and alpha
+  // are finite (NaN otherwise), and min(radius, alpha) >= 0.
   M ok = [&]() RLFD_ESF_LAMBDA_INLINE {
-    const V check = (o2 + obs.radius) + ((obs.vx + obs.vy) + obs.vz);
-    return caps.valid & L::ge(obs.radius, zero) & L::eq(check - check, zero) & L::gt(caps.length, zero);
+    const V chk = ((obs.vx + obs.vy) + (obs.vz + obs.radius)) + va;
+    return caps.valid & L::ge((chk - chk) + L::vmin(obs.radius, va), zero) & L::gt(caps.length, zero);
   }();
   // The cubic g(t) = t^3 + p t - qn (qn = -q = alpha n1 h^2). Fast path p > 0: g' = 3t^2 + p > 0,
   // g increases, and f has exactly one local minimum on [ta, tb]: ta if g(ta) >= 0, tb if
@@ -325,25 +347,31 @@ RLFD_ESF_INLINE void esf_batch_kernel(const Caps& caps, const Obs& obs, const Sc
   // cubic -g(-x)). With x = (Q/p) y it is the root y in (0, 1] of F(y) = kappa y^3 + y - 1,
   // kappa = Q^2/p^3: F is increasing and convex on y >= 0 and F(1) = kappa >= 0, so Newton's
   // method from y0 = 1 decreases monotonically onto it. Three Newton steps in homogeneous form
-  // y = N/D, y' = (2 c1 N^3 + c2 D^3) / (D (3 c1 N^2 + c2 D^2)), c1 : c2 = Q^2 : p^3 scaled by a
-  // power of two near 1/(3 Q^2 + p^3) (so that N, D stay within [1, 1e4] in any units), and ONE
-  // division: x3 = Q N3 / (p D3).
+  // y = N/D, y' = (2 c1 N^3 + c2 D^3) / (D (3 c1 N^2 + c2 D^2)), c1 : c2 = Q^2 : p^3 scaled by the
+  // power of two 2^-e, 2^e <= p^3 < 2^(e+1) (exact; c2 in [1, 2), so that N, D stay within
+  // [1, 2^40] for kappa <= 1 in any units; a larger kappa is never certified, and an overflow there
+  // only makes x NaN), and ONE division: x3 = Q N3 / (p D3).
   V x;
   {
     const V q2 = Q * Q, p3 = (p * p) * p;
-    const V scale = L::exp_scale(three * q2 + p3);  // 2^-e
-    const V c1 = q2 * scale, c2 = p3 * scale;
-    const V c1_2 = c1 + c1, c1_3 = c1_2 + c1;
+    const V scale = L::exp_scale(p3);  // 2^-e
+    const V c2 = p3 * scale;
+    const V c1_2 = q2 * (scale + scale), c1_3 = q2 * (three * scale);  // 2 c1, 3 c1
     const auto step = [&](V& n, V& d) RLFD_ESF_LAMBDA_INLINE {
+      // (the N^2 products added, not contracted into FMAs: c2 D^3 is two products deep, and an
+      // add after it is ready 2 cycles before an FMA would be)
       const V n2 = n * n, d2 = d * d;
-      const V n_next = n2 * (c1_2 * n) + d2 * (c2 * d);
-      d = n2 * (c1_3 * d) + d2 * (c2 * d);
+      const V c2d3 = d2 * (c2 * d);
+      const V n_next = L::opaque(n2 * (c1_2 * n)) + c2d3;
+      d = L::opaque(n2 * (c1_3 * d)) + c2d3;
       n = n_next;
     };
     V n = c1_2 + c2, d = c1_3 + c2;  // y1, Newton's step from y0 = 1
     step(n, d);
-    step(n, d);
-    x = (Q * n) / (p * d);
+    // The third step with Q and p folded into its coefficients (off the chain): x3 = Q N3 / (p D3).
+    const V n2 = n * n, d2 = d * d;
+    x = (L::opaque(n2 * ((Q * c1_2) * n)) + d2 * ((Q * c2) * d)) /
+        (L::opaque(n2 * ((p * c1_3) * d)) + d2 * ((p * c2) * d));
   }
   // Root certificate, no division: for x >= 0, G(x) = (x - r)(x^2 + x r + r^2 + p), so
   // |x - r| <= |G(x)| / (x^2 + p); G is computed to within ~8 eps Q (|x^3|, |p x| <= ~Q near the
@@ -352,8 +380,11 @@ RLFD_ESF_INLINE void esf_batch_kernel(const Caps& caps, const Obs& obs, const Sc
   const M certified = L::le(L::vabs(x * (x * x + p) - Q), L::splat(Scalar(kEsfBatchCertificate) * eps) * Q);
   const V ta = sigma, tb = sigma + caps.length;
   const M at_a = L::ge(ta * (ta * ta + p) - qn, zero), at_b = L::le(tb * (tb * tb + p) - qn, zero);
-  const V root = L::vmin(L::vmax(L::copysign(x, qn), ta), tb);  // sign(qn) x (x >= 0)
-  const V t_best = L::sel(at_a, ta, L::sel(at_b, tb, root));
+  // t_best = ta if at_a, else tb if at_b, else the root sign(qn) x clamped to [ta, tb]: one clamp to
+  // [lo, hi], lo = hi = the end point when at_a or at_b decides (the end point also for a NaN root),
+  // so that the root's chain ends in a max and a min.
+  const V lo = L::sel(at_b, tb, ta), hi = L::sel(at_a, ta, tb);
+  const V t_best = L::vmin(hi, L::vmax(lo, L::copysign(x, qn)));
   const V t_near = L::vmin(L::vmax(ta, zero), tb);  // the segment point nearest to the centre
   const V rho_near2 = t_near * t_near + h2;
   ok = ok & L::gt(rho_near2, tiny2) & L::gt(p, zero) & (at_a | at_b | certified);
@@ -365,34 +396,37 @@ RLFD_ESF_INLINE void esf_batch_kernel(const Caps& caps, const Obs& obs, const Sc
   ok = ok & L::lt(prod, L::splat(Eigen::NumTraits<Scalar>::highest()));
   const V rho = L::vsqrt(rho2), rho_near = L::vsqrt(rho_near2);
   const V radii = caps.radius + obs.radius;
-  V inv_rho = rho * (rho_near2 * inv_prod);
-  V mv = m0 + n1 * t_best;  // (r.v) at the minimiser
-  const V f_best = (rho - radii) - (va * mv) * inv_rho;
+  const V inv_rho2 = rho_near2 * inv_prod, inv_rho2_near = rho2 * inv_prod;  // 1/rho^2, 1/rho_near^2
+  const V inv_rho = rho * inv_rho2;
+  const V vmv = va * (m0 + n1 * t_best);  // alpha (r.v) at the minimiser
+  const V f_best = (rho - radii) - vmv * inv_rho;
   const V distance = rho_near - radii;
   // A penetrating obstacle whose field minimum lies elsewhere: report the penetration itself (the
   // nearest point and esf = distance), as link_esf_into does (selects: a branch on "any lane"
   // mispredicts on random batches and was measured slower).
   const M pen = L::lt(distance, zero);
   const M below = pen & L::lt(distance, f_best);
-  const M at_near = below & ~L::eq(t_best, t_near);
-  const V t_rep = L::sel(at_near, t_near, t_best);
-  inv_rho = L::sel(at_near, rho_near * (rho2 * inv_prod), inv_rho);
-  mv = L::sel(at_near, m0 + n1 * t_near, mv);
-  // The point S, its velocity, and dESF/dx at S: e - k (v - (e.v) e) = e (1 + k e.v) - k v with
-  // e = r/|r|, k = alpha/|r|, r = S - d_O, v = v_O - v_S, and r.v = m0 + n1 t (linear along the axis).
-  const V s = L::vmin(L::vmax(t_rep - sigma, zero), caps.length);
-  const V k = va * inv_rho;
-  const V coef = inv_rho + inv_rho * (k * (mv * inv_rho));
-  out.gx = (rx + s * caps.ux) * coef - k * (wx - s * caps.cx);
-  out.gy = (ry + s * caps.uy) * coef - k * (wy - s * caps.cy);
-  out.gz = (rz + s * caps.uz) * coef - k * (wz - s * caps.cz);
+  const M at_near = below;  // (where t_best == t_near, both candidates give the same bits)
+  // The point S, its velocity, and dESF/dx at S: e - k (v - (e.v) e) = r coef - k v with e = r/|r|,
+  // k = alpha/|r|, coef = (1 + alpha (r.v)/|r|^2)/|r|, r = S - d_O, v = v_O - v_S, and
+  // r.v = m0 + n1 t (linear along the axis); coef for both candidates (the minimiser, the nearest
+  // point) before the select, which keeps it off the chain of at_near.
+  const V inv_rho_near = rho_near * inv_rho2_near;
+  const V coef = L::sel(at_near, inv_rho_near * (one + (va * (m0 + n1 * t_near)) * inv_rho2_near),
+                        inv_rho * (one + vmv * inv_rho2));
+  const V k = va * L::sel(at_near, inv_rho_near, inv_rho);
+  const V s = L::vmin(L::vmax(L::sel(at_near, t_near, t_best) - sigma, zero), caps.length);
   out.s = s;
   out.px = caps.ax + s * caps.ux, out.py = caps.ay + s * caps.uy, out.pz = caps.az + s * caps.uz;
   out.pvx = caps.vax + s * caps.cx, out.pvy = caps.vay + s * caps.cy, out.pvz = caps.vaz + s * caps.cz;
+  // r = S - d_O, v = v_O - v_S from the point and its velocity (r0, w0 need not stay live).
+  out.gx = (out.px - obs.cx) * coef - k * (obs.vx - out.pvx);
+  out.gy = (out.py - obs.cy) * coef - k * (obs.vy - out.pvy);
+  out.gz = (out.pz - obs.cz) * coef - k * (obs.vz - out.pvz);
   out.esf = L::sel(below, distance, f_best);
   out.distance = distance;
   out.penetration = pen;
-  out.special = ~ok | L::mask(!(alpha >= Scalar(0)) || !esf_is_finite(alpha));
+  out.special = ~ok;
 }
 
 /// Link ESF, Eqs. (8)–(11), of the N pairs (capsule lane l, obstacle lane l), all in registers; no
@@ -475,6 +509,7 @@ struct EsfLanes2 {
   static RLFD_ESF_INLINE V copysign(V x, V y) noexcept { return {L1::copysign(x.a, y.a), L1::copysign(x.b, y.b)}; }
   static RLFD_ESF_INLINE V vsqrt(V x) noexcept { return {L1::vsqrt(x.a), L1::vsqrt(x.b)}; }
   static RLFD_ESF_INLINE V exp_scale(V x) noexcept { return {L1::exp_scale(x.a), L1::exp_scale(x.b)}; }
+  static RLFD_ESF_INLINE V opaque(V x) noexcept { return {L1::opaque(x.a), L1::opaque(x.b)}; }
   static RLFD_ESF_INLINE bool any(M m) noexcept { return L1::any(m.a | m.b); }
 };
 
@@ -670,7 +705,7 @@ RLFD_ESF_INLINE void esf_batch_gather(const CapsuleAxis<Scalar>* const* links, c
   using L = EsfLanes<Scalar>;
   using K = CapsuleAxis<Scalar>;
   const auto lane = [&](auto field) { return L::gather([&](int l) { return field(*links[l]); }); };
-  caps.valid = L::gt(lane([](const K& k) { return k.valid ? Scalar(1) : Scalar(0); }), L::splat(Scalar(0)));
+  caps.valid = L::gather_mask([&](int l) { return links[l]->valid; });
 #if defined(RLFD_ESF_BATCH_TRANSPOSE)
   if constexpr (std::is_same<Scalar, double>::value) {
     if (esf_batch_layout_packed()) {
@@ -800,10 +835,11 @@ RLFD_ESF_INLINE void link_esf_batch_into2(const CapsuleAxis<Scalar>* links, cons
 }  // namespace detail
 
 /// Link ESF, Eqs. (8)–(11), of `count` independent pairs (links[i], obstacles[i]) -> out[i],
-/// evaluated in SIMD lanes, 2 N pairs at a time while they last, then N (N = 4 doubles / 8 floats
-/// with AVX, 2 / 4 without; other scalars pair by pair). Each result is link_esf(links[i],
-/// obstacles[i], alpha) to rounding (the same status; lanes the fast path does not certify are the
-/// scalar kernel's own result). noexcept, allocation-free; count <= 0 does nothing.
+/// evaluated in SIMD lanes, N at a time (N = 4 doubles / 8 floats with AVX, 2 / 4 without; other
+/// scalars pair by pair), two batches interleaved (2 N pairs) while they last except for double
+/// with AVX. Each result is link_esf(links[i], obstacles[i], alpha) to rounding (the same status;
+/// lanes the fast path does not certify are the scalar kernel's own result). noexcept,
+/// allocation-free; count <= 0 does nothing.
 template <typename Scalar>
 void link_esf_batch(const CapsuleAxis<Scalar>* links, const Obstacle<Scalar>* obstacles, int count,
                     const Scalar& alpha, LinkEsf<Scalar>* out) noexcept {
@@ -811,8 +847,18 @@ void link_esf_batch(const CapsuleAxis<Scalar>* links, const Obstacle<Scalar>* ob
   if constexpr (Simd::kEnabled) {
     constexpr int kLanes = detail::EsfLanes<Scalar>::N;
     int base = 0;
-    for (; base + 2 * kLanes <= count; base += 2 * kLanes)  // two batches interleaved
+    // Two batches interleaved (lanes2) pay for float; for double in 4 lanes (AVX) single batches
+    // measured faster on Zen 1 (lanes2's spills cost more than its second chain gains).
+    constexpr bool kInterleave = !(std::is_same<Scalar, double>::value && kLanes == 4);
+    for (; kInterleave && base + 2 * kLanes <= count; base += 2 * kLanes)  // two batches interleaved
       detail::link_esf_batch_into2<Scalar>(links + base, obstacles + base, alpha, out + base);
+    for (; base + kLanes <= count; base += kLanes) {  // whole batches
+      const CapsuleAxis<Scalar>* lk[kLanes];
+      const Obstacle<Scalar>* ob[kLanes];
+      LinkEsf<Scalar>* res[kLanes];
+      for (int l = 0; l < kLanes; ++l) lk[l] = links + base + l, ob[l] = obstacles + base + l, res[l] = out + base + l;
+      detail::link_esf_batch_into<Scalar>(lk, ob, alpha, res);
+    }
     for (; base < count; base += kLanes) {
       const CapsuleAxis<Scalar>* lk[kLanes];
       const Obstacle<Scalar>* ob[kLanes];
