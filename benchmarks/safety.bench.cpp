@@ -239,47 +239,16 @@ double segment_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, cons
 }
 
 std::vector<Scene> yumi_scenes(int num_obstacles, SceneKind kind) {
-  if (kind == SceneKind::kClear) {  // its own generator (rejection), so the other two stay as they were
-    using Chain = rlfd::SerialChain<Model, double>;
-    const Chain chain;
-    Chain::Data data;
-    std::mt19937_64 rng(7);
-    std::uniform_real_distribution<double> unit(0.0, 1.0);
-    std::normal_distribution<double> normal(0.0, 1.0);
-    std::vector<Scene> scenes(kScenes);
-    for (auto& s : scenes) {
-      for (int i = 0; i < 7; ++i) {
-        const double lo = chain.position_lower()(i), hi = chain.position_upper()(i);
-        s.q(i) = lo + (hi - lo) * (0.1 + 0.8 * unit(rng));
-        s.qdot(i) = 0.5 * (2.0 * unit(rng) - 1.0);
-      }
-      chain.forward_kinematics(s.q, data);
-      while (static_cast<int>(s.obstacles.size()) < num_obstacles) {
-        const int c = static_cast<int>(unit(rng) * Chain::num_capsules) % Chain::num_capsules;
-        Eigen::Vector3d a, b;
-        chain.capsule_segment(data, c, a, b);
-        const Eigen::Vector3d dir = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
-        rlfd::Obstacle<double> o;
-        o.radius = 0.02 + 0.05 * unit(rng);
-        o.center = a + unit(rng) * (b - a) + dir * (chain.capsule_radius(c) + o.radius + 0.2 + 0.6 * unit(rng));
-        o.velocity = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)) * (0.5 / std::sqrt(3.0));
-        bool clear = true;
-        for (int k = 0; k < Chain::num_capsules; ++k) {
-          chain.capsule_segment(data, k, a, b);
-          clear = clear && segment_distance(a, b, o.center) - chain.capsule_radius(k) - o.radius >= 0.15;
-        }
-        if (clear) s.obstacles.push_back(o);
-      }
-    }
-    return scenes;
-  }
-  const bool sparse = kind == SceneKind::kSparse;
   using Chain = rlfd::SerialChain<Model, double>;
   const Chain chain;
   Chain::Data data;
-  std::mt19937_64 rng(99);
+  std::mt19937_64 rng(kind == SceneKind::kClear ? 7 : 99);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::normal_distribution<double> normal(0.0, 1.0);
+  // The gap between the surfaces, drawn for the capsule an obstacle is placed by.
+  const auto gap = [&]() {
+    return kind == SceneKind::kSparse ? 0.1 + 0.7 * unit(rng) : kind == SceneKind::kClear ? 0.2 + 0.6 * unit(rng) : 0.3 * unit(rng);
+  };
   std::vector<Scene> scenes(kScenes);
   for (auto& s : scenes) {
     for (int i = 0; i < 7; ++i) {
@@ -288,16 +257,21 @@ std::vector<Scene> yumi_scenes(int num_obstacles, SceneKind kind) {
       s.qdot(i) = 0.5 * (2.0 * unit(rng) - 1.0);
     }
     chain.forward_kinematics(s.q, data);
-    for (int j = 0; j < num_obstacles; ++j) {
+    while (static_cast<int>(s.obstacles.size()) < num_obstacles) {
       const int c = static_cast<int>(unit(rng) * Chain::num_capsules) % Chain::num_capsules;
       Eigen::Vector3d a, b;
       chain.capsule_segment(data, c, a, b);
       const Eigen::Vector3d dir = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
       rlfd::Obstacle<double> o;
       o.radius = 0.02 + 0.05 * unit(rng);
-      o.center = a + unit(rng) * (b - a) + dir * (chain.capsule_radius(c) + o.radius + (sparse ? 0.1 + 0.7 * unit(rng) : 0.3 * unit(rng)));
+      o.center = a + unit(rng) * (b - a) + dir * (chain.capsule_radius(c) + o.radius + gap());
       o.velocity = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)) * (0.5 / std::sqrt(3.0));
-      s.obstacles.push_back(o);
+      bool keep = true;  // clear scenes: no obstacle surface within 15 cm of any capsule (rejection)
+      for (int k = 0; kind == SceneKind::kClear && k < Chain::num_capsules; ++k) {
+        chain.capsule_segment(data, k, a, b);
+        keep = keep && segment_distance(a, b, o.center) - chain.capsule_radius(k) - o.radius >= 0.15;
+      }
+      if (keep) s.obstacles.push_back(o);
     }
   }
   return scenes;

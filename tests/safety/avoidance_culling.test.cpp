@@ -64,6 +64,19 @@ Joints<Scalar> random_joints(const Chain<Scalar>& chain, std::mt19937_64& rng) {
   return q;
 }
 
+/// The culled and the every-pair-exact results: identical, bit for bit (the evaluated pairs run the
+/// same code, and every pair's result depends only on its own capsule and obstacle).
+template <typename Result>
+void check_identical(const Result& rc, const Result& re) {
+  CHECK(rc.esf_min == re.esf_min);
+  CHECK(rc.closest_capsule == re.closest_capsule);
+  CHECK(rc.closest_obstacle == re.closest_obstacle);
+  CHECK(rc.closest.esf == re.closest.esf);
+  CHECK(rc.active_pairs == re.active_pairs);
+  CHECK(rc.qdot0 == re.qdot0);
+  CHECK(rc.evaluated_pairs <= re.evaluated_pairs);
+}
+
 }  // namespace
 
 TEMPLATE_TEST_CASE("whole arm: culled evaluation equals every-pair-exact evaluation", "[safety][avoidance][culling]",
@@ -92,13 +105,7 @@ TEMPLATE_TEST_CASE("whole arm: culled evaluation equals every-pair-exact evaluat
     REQUIRE(status_c == status_e);
     const auto& rc = culled.result();
     const auto& re = exact.result();
-    // The evaluated pairs run the same code in the same order: the answers are identical.
-    CHECK(rc.esf_min == re.esf_min);
-    CHECK(rc.closest_capsule == re.closest_capsule);
-    CHECK(rc.closest_obstacle == re.closest_obstacle);
-    CHECK(rc.active_pairs == re.active_pairs);
-    CHECK(rc.qdot0 == re.qdot0);
-    CHECK(rc.evaluated_pairs <= re.evaluated_pairs);
+    check_identical(rc, re);
     if (re.active_pairs == 0) ++clear_scenes;
     // Every culled pair is certified: its exact ESF exceeds rho0 and ESF_min.
     for (int c = 0; c < Chain<Scalar>::num_capsules; ++c)
@@ -150,10 +157,7 @@ TEMPLATE_TEST_CASE("whole arm: the culling stays certified far from the origin",
       INFO("offset " << offset << " scene " << scene);
       REQUIRE(culled.evaluate(chain, data, obstacles.data(), count) ==
               exact.evaluate(chain, data, obstacles.data(), count));
-      CHECK(culled.result().esf_min == exact.result().esf_min);
-      CHECK(culled.result().closest_capsule == exact.result().closest_capsule);
-      CHECK(culled.result().closest_obstacle == exact.result().closest_obstacle);
-      CHECK(culled.result().qdot0 == exact.result().qdot0);
+      check_identical(culled.result(), exact.result());
       for (int c = 0; c < Chain<Scalar>::num_capsules; ++c)
         for (int j = 0; j < count; ++j)
           if (!culled.pair_evaluated(c, j)) {
@@ -204,12 +208,7 @@ TEMPLATE_TEST_CASE("whole arm: clear scenes find the exact ESF_min in one pass",
               exact.evaluate(chain, data, obstacles.data(), count));
       const auto& rc = culled.result();
       const auto& re = exact.result();
-      CHECK(rc.esf_min == re.esf_min);
-      CHECK(rc.closest_capsule == re.closest_capsule);
-      CHECK(rc.closest_obstacle == re.closest_obstacle);
-      CHECK(rc.closest.esf == re.closest.esf);
-      CHECK(rc.qdot0 == re.qdot0);
-      CHECK(rc.active_pairs == re.active_pairs);
+      check_identical(rc, re);
       if (re.active_pairs != 0) continue;
       ++clear_scenes;
       evaluated += rc.evaluated_pairs;

@@ -480,26 +480,12 @@ class WholeArmAvoidance {
   static RLFD_ESF_INLINE void lanes_load(const char* const* p, std::ptrdiff_t off, V (&f)[kPiece]) noexcept {
     using L = detail::EsfLanes<Scalar>;
     constexpr int kLanes = L::N;
-#if defined(__AVX__) && (defined(__GNUC__) || defined(__clang__))
+#if defined(RLFD_ESF_BATCH_TRANSPOSE)  // AVX: the transposes of safety/esf_batch.hpp
     if constexpr (std::is_same<Scalar, double>::value && kLanes == 4) {
-      const auto d = [&](int l) { return reinterpret_cast<const double*>(p[l] + off); };
-      const __m256d a = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(d(0))), _mm_loadu_pd(d(2)), 1);
-      const __m256d b = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(d(1))), _mm_loadu_pd(d(3)), 1);
-      f[0] = _mm256_unpacklo_pd(a, b);
-      f[1] = _mm256_unpackhi_pd(a, b);
+      detail::esf_gather2(p[0], p[1], p[2], p[3], off, f[0], f[1]);
       return;
     } else if constexpr (std::is_same<Scalar, float>::value && kLanes == 8) {
-      const auto row = [&](int l) {
-        return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(reinterpret_cast<const float*>(p[l] + off))),
-                                    _mm_loadu_ps(reinterpret_cast<const float*>(p[l + 4] + off)), 1);
-      };
-      const __m256 r0 = row(0), r1 = row(1), r2 = row(2), r3 = row(3);
-      const __m256d t0 = _mm256_castps_pd(_mm256_unpacklo_ps(r0, r1)), t1 = _mm256_castps_pd(_mm256_unpackhi_ps(r0, r1));
-      const __m256d t2 = _mm256_castps_pd(_mm256_unpacklo_ps(r2, r3)), t3 = _mm256_castps_pd(_mm256_unpackhi_ps(r2, r3));
-      f[0] = _mm256_castpd_ps(_mm256_unpacklo_pd(t0, t2));
-      f[1] = _mm256_castpd_ps(_mm256_unpackhi_pd(t0, t2));
-      f[2] = _mm256_castpd_ps(_mm256_unpacklo_pd(t1, t3));
-      f[3] = _mm256_castpd_ps(_mm256_unpackhi_pd(t1, t3));
+      detail::esf_gather4(p, off, f[0], f[1], f[2], f[3]);
       return;
     }
 #elif defined(__SSE2__) && (defined(__GNUC__) || defined(__clang__))
