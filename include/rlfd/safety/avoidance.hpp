@@ -170,6 +170,23 @@ constexpr std::array<std::uint64_t, 256> cull_lane_table() noexcept {
 }
 inline constexpr std::array<std::uint64_t, 256> kCullLaneTable = cull_lane_table();
 
+/// Appends idx0 + l for every set bit l of the 8-bit mask `bits` to list[listed...]; returns the new
+/// count. With AVX2 branch-free: the lane numbers from kCullLaneTable widened to 8 ints, idx0 added,
+/// one 8-int store (the list needs 8 ints of room beyond its last entry), the count by popcount.
+RLFD_ESF_INLINE int cull_append(int* list, int listed, int idx0, unsigned bits) noexcept {
+#if defined(__AVX2__)
+  const __m256i lanes = _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(static_cast<long long>(kCullLaneTable[bits & 0xFFu])));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(list + listed), _mm256_add_epi32(lanes, _mm256_set1_epi32(idx0)));
+  return listed + __builtin_popcount(bits);
+#else
+  while (bits != 0u) {  // the listed lanes (few; none in most rows of a sparse scene)
+    list[listed++] = idx0 + cull_lowest_bit(bits);
+    bits &= bits - 1u;
+  }
+  return listed;
+#endif
+}
+
 /// 2^-16: the relative and absolute slack of the single-precision culling bound (it covers the
 /// float rounding of positions, axes, reaches and the comparison itself with a wide margin).
 constexpr float kCullSlack = 1.0f / 65536.0f;
@@ -466,82 +483,6 @@ class WholeArmAvoidance {
     return finish(chain, data, active, evaluated, closest.index);
   }
 
-  // ---------------------------------------------------------------------------------------------
-  // Lane transposes for the gathers of pass (1) and of the batches of pass (3): whole 16-byte
-  // pieces of N objects into lanes, 2 doubles or 4 floats per piece, by 128-bit loads, vinsertf128
-  // pairing objects l and l + N/2, and unpcklpd/unpckhpd (unpcklps/unpckhps) within the 128-bit
-  // halves: no element inserts, no vperm2f128 (slow on Zen 1).
-
-  /// Scalars in one 16-byte piece (2 doubles, 4 floats; 1 for the wider scalars, which have no lanes).
-  static constexpr int kPiece = sizeof(Scalar) < 16 ? static_cast<int>(16 / sizeof(Scalar)) : 1;
-
-  /// f[i] = {scalar i of the 16 bytes at p[l] + off, l = 0..N-1}, i < kPiece.
-  template <typename V>
-  static RLFD_ESF_INLINE void lanes_load(const char* const* p, std::ptrdiff_t off, V (&f)[kPiece]) noexcept {
-    using L = detail::EsfLanes<Scalar>;
-    constexpr int kLanes = L::N;
-#if defined(RLFD_ESF_BATCH_TRANSPOSE)  // AVX: the transposes of safety/esf_batch.hpp
-    if constexpr (std::is_same<Scalar, double>::value && kLanes == 4) {
-      detail::esf_gather2(p[0], p[1], p[2], p[3], off, f[0], f[1]);
-      return;
-    } else if constexpr (std::is_same<Scalar, float>::value && kLanes == 8) {
-      detail::esf_gather4(p, off, f[0], f[1], f[2], f[3]);
-      return;
-    }
-#elif defined(__SSE2__) && (defined(__GNUC__) || defined(__clang__))
-    if constexpr (std::is_same<Scalar, double>::value && kLanes == 2) {
-      const __m128d a = _mm_loadu_pd(reinterpret_cast<const double*>(p[0] + off));
-      const __m128d b = _mm_loadu_pd(reinterpret_cast<const double*>(p[1] + off));
-      f[0] = _mm_unpacklo_pd(a, b);
-      f[1] = _mm_unpackhi_pd(a, b);
-      return;
-    } else if constexpr (std::is_same<Scalar, float>::value && kLanes == 4) {
-      const auto row = [&](int l) { return _mm_loadu_ps(reinterpret_cast<const float*>(p[l] + off)); };
-      const __m128 t0 = _mm_unpacklo_ps(row(0), row(1)), t1 = _mm_unpackhi_ps(row(0), row(1));
-      const __m128 t2 = _mm_unpacklo_ps(row(2), row(3)), t3 = _mm_unpackhi_ps(row(2), row(3));
-      f[0] = _mm_movelh_ps(t0, t2);
-      f[1] = _mm_movehl_ps(t2, t0);
-      f[2] = _mm_movelh_ps(t1, t3);
-      f[3] = _mm_movehl_ps(t3, t1);
-      return;
-    }
-#endif
-    for (int i = 0; i < kPiece; ++i)
-      f[i] = L::gather([&](int l) {
-        Scalar s;
-        std::memcpy(&s, p[l] + off + static_cast<std::ptrdiff_t>(i * static_cast<int>(sizeof(Scalar))), sizeof(Scalar));
-        return s;
-      });
-  }
-
-  /// Byte offset of a member within its object (the Eigen types are not standard layout, so no
-  /// offsetof; folded to a constant).
-  template <typename T, typename F>
-  static RLFD_ESF_INLINE std::ptrdiff_t byte_offset(const T& object, const F& field) noexcept {
-    return reinterpret_cast<const char*>(&field) - reinterpret_cast<const char*>(&object);
-  }
-  /// True when the batches may gather the obstacles by 16-byte pieces: Obstacle<Scalar> keeps its
-  /// scalars packed in order (centre, radius, velocity), as Eigen's fixed-size 3-vectors do.
-  static RLFD_ESF_INLINE bool obstacle_packed() noexcept {
-    const Obstacle<Scalar> o;
-    constexpr std::ptrdiff_t s = static_cast<std::ptrdiff_t>(sizeof(Scalar));
-    return sizeof(Obstacle<Scalar>) == 7 * sizeof(Scalar) && byte_offset(o, o.center(0)) == 0 &&
-           byte_offset(o, o.center(1)) == s && byte_offset(o, o.center(2)) == 2 * s && byte_offset(o, o.radius) == 3 * s &&
-           byte_offset(o, o.velocity(0)) == 4 * s && byte_offset(o, o.velocity(1)) == 5 * s &&
-           byte_offset(o, o.velocity(2)) == 6 * s;
-  }
-  /// True when pass (1) gathers the frames by 16-byte pieces: float (pass (1) alone: 51 -> 48 ns
-  /// with AVX, 51 -> 45 ns with SSE; double gains nothing), R column-major and packed, the
-  /// 3-vectors packed (a 3-vector is read from 4 bytes before it: every p, v, w array follows
-  /// another member of Data, so the reads stay within the object).
-  static constexpr bool kFramePieces =
-      std::is_same<Scalar, float>::value && sizeof(Matrix3) == 9 * sizeof(Scalar) && !Matrix3::IsRowMajor &&
-      sizeof(Vector3) == 3 * sizeof(Scalar) &&
-      std::is_same<typename decltype(Data::R)::value_type, Matrix3>::value &&
-      std::is_same<typename decltype(Data::p)::value_type, Vector3>::value &&
-      std::is_same<typename decltype(Data::v)::value_type, Vector3>::value &&
-      std::is_same<typename decltype(Data::w)::value_type, Vector3>::value;
-
   /// Pass (1) in SIMD lanes, N capsules at a time, all in registers: from the frames (gathered),
   /// a = o_k + R_k p0, u = R_k u_local (the link frame's constant axis), c = omega x u and
   /// v_a = v_k + w_k x (a − o_k) (Eq. (5)); the velocity reach of the culling bound; and the
@@ -578,39 +519,19 @@ class WholeArmAvoidance {
         const int c = base + l < num_capsules ? base + l : num_capsules - 1;
         return static_cast<std::size_t>(Model::capsules[static_cast<std::size_t>(c)].frame);
       };
-      // Float frames by 16-byte pieces (lanes_load, kFramePieces): R column-major (r00 r10 r20 r01
-      // | r11 r21 r02 r12 | r22), p, v, w as the 16 bytes from 4 before them (within Data, where
-      // every p, v, w array follows another member); double frames element by element (at the
-      // constant offsets that measured as fast as pieces with AVX and faster with SSE2).
+      // The frames element by element, at the constant offsets (16-byte pieces measured no faster
+      // for double; for float they saved ≈ 3 ns but had to read 4 bytes before each 3-vector).
       // Each is loaded where it is first used and every result stored as soon as it is final,
       // which keeps the live vectors within the 16 registers (spills cost memory operations,
       // which with the latency of one block's chain bound this pass on Zen 1).
-      [[maybe_unused]] constexpr std::ptrdiff_t s = static_cast<std::ptrdiff_t>(sizeof(Scalar));
       const auto vec = [&](const auto& array, V& x, V& y, V& z) RLFD_ESF_LAMBDA_INLINE {
-        if constexpr (kFramePieces) {
-          const char* q[kLanes];
-          for (int l = 0; l < kLanes; ++l) q[l] = reinterpret_cast<const char*>(array[frame(l)].data());
-          V f[kPiece];
-          lanes_load(q, -s, f), x = f[1], y = f[2], z = f[3];
-        } else {
-          x = L::gather([&](int l) { return array[frame(l)](0); });
-          y = L::gather([&](int l) { return array[frame(l)](1); });
-          z = L::gather([&](int l) { return array[frame(l)](2); });
-        }
+        x = L::gather([&](int l) { return array[frame(l)](0); });
+        y = L::gather([&](int l) { return array[frame(l)](1); });
+        z = L::gather([&](int l) { return array[frame(l)](2); });
       };
-      V r00, r01, r02, r10, r11, r12, r20, r21, r22;
-      if constexpr (kFramePieces) {
-        const char* fr[kLanes];
-        for (int l = 0; l < kLanes; ++l) fr[l] = reinterpret_cast<const char*>(data.R[frame(l)].data());
-        V f[kPiece];
-        lanes_load(fr, 0, f), r00 = f[0], r10 = f[1], r20 = f[2], r01 = f[3];
-        lanes_load(fr, 4 * s, f), r11 = f[0], r21 = f[1], r02 = f[2], r12 = f[3];
-        lanes_load(fr, 5 * s, f), r22 = f[3];
-      } else {
-        const auto rot = [&](int i, int j) { return L::gather([&](int l) { return data.R[frame(l)](i, j); }); };
-        r00 = rot(0, 0), r01 = rot(0, 1), r02 = rot(0, 2), r10 = rot(1, 0), r11 = rot(1, 1), r12 = rot(1, 2);
-        r20 = rot(2, 0), r21 = rot(2, 1), r22 = rot(2, 2);
-      }
+      const auto rot = [&](int i, int j) { return L::gather([&](int l) { return data.R[frame(l)](i, j); }); };
+      const V r00 = rot(0, 0), r01 = rot(0, 1), r02 = rot(0, 2), r10 = rot(1, 0), r11 = rot(1, 1), r12 = rot(1, 2);
+      const V r20 = rot(2, 0), r21 = rot(2, 1), r22 = rot(2, 2);
       const V p0x = load(cp0x_, base), p0y = load(cp0y_, base), p0z = load(cp0z_, base);
       const V ulx = load(cul_x_, base), uly = load(cul_y_, base), ulz = load(cul_z_, base);
       const V rx = r00 * p0x + r01 * p0y + r02 * p0z;  // a - o_k = R_k p0
@@ -751,25 +672,11 @@ class WholeArmAvoidance {
         const VF limit = rho0 + reach;
         const MF beyond = LF::gt(d2, limit * limit);
         const int lanes = num_capsules - base < kLanes ? num_capsules - base : kLanes;
-        unsigned needed = (~static_cast<unsigned>(LF::bits(beyond)) | all) & ((1u << lanes) - 1u);
+        const unsigned needed = (~static_cast<unsigned>(LF::bits(beyond)) | all) & ((1u << lanes) - 1u);
         const int idx0 = j * num_capsules + base;
         const std::uint64_t bytes = detail::kCullByteTable[needed & 0xFFu];  // these lanes' flags
         std::memcpy(flags + idx0, &bytes, static_cast<std::size_t>(lanes));
-#if defined(__AVX2__)
-        // The listed lanes' pair indices, compacted without a branch: the lane numbers of the set
-        // bits from a table, widened to 8 ints, idx0 added, one store (eval_list_ has 8 ints of
-        // room beyond the last pair), and the count by popcount.
-        const __m256i lane_numbers = _mm256_cvtepu8_epi32(
-            _mm_cvtsi64_si128(static_cast<long long>(detail::kCullLaneTable[needed & 0xFFu])));
-        _mm256_storeu_si256(reinterpret_cast<__m256i*>(list + listed),
-                            _mm256_add_epi32(lane_numbers, _mm256_set1_epi32(idx0)));
-        listed += __builtin_popcount(needed);
-#else
-        while (needed != 0u) {  // the listed lanes (few; none in most rows of a sparse scene)
-          list[listed++] = idx0 + detail::cull_lowest_bit(needed);
-          needed &= needed - 1u;
-        }
-#endif
+        listed = detail::cull_append(list, listed, idx0, needed);
       }
     }
     return listed;
@@ -828,28 +735,15 @@ class WholeArmAvoidance {
         if (bits == 0u) continue;
         const int lanes = num_capsules - base < kLanes ? num_capsules - base : kLanes;
         const int idx0 = j * num_capsules + base;
-#if defined(__AVX2__)
-        // Branch-free, as in bound_and_select_lanes: the lanes not yet flagged (the flag bytes, 0
-        // or 1, gathered into bits by one multiplication), flagged, and listed from the lane table.
+        // The lanes not yet flagged: flagged and listed as in bound_and_select_lanes.
+        unsigned flagged = 0u;
+        for (int l = 0; l < lanes; ++l) flagged |= (flags[idx0 + l] != 0 ? 1u : 0u) << l;
+        const unsigned take = bits & ~flagged & ((1u << lanes) - 1u);
         std::uint64_t flag_bytes = 0;
         std::memcpy(&flag_bytes, flags + idx0, static_cast<std::size_t>(lanes));
-        const auto flagged = static_cast<unsigned>((flag_bytes * 0x0102040810204080ULL) >> 56);
-        const unsigned take = bits & ~flagged & ((1u << lanes) - 1u);
         flag_bytes |= detail::kCullByteTable[take];
         std::memcpy(flags + idx0, &flag_bytes, static_cast<std::size_t>(lanes));
-        const __m256i lane_numbers =
-            _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(static_cast<long long>(detail::kCullLaneTable[take])));
-        _mm256_storeu_si256(reinterpret_cast<__m256i*>(list + listed),
-                            _mm256_add_epi32(lane_numbers, _mm256_set1_epi32(idx0)));
-        listed += __builtin_popcount(take);
-#else
-        for (int l = 0; l < lanes; ++l) {
-          const unsigned take = ((bits >> l) & 1u) & (flags[idx0 + l] == 0 ? 1u : 0u);
-          flags[idx0 + l] = static_cast<unsigned char>(flags[idx0 + l] | take);
-          list[listed] = idx0 + l;
-          listed += static_cast<int>(take);
-        }
-#endif
+        listed = detail::cull_append(list, listed, idx0, take);
       }
     }
     return listed;
@@ -895,23 +789,7 @@ class WholeArmAvoidance {
       caps.length = lane(clength_);
       caps.radius = lane(cap_radius_);
       caps.valid = L::mask(true);  // an invalid capsule fails the evaluation before any pair
-      if (obstacle_packed()) {  // the obstacles by 16-byte pieces (lanes_load), within each object
-        const char* o[kLanes];
-        for (int l = 0; l < kLanes; ++l) o[l] = reinterpret_cast<const char*>(ob[l]);
-        constexpr std::ptrdiff_t s = static_cast<std::ptrdiff_t>(sizeof(Scalar));
-        V f[kPiece];
-        if constexpr (kPiece == 2) {
-          lanes_load(o, 0, f), obs.cx = f[0], obs.cy = f[1];
-          lanes_load(o, 2 * s, f), obs.cz = f[0], obs.radius = f[1];
-          lanes_load(o, 4 * s, f), obs.vx = f[0], obs.vy = f[1];
-          lanes_load(o, 5 * s, f), obs.vz = f[1];
-        } else {
-          lanes_load(o, 0, f), obs.cx = f[0], obs.cy = f[1], obs.cz = f[2], obs.radius = f[3];
-          lanes_load(o, 3 * s, f), obs.vx = f[1], obs.vy = f[2], obs.vz = f[3];
-        }
-      } else {
-        obs = detail::esf_batch_gather_obstacles<Scalar>(ob);
-      }
+      obs = detail::esf_batch_gather_obstacles<Scalar>(ob);  // 16-byte pieces with AVX
     };
     for (int k = begin; k < end; k += kLanes) {
       // The results stay in their lanes: the next batch of batches_, slot batch * N + l.

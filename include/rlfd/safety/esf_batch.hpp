@@ -585,23 +585,6 @@ RLFD_ESF_INLINE void esf_batch_store(const EsfBatchResult<Scalar>& r, int lane, 
   out.status = L::get(r.penetration, lane) != 0 ? EsfStatus::kPenetration : EsfStatus::kOk;
 }
 
-/// The obstacles *obstacles[l] gathered into lanes (built in registers).
-template <typename Scalar>
-RLFD_ESF_INLINE EsfBatchObstacles<Scalar> esf_batch_gather_obstacles(const Obstacle<Scalar>* const* obstacles) noexcept {
-  using L = EsfLanes<Scalar>;
-  using O = Obstacle<Scalar>;
-  const auto lane = [&](auto field) { return L::gather([&](int l) { return field(*obstacles[l]); }); };
-  EsfBatchObstacles<Scalar> o;
-  o.cx = lane([](const O& x) { return x.center.x(); });
-  o.cy = lane([](const O& x) { return x.center.y(); });
-  o.cz = lane([](const O& x) { return x.center.z(); });
-  o.vx = lane([](const O& x) { return x.velocity.x(); });
-  o.vy = lane([](const O& x) { return x.velocity.y(); });
-  o.vz = lane([](const O& x) { return x.velocity.z(); });
-  o.radius = lane([](const O& x) { return x.radius; });
-  return o;
-}
-
 #if defined(__AVX__) && (defined(__GNUC__) || defined(__clang__))
 #define RLFD_ESF_BATCH_TRANSPOSE 1
 /// Byte offset of a member within its object (constant-folded; the structs are not standard
@@ -697,6 +680,46 @@ RLFD_ESF_INLINE void esf_scatter4(char* const* p, std::ptrdiff_t off, EsfSimd<fl
 }
 #endif
 
+/// The obstacles *obstacles[l] gathered into lanes (l = 0..N-1): 4 x 2 transposes for double and
+/// 8 x 4 for float with AVX (packed layouts), element inserts otherwise.
+template <typename Scalar>
+RLFD_ESF_INLINE EsfBatchObstacles<Scalar> esf_batch_gather_obstacles(const Obstacle<Scalar>* const* obstacles) noexcept {
+  using L = EsfLanes<Scalar>;
+  using O = Obstacle<Scalar>;
+  EsfBatchObstacles<Scalar> obs;
+#if defined(RLFD_ESF_BATCH_TRANSPOSE)
+  if constexpr (std::is_same<Scalar, double>::value) {
+    if (esf_batch_layout_packed()) {
+      const auto o = [&](int l) { return reinterpret_cast<const char*>(obstacles[l]); };
+      typename L::V unused;
+      esf_gather2(o(0), o(1), o(2), o(3), 0, obs.cx, obs.cy);
+      esf_gather2(o(0), o(1), o(2), o(3), 16, obs.cz, obs.radius);
+      esf_gather2(o(0), o(1), o(2), o(3), 32, obs.vx, obs.vy);
+      esf_gather2(o(0), o(1), o(2), o(3), 40, unused, obs.vz);
+      return obs;
+    }
+  } else if constexpr (std::is_same<Scalar, float>::value) {
+    if (esf_batch_layout_packed_float()) {
+      const char* o[8];
+      for (int l = 0; l < 8; ++l) o[l] = reinterpret_cast<const char*>(obstacles[l]);
+      typename L::V unused;
+      esf_gather4(o, 0, obs.cx, obs.cy, obs.cz, obs.radius);
+      esf_gather4(o, 12, unused, obs.vx, obs.vy, obs.vz);
+      return obs;
+    }
+  }
+#endif
+  const auto lane = [&](auto field) { return L::gather([&](int l) { return field(*obstacles[l]); }); };
+  obs.cx = lane([](const O& x) { return x.center.x(); });
+  obs.cy = lane([](const O& x) { return x.center.y(); });
+  obs.cz = lane([](const O& x) { return x.center.z(); });
+  obs.vx = lane([](const O& x) { return x.velocity.x(); });
+  obs.vy = lane([](const O& x) { return x.velocity.y(); });
+  obs.vz = lane([](const O& x) { return x.velocity.z(); });
+  obs.radius = lane([](const O& x) { return x.radius; });
+  return obs;
+}
+
 /// The capsules *links[l] and obstacles *obstacles[l] into lanes (l = 0..N-1): 4 x 2 transposes for
 /// double and 8 x 4 for float with AVX (packed layouts), element inserts otherwise.
 template <typename Scalar>
@@ -710,7 +733,6 @@ RLFD_ESF_INLINE void esf_batch_gather(const CapsuleAxis<Scalar>* const* links, c
   if constexpr (std::is_same<Scalar, double>::value) {
     if (esf_batch_layout_packed()) {
       const auto c = [&](int l) { return reinterpret_cast<const char*>(links[l]); };
-      const auto o = [&](int l) { return reinterpret_cast<const char*>(obstacles[l]); };
       esf_gather2(c(0), c(1), c(2), c(3), 0, caps.ax, caps.ay);
       esf_gather2(c(0), c(1), c(2), c(3), 16, caps.az, caps.ux);
       esf_gather2(c(0), c(1), c(2), c(3), 32, caps.uy, caps.uz);
@@ -718,25 +740,19 @@ RLFD_ESF_INLINE void esf_batch_gather(const CapsuleAxis<Scalar>* const* links, c
       esf_gather2(c(0), c(1), c(2), c(3), 64, caps.cz, caps.vax);
       esf_gather2(c(0), c(1), c(2), c(3), 80, caps.vay, caps.vaz);
       esf_gather2(c(0), c(1), c(2), c(3), 96, caps.length, caps.radius);
-      typename L::V unused;
-      esf_gather2(o(0), o(1), o(2), o(3), 0, obs.cx, obs.cy);
-      esf_gather2(o(0), o(1), o(2), o(3), 16, obs.cz, obs.radius);
-      esf_gather2(o(0), o(1), o(2), o(3), 32, obs.vx, obs.vy);
-      esf_gather2(o(0), o(1), o(2), o(3), 40, unused, obs.vz);
+      obs = esf_batch_gather_obstacles<Scalar>(obstacles);
       return;
     }
   } else if constexpr (std::is_same<Scalar, float>::value) {
     if (esf_batch_layout_packed_float()) {
       const char* c[8];
-      const char* o[8];
-      for (int l = 0; l < 8; ++l) c[l] = reinterpret_cast<const char*>(links[l]), o[l] = reinterpret_cast<const char*>(obstacles[l]);
+      for (int l = 0; l < 8; ++l) c[l] = reinterpret_cast<const char*>(links[l]);
       typename L::V unused;
       esf_gather4(c, 0, caps.ax, caps.ay, caps.az, caps.ux);
       esf_gather4(c, 16, caps.uy, caps.uz, caps.cx, caps.cy);
       esf_gather4(c, 32, caps.cz, caps.vax, caps.vay, caps.vaz);
       esf_gather4(c, 44, unused, caps.length, caps.radius, unused);  // 44..60: within the object
-      esf_gather4(o, 0, obs.cx, obs.cy, obs.cz, obs.radius);
-      esf_gather4(o, 12, unused, obs.vx, obs.vy, obs.vz);
+      obs = esf_batch_gather_obstacles<Scalar>(obstacles);
       return;
     }
   }
