@@ -225,6 +225,23 @@ const char* scene_name(SceneKind kind) {
   return kind == SceneKind::kCluttered ? "cluttered, " : kind == SceneKind::kSparse ? "sparse, " : "clear, ";
 }
 
+/// How the arm is evaluated: certified culling (the default parameters), every pair exact
+/// (diagnostics), or culling with esf_min_horizon = rho0 (the reactive controller's setting: the
+/// exact ESF_min only up to rho0).
+enum class Mode { kCulling = 0, kEveryPairExact = 1, kHorizonRho0 = 2 };
+
+const char* mode_name(Mode mode) {
+  return mode == Mode::kCulling ? "certified culling" : mode == Mode::kEveryPairExact ? "every pair exact" : "culling, ESF_min horizon rho0";
+}
+
+template <typename Scalar>
+rlfd::AvoidanceParams<Scalar> mode_params(Mode mode) {
+  rlfd::AvoidanceParams<Scalar> params;
+  params.exact_all_pairs = mode == Mode::kEveryPairExact;
+  if (mode == Mode::kHorizonRho0) params.esf_min_horizon = params.rho0;
+  return params;
+}
+
 struct Scene {
   Eigen::Matrix<double, 7, 1> q, qdot;
   std::vector<rlfd::Obstacle<double>> obstacles;
@@ -281,11 +298,10 @@ template <typename Scalar>
 void BM_whole_arm(benchmark::State& state) {
   using Chain = rlfd::SerialChain<Model, Scalar>;
   const int m = static_cast<int>(state.range(0));
-  const bool exact_all = state.range(1) != 0;
+  const auto mode = static_cast<Mode>(state.range(1));
   const auto kind = static_cast<SceneKind>(state.range(2));
   const Chain chain;
-  rlfd::AvoidanceParams<Scalar> params;
-  params.exact_all_pairs = exact_all;
+  const rlfd::AvoidanceParams<Scalar> params = mode_params<Scalar>(mode);
   rlfd::WholeArmAvoidance<Model, Scalar> avoidance(params, m);
   const auto scenes_d = yumi_scenes(m, kind);
   struct S {
@@ -319,7 +335,7 @@ void BM_whole_arm(benchmark::State& state) {
   state.counters["pairs"] = static_cast<double>(m * Chain::num_capsules);
   state.counters["active"] = active / static_cast<double>(kScenes);
   state.counters["exact"] = evaluated / static_cast<double>(kScenes);
-  state.SetLabel(std::string(scene_name(kind)) + (exact_all ? "every pair exact" : "certified culling"));
+  state.SetLabel(std::string(scene_name(kind)) + mode_name(mode));
 }
 
 /// The real use in a controller: the kinematics (FK and frame velocities) are computed once per
@@ -329,11 +345,10 @@ template <typename Scalar>
 void BM_whole_arm_data(benchmark::State& state) {
   using Chain = rlfd::SerialChain<Model, Scalar>;
   const int m = static_cast<int>(state.range(0));
-  const bool exact_all = state.range(1) != 0;
+  const auto mode = static_cast<Mode>(state.range(1));
   const auto kind = static_cast<SceneKind>(state.range(2));
   const Chain chain;
-  rlfd::AvoidanceParams<Scalar> params;
-  params.exact_all_pairs = exact_all;
+  const rlfd::AvoidanceParams<Scalar> params = mode_params<Scalar>(mode);
   rlfd::WholeArmAvoidance<Model, Scalar> avoidance(params, m);
   const auto scenes_d = yumi_scenes(m, kind);
   struct S {
@@ -341,7 +356,7 @@ void BM_whole_arm_data(benchmark::State& state) {
     std::vector<rlfd::Obstacle<Scalar>> obstacles;
   };
   std::vector<S> scenes(kScenes);
-  double active = 0, evaluated = 0;
+  double active = 0, evaluated = 0, beyond_horizon = 0;
   for (std::size_t k = 0; k < kScenes; ++k) {
     const auto& sd = scenes_d[k];
     S& s = scenes[k];
@@ -358,6 +373,7 @@ void BM_whole_arm_data(benchmark::State& state) {
     avoidance.evaluate(chain, s.data, s.obstacles.data(), m);
     active += avoidance.result().active_pairs;
     evaluated += avoidance.result().evaluated_pairs;
+    beyond_horizon += avoidance.result().esf_min_exact ? 0.0 : 1.0;
   }
   std::size_t i = 0;
   for (auto _ : state) {
@@ -370,7 +386,9 @@ void BM_whole_arm_data(benchmark::State& state) {
   state.counters["pairs"] = static_cast<double>(m * Chain::num_capsules);
   state.counters["active"] = active / static_cast<double>(kScenes);
   state.counters["exact"] = evaluated / static_cast<double>(kScenes);
-  state.SetLabel(std::string("kinematics given, ") + scene_name(kind) + (exact_all ? "every pair exact" : "certified culling"));
+  // The fraction of scenes whose ESF_min was beyond the horizon (reported as a lower bound).
+  state.counters["beyond"] = beyond_horizon / static_cast<double>(kScenes);
+  state.SetLabel(std::string("kinematics given, ") + scene_name(kind) + mode_name(mode));
 }
 
 }  // namespace
@@ -385,7 +403,8 @@ BENCHMARK_TEMPLATE(BM_link_esf_lanes, double);
 BENCHMARK_TEMPLATE(BM_link_esf_lanes, float);
 BENCHMARK_TEMPLATE(BM_roofline_div_sqrt, double)->Arg(0)->Arg(1);
 BENCHMARK_TEMPLATE(BM_roofline_div_sqrt, float)->Arg(0)->Arg(1);
-// Args: obstacles, every pair exact (0/1), scene (0 cluttered, 1 sparse, 2 clear).
+// Args: obstacles, mode (0 certified culling, 1 every pair exact, 2 culling with ESF_min horizon
+// rho0), scene (0 cluttered, 1 sparse, 2 clear).
 BENCHMARK_TEMPLATE(BM_whole_arm, double)
     ->Args({1, 0, 0})
     ->Args({8, 0, 0})
@@ -409,5 +428,15 @@ BENCHMARK_TEMPLATE(BM_whole_arm_data, double)
     ->Args({64, 0, 1})
     ->Args({1, 0, 2})
     ->Args({8, 0, 2})
-    ->Args({64, 0, 2});
-BENCHMARK_TEMPLATE(BM_whole_arm_data, float)->Args({8, 0, 0})->Args({8, 0, 1})->Args({8, 0, 2});
+    ->Args({64, 0, 2})
+    ->Args({8, 2, 0})
+    ->Args({8, 2, 1})
+    ->Args({8, 2, 2})
+    ->Args({64, 2, 1})
+    ->Args({64, 2, 2});
+BENCHMARK_TEMPLATE(BM_whole_arm_data, float)
+    ->Args({8, 0, 0})
+    ->Args({8, 0, 1})
+    ->Args({8, 0, 2})
+    ->Args({8, 2, 1})
+    ->Args({8, 2, 2});

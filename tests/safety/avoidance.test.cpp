@@ -468,6 +468,12 @@ TEST_CASE("whole arm: setup validates the gains", "[safety][avoidance][setup]") 
   p = good;
   p.k_v = -1;
   CHECK_THAT(message_of(p, 4), Catch::Contains("k_v"));
+  p = good;
+  p.esf_min_horizon = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THAT(message_of(p, 4), Catch::Contains("esf_min_horizon"));
+  p = good;
+  p.esf_min_horizon = 0.1;  // finite, infinite and values below rho0 are all valid
+  CHECK_NOTHROW(Avoidance<double>(p, 4));
   CHECK_THAT(message_of(good, -3), Catch::Contains("obstacle_capacity"));
 }
 

@@ -224,3 +224,77 @@ TEMPLATE_TEST_CASE("whole arm: clear scenes find the exact ESF_min in one pass",
     if (offset <= 30.0) CHECK(evaluated * 4 < all_pairs);
   }
 }
+
+// AvoidanceParams::esf_min_horizon: ESF_min exact up to the horizon, a certified lower bound beyond
+// it. Oracle: the same scenes with every pair exact and no horizon (the exact ESF_min of every
+// pair). Scenes from contact to well beyond rho0, so that all three outcomes occur: a pair within
+// rho0 (exact, as without a horizon), nothing within rho0 but a pair evaluated (the branch and
+// bound skipped on the pairs not evaluated), and nothing evaluated at all (a clear scene).
+TEMPLATE_TEST_CASE("whole arm: ESF_min beyond the horizon is a certified lower bound", "[safety][avoidance][culling]",
+                   float, double, long double) {
+  using Scalar = TestType;
+  const Chain<Scalar> chain;
+  std::mt19937_64 rng(4242);
+  rlfd::AvoidanceParams<Scalar> params;
+  params.alpha = Scalar(0.04);
+  params.rho0 = Scalar(0.1);
+  rlfd::AvoidanceParams<Scalar> exact_params = params;
+  exact_params.exact_all_pairs = true;
+  rlfd::AvoidanceParams<Scalar> horizon_params = params;
+  horizon_params.esf_min_horizon = params.rho0;
+  rlfd::AvoidanceParams<Scalar> below_params = params;  // a horizon below rho0 acts as rho0
+  below_params.esf_min_horizon = Scalar(-1);
+  rlfd::AvoidanceParams<Scalar> far_params = params;  // a horizon beyond every ESF: always exact
+  far_params.esf_min_horizon = Scalar(100);
+  rlfd::WholeArmAvoidance<rlfd::YumiLeftArm, Scalar> exact(exact_params, 16), horizon(horizon_params, 16),
+      below(below_params, 16), far(far_params, 16);
+  int within = 0, bound_after_pairs = 0, bound_clear = 0;
+  for (int scene = 0; scene < 300; ++scene) {
+    const Joints<Scalar> q = random_joints(chain, rng);
+    const Joints<Scalar> qdot = (Joints<Scalar>::Random() * Scalar(0.8)).eval();
+    const int count = scene % 3 == 1 ? 1 + scene % 3 : 1 + scene % 16;
+    // gaps 0–0.3 m (mostly within rho0), 0.1–0.2 m (just beyond it: pairs listed by their lower
+    // bound, none within rho0), 0.3–0.6 m (clear)
+    const double gap_lo = scene % 3 == 0 ? 0.0 : (scene % 3 == 1 ? 0.1 : 0.3);
+    const double gap_hi = scene % 3 == 1 ? 0.2 : gap_lo + 0.3;
+    const auto obstacles = threshold_obstacles(chain, q, count, gap_lo, gap_hi, 0.6, rng);
+    INFO("scene " << scene);
+    const auto status = exact.evaluate(chain, q, qdot, obstacles);
+    REQUIRE(horizon.evaluate(chain, q, qdot, obstacles) == status);
+    REQUIRE(below.evaluate(chain, q, qdot, obstacles) == status);
+    REQUIRE(far.evaluate(chain, q, qdot, obstacles) == status);
+    const auto& re = exact.result();
+    const auto& rh = horizon.result();
+    CHECK(re.esf_min_exact);
+    CHECK(far.result().esf_min_exact);
+    check_identical(far.result(), re);
+    // Below rho0 the horizon changes nothing: the same evaluation as at rho0.
+    CHECK(below.result().esf_min == rh.esf_min);
+    CHECK(below.result().esf_min_exact == rh.esf_min_exact);
+    CHECK(below.result().evaluated_pairs == rh.evaluated_pairs);
+    CHECK(rh.qdot0 == re.qdot0);
+    if (rh.esf_min_exact) {
+      check_identical(rh, re);
+      if (re.esf_min <= params.rho0) ++within;
+      continue;
+    }
+    // Beyond the horizon: nothing within rho0, q̇0 = 0, and esf_min a lower bound above rho0.
+    CHECK(re.active_pairs == 0);
+    CHECK(status == rlfd::AvoidanceStatus::kClear);
+    CHECK(rh.esf_min > params.rho0);
+    CHECK(rh.esf_min <= re.esf_min);
+    CHECK(rh.closest_capsule == -1);
+    CHECK(rh.closest_obstacle == -1);
+    CHECK(rh.qdot0.isZero());
+    CHECK(rh.evaluated_pairs < re.evaluated_pairs);
+    // The next cycle's esf_min_previous is the bound reported.
+    const Scalar reported = rh.esf_min;
+    horizon.evaluate(chain, q, qdot, obstacles);
+    CHECK(horizon.result().esf_min_previous == reported);
+    if (rh.evaluated_pairs > 0) ++bound_after_pairs; else ++bound_clear;
+  }
+  INFO("within rho0 " << within << ", bound after pairs " << bound_after_pairs << ", clear " << bound_clear);
+  CHECK(within > 30);
+  CHECK(bound_after_pairs > 10);
+  CHECK(bound_clear > 30);
+}

@@ -44,6 +44,13 @@ struct AvoidanceParams {
   /// whose certified lower bound exceeds both ρ0 and the running minimum is skipped; ESF_min and
   /// q̇0 are exact either way.
   bool exact_all_pairs = false;
+  /// ESF_min is exact whenever it is at most this value [m] (default +inf: always exact). When no
+  /// pair is within ρ0 and every pair not evaluated has a certified lower bound above the horizon,
+  /// the branch and bound for the exact ESF_min is skipped: esf_min is then that lower bound
+  /// (the true ESF_min is >= it), esf_min_exact = false and no closest pair is reported; q̇0 = 0
+  /// either way. The k-adapted CLIK needs ESF_min only up to ρ0 (ESF_min > ρ0 → pure task), so
+  /// esf_min_horizon = rho0 is the controller's setting. Any value <= ρ0 acts as ρ0. Not NaN.
+  Scalar esf_min_horizon = Eigen::NumTraits<Scalar>::infinity();
 };
 
 /// What one evaluate() found.
@@ -69,6 +76,9 @@ struct AvoidanceResult {
   LinkEsf<Scalar> closest;    ///< the closest pair: S, its velocity, ∂ESF/∂x, distance, status
   int active_pairs = 0;       ///< pairs with ESF <= ρ0 (they contribute to q̇0)
   int evaluated_pairs = 0;    ///< pairs whose ESF was computed exactly
+  /// false when esf_min is only a certified lower bound beyond AvoidanceParams::esf_min_horizon
+  /// (closest_* are then -1); true otherwise.
+  bool esf_min_exact = true;
   AvoidanceStatus status = AvoidanceStatus::kClear;
 };
 
@@ -128,6 +138,13 @@ RLFD_ESF_INLINE F cull_splat(float x) noexcept {
   for (int l = 0; l < static_cast<int>(sizeof(F) / sizeof(float)); ++l) r[l] = x;
   return r;
 }
+
+/// Lane-wise |x| of a float vector (the sign bits cleared).
+template <typename F>
+RLFD_ESF_INLINE F cull_abs(F x) noexcept {
+  using I = decltype(x < x);  // the lane mask: ints of the same width
+  return reinterpret_cast<F>(reinterpret_cast<I>(x) & ~reinterpret_cast<I>(cull_splat<F>(-0.0f)));
+}
 #endif
 
 /// Index of the lowest set bit (bits != 0).
@@ -169,6 +186,20 @@ constexpr std::array<std::uint64_t, 256> cull_lane_table() noexcept {
   return table;
 }
 inline constexpr std::array<std::uint64_t, 256> kCullLaneTable = cull_lane_table();
+
+/// The inverse of kCullByteTable: bit l set when byte l of `bytes` (lane 0 first in memory) is not 0.
+RLFD_ESF_INLINE unsigned cull_byte_bits(std::uint64_t bytes) noexcept {
+#if defined(__SSE2__) && defined(__x86_64__)
+  const __m128i b = _mm_cvtsi64_si128(static_cast<long long>(bytes));
+  return static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(b, _mm_setzero_si128()))) ^ 0xFFFFu;
+#else
+  unsigned bits = 0u;
+  unsigned char b[8];
+  std::memcpy(b, &bytes, 8);
+  for (unsigned l = 0; l < 8; ++l) bits |= (b[l] != 0 ? 1u : 0u) << l;
+  return bits;
+#endif
+}
 
 /// Appends idx0 + l for every set bit l of the 8-bit mask `bits` to list[listed...]; returns the new
 /// count. With AVX2 branch-free: the lane numbers from kCullLaneTable widened to 8 ints, idx0 added,
@@ -229,6 +260,8 @@ class WholeArmAvoidance {
                    "WholeArmAvoidance: eta must be finite and >= 0 (got ", params.eta, ")");
     check_argument(detail::esf_is_finite(params.k_v) && params.k_v >= Scalar(0),
                    "WholeArmAvoidance: k_v must be finite and >= 0 (got ", params.k_v, ")");
+    check_argument(!(params.esf_min_horizon != params.esf_min_horizon),
+                   "WholeArmAvoidance: esf_min_horizon must not be NaN");
     check_argument(obstacle_capacity >= 0, "WholeArmAvoidance: obstacle_capacity must be >= 0 (got ",
                    obstacle_capacity, ")");
     capacity_ = obstacle_capacity;
@@ -272,7 +305,6 @@ class WholeArmAvoidance {
       foz_.assign(n_padded, 0.0f);
       freach_o_.assign(n_padded, 0.0f);
       frad_o_.assign(n_padded, 0.0f);
-      fspeed2_o_.assign(n_padded, 0.0f);
     } else {
       pairs_.resize(n * static_cast<std::size_t>(num_capsules));
       pair_d2_.assign(n * kCapsPadded, Scalar(0));
@@ -456,30 +488,43 @@ class WholeArmAvoidance {
     Closest closest;
     int active = 0;
     bool invalid = false;
-    bool min_certified = false;  // ESF_min found by the clear-scene pass below
-    if (evaluated == 0 && num_obstacles > 0) {
-      // A clear scene (every lower bound > ρ0, so q̇0 = 0): pass (4) at once, one batch pass, below
-      // U, the smallest certified upper bound of a pair's ESF. The minimum m found is <= U (the pair
-      // that gives U is listed), and then exact: every other pair's ESF is >= its lower bound >= U.
-      // (Checked all the same: should rounding ever break it, the general pass (4) below runs.)
-      const Scalar upper = smallest_upper_bound_lanes(num_obstacles);
-      evaluated = select_below_lanes(num_obstacles, upper, 0);
-      evaluate_pairs_lanes(obstacles, 0, evaluated, closest, active, invalid);
-      min_certified = closest.index >= 0 && closest.esf <= upper;
-    } else {
-      evaluate_pairs_lanes(obstacles, 0, evaluated, closest, active, invalid);
-    }
-    // (4) Only when nothing is within ρ0: the exact minimum among the skipped pairs, by branch
-    // and bound (a skipped pair can only beat the running minimum when its lower bound does).
-    if (num_obstacles > 0 && !min_certified && !(closest.index >= 0 && closest.esf <= params_.rho0)) {
-      // The running minimum, or, when nothing was listed, the smallest certified upper bound of a
-      // pair's ESF (one batch pass then, not a seed pair first and the candidates after it).
-      const Scalar best = closest.index >= 0 ? closest.esf : smallest_upper_bound_lanes(num_obstacles);
-      const int begin = evaluated;
-      evaluated = select_below_lanes(num_obstacles, best, evaluated);
-      evaluate_pairs_lanes(obstacles, begin, evaluated, closest, active, invalid);
+    evaluate_pairs_lanes(obstacles, 0, evaluated, closest, active, invalid);
+    // (4) Only when nothing is within ρ0: the exact ESF_min among the skipped pairs (a skipped pair
+    // can only beat the running minimum when its lower bound does) — unless every skipped pair's
+    // lower bound is beyond the horizon, where an exact ESF_min is not asked for.
+    bool beyond_horizon = false;
+    Scalar lower = Scalar(0);  // with beyond_horizon: the certified lower bound reported as ESF_min
+    if (num_obstacles > 0 && !(closest.index >= 0 && closest.esf <= params_.rho0)) {
+      if (params_.esf_min_horizon < Eigen::NumTraits<Scalar>::infinity())
+        lower = smallest_lower_bound_lanes(num_obstacles, evaluated > 0);
+      // (a pair evaluated at or below every skipped pair's lower bound is the exact ESF_min: the
+      // branch and bound then lists nothing)
+      if (lower > params_.esf_min_horizon && !(closest.index >= 0 && closest.esf <= lower)) {
+        beyond_horizon = true;
+      } else if (evaluated == 0) {
+        // A clear scene (every lower bound > ρ0, so q̇0 = 0): one batch pass below U, the smallest
+        // certified upper bound of a pair's ESF. The minimum m found is <= U (the pair that gives U
+        // is listed), and then exact: every other pair's ESF is >= its lower bound >= U. (Checked
+        // all the same: should rounding ever break it, the general branch and bound runs after it.)
+        const Scalar upper = smallest_upper_bound_lanes(num_obstacles);
+        evaluated = select_below_lanes(num_obstacles, upper, 0);
+        evaluate_pairs_lanes(obstacles, 0, evaluated, closest, active, invalid);
+        if (!(closest.index >= 0 && closest.esf <= upper)) {
+          const int begin = evaluated;
+          const Scalar best = closest.index >= 0 ? closest.esf : smallest_upper_bound_lanes(num_obstacles);
+          evaluated = select_below_lanes(num_obstacles, best, evaluated);
+          evaluate_pairs_lanes(obstacles, begin, evaluated, closest, active, invalid);
+        }
+      } else {
+        // The branch and bound below the running minimum (pairs were evaluated, none within ρ0).
+        const int begin = evaluated;
+        const Scalar best = closest.index >= 0 ? closest.esf : smallest_upper_bound_lanes(num_obstacles);
+        evaluated = select_below_lanes(num_obstacles, best, evaluated);
+        evaluate_pairs_lanes(obstacles, begin, evaluated, closest, active, invalid);
+      }
     }
     if (invalid) return fail(AvoidanceStatus::kInvalidInput);
+    if (beyond_horizon) return finish(chain, data, active, evaluated, -1, &lower);
     return finish(chain, data, active, evaluated, closest.index);
   }
 
@@ -601,37 +646,43 @@ class WholeArmAvoidance {
   /// The obstacles' single-precision image for the bound of pass (2): centre, radius, and reach_o =
   /// radius + alpha |v_O| rounded up (the float roundings of the radius, |v_O|^2, the square root
   /// and the products, a few 2^-24 relative, are covered by the factor 1 + kCullSlack), plus
-  /// kCullSlack |o|_1 for the float rounding of the centre. The reaches are computed 8 obstacles
-  /// per float vector (one square root instruction for 8). Returns a finiteness check (NaN or inf
-  /// for a non-finite obstacle or a negative radius).
+  /// kCullSlack |o|_1 for the float rounding of the centre. The obstacles are read N at a time
+  /// into Scalar lanes (esf_batch's transposes) and their images computed in N float lanes.
+  /// Returns a finiteness check (NaN or inf for a non-finite
+  /// obstacle or a negative radius).
   Scalar prepare_obstacles_lanes(const Obstacle<Scalar>* obstacles, int num_obstacles) noexcept {
-    using LF = detail::EsfLanes<float>;
-    using VF = typename LF::V;
-    constexpr int kLanes = LF::N;
-    Scalar check = Scalar(0);
-    for (int j = 0; j < num_obstacles; ++j) {
-      const auto jj = static_cast<std::size_t>(j);
-      const Obstacle<Scalar>& o = obstacles[j];
-      const Scalar v2 = o.velocity.squaredNorm();
-      check += (v2 + o.center.sum()) + o.radius;
-      if (!(o.radius >= Scalar(0))) check = Eigen::NumTraits<Scalar>::quiet_NaN();
-      fox_[jj] = static_cast<float>(o.center.x());
-      foy_[jj] = static_cast<float>(o.center.y());
-      foz_[jj] = static_cast<float>(o.center.z());
-      frad_o_[jj] = static_cast<float>(o.radius);
-      fspeed2_o_[jj] = static_cast<float>(v2);
-    }
-    // Whole vectors: the arrays are padded to them (the padding lanes are never read as pairs).
-    const VF alpha = detail::cull_splat<VF>(static_cast<float>(params_.alpha));
-    const VF one_slack = detail::cull_splat<VF>(1.0f + detail::kCullSlack), slack = detail::cull_splat<VF>(detail::kCullSlack);
+    using L = detail::EsfLanes<Scalar>;
+    using V = typename L::V;
+    constexpr int kLanes = L::N;
+    using F = typename detail::FloatLanesOf<kLanes>::T;
+    // N obstacles at a time into lanes (esf_batch's transposes; the last batch repeats the last
+    // obstacle, whose lanes land in the padding of the float arrays), their float image computed
+    // in N float lanes and stored (nothing read back: no store-to-load forwarding across pieces).
+    V check = L::splat(Scalar(0));
+    const V zero = L::splat(Scalar(0)), nan = L::splat(Eigen::NumTraits<Scalar>::quiet_NaN());
+    const F alpha = detail::cull_splat<F>(static_cast<float>(params_.alpha));
+    const F one_slack = detail::cull_splat<F>(1.0f + detail::kCullSlack), slack = detail::cull_splat<F>(detail::kCullSlack);
     for (int j = 0; j < num_obstacles; j += kLanes) {
+      const Obstacle<Scalar>* ob[kLanes];
+      for (int l = 0; l < kLanes; ++l) ob[l] = obstacles + (j + l < num_obstacles ? j + l : num_obstacles - 1);
+      const detail::EsfBatchObstacles<Scalar> o = detail::esf_batch_gather_obstacles<Scalar>(ob);
+      const V v2 = o.vx * o.vx + o.vy * o.vy + o.vz * o.vz;
+      check = check + L::sel(L::ge(o.radius, zero), (v2 + ((o.cx + o.cy) + o.cz)) + o.radius, nan);
+      const F fx = __builtin_convertvector(o.cx, F), fy = __builtin_convertvector(o.cy, F), fz = __builtin_convertvector(o.cz, F);
+      const F radius = __builtin_convertvector(o.radius, F);
+      const F reach = radius + alpha * detail::cull_sqrt(__builtin_convertvector(v2, F));
+      const F scale = detail::cull_abs(fx) + detail::cull_abs(fy) + detail::cull_abs(fz);
+      const F rounded_up = reach * one_slack + slack * scale;
       const auto b = static_cast<std::size_t>(j);
-      const VF reach = load_floats(&frad_o_[b]) + alpha * detail::cull_sqrt(load_floats(&fspeed2_o_[b]));
-      const VF scale = LF::vabs(load_floats(&fox_[b])) + LF::vabs(load_floats(&foy_[b])) + LF::vabs(load_floats(&foz_[b]));
-      const VF rounded_up = reach * one_slack + slack * scale;
-      std::memcpy(&freach_o_[b], &rounded_up, sizeof(VF));
+      std::memcpy(fox_.data() + b, &fx, sizeof(F));
+      std::memcpy(foy_.data() + b, &fy, sizeof(F));
+      std::memcpy(foz_.data() + b, &fz, sizeof(F));
+      std::memcpy(frad_o_.data() + b, &radius, sizeof(F));
+      std::memcpy(freach_o_.data() + b, &rounded_up, sizeof(F));
     }
-    return check;
+    Scalar sum = Scalar(0);
+    for (int l = 0; l < kLanes; ++l) sum += check[l];
+    return sum;
   }
 
   /// Pass (2) in single-precision SIMD lanes (all capsules of one obstacle at a time): for each pair
@@ -713,6 +764,42 @@ class WholeArmAvoidance {
     return static_cast<Scalar>(m);
   }
 
+  /// Before pass (4), with a finite esf_min_horizon: the smallest certified lower bound
+  /// sqrt(d2) − reach of a pair's ESF (rounded down by kCullSlack times the magnitudes) over every
+  /// pair, or with `skip_evaluated` over the pairs not evaluated; NumTraits<float>::highest() when
+  /// there is none.
+  Scalar smallest_lower_bound_lanes(int num_obstacles, bool skip_evaluated) const noexcept {
+    using LF = detail::EsfLanes<float>;
+    using VF = typename LF::V;
+    using MF = typename LF::M;
+    constexpr int kLanes = LF::N;
+    const VF highest = detail::cull_splat<VF>(Eigen::NumTraits<float>::highest());
+    const VF slack = detail::cull_splat<VF>(detail::kCullSlack);
+    VF best = highest;
+    const VF lane = LF::gather([&](int l) { return static_cast<float>(l); });
+    for (int j = 0; j < num_obstacles; ++j) {
+      for (int base = 0; base < num_capsules; base += kLanes) {
+        const std::size_t bi = bound_index(base, j);
+        const VF d = detail::cull_sqrt(load_floats(&pair_d2f_[bi]));
+        const VF reach = load_floats(&pair_reachf_[bi]);
+        const VF lower = (d - reach) - slack * (d + reach);
+        // Padding lanes (capsules beyond the last) and, if asked, evaluated pairs do not count.
+        MF counts = LF::lt(lane, detail::cull_splat<VF>(static_cast<float>(num_capsules - base)));
+        if (skip_evaluated) {
+          std::uint64_t flag_bytes = 0;
+          const int lanes = num_capsules - base < kLanes ? num_capsules - base : kLanes;
+          std::memcpy(&flag_bytes, pair_evaluated_.data() + j * num_capsules + base, static_cast<std::size_t>(lanes));
+          const unsigned flagged = detail::cull_byte_bits(flag_bytes);
+          counts = counts & LF::gather_mask([&](int l) { return ((flagged >> l) & 1u) == 0u; });
+        }
+        best = LF::vmin(best, LF::sel(counts, lower, highest));
+      }
+    }
+    float m = best[0];
+    for (int l = 1; l < kLanes; ++l) m = best[l] < m ? best[l] : m;
+    return static_cast<Scalar>(m);
+  }
+
   /// Pass (4): appends to eval_list_ (from `listed` on) every pair not yet evaluated whose lower
   /// bound sqrt(d2) − reach is below `best` (rounded up); returns the new count.
   int select_below_lanes(int num_obstacles, const Scalar& best, int listed) noexcept {
@@ -725,6 +812,7 @@ class WholeArmAvoidance {
     const VF vbest = detail::cull_splat<VF>(best_up), zero = detail::cull_splat<VF>(0.0f);
     unsigned char* const flags = pair_evaluated_.data();
     int* const list = eval_list_.data();
+    const bool fresh = listed == 0;
     for (int j = 0; j < num_obstacles; ++j) {
       for (int base = 0; base < num_capsules; base += kLanes) {
         const std::size_t bi = bound_index(base, j);
@@ -732,15 +820,14 @@ class WholeArmAvoidance {
         const VF reach = vbest + load_floats(&pair_reachf_[bi]);
         const MF below = LF::gt(reach, zero) & LF::lt(d2, reach * reach);
         const unsigned bits = static_cast<unsigned>(LF::bits(below));
-        if (bits == 0u) continue;
         const int lanes = num_capsules - base < kLanes ? num_capsules - base : kLanes;
         const int idx0 = j * num_capsules + base;
-        // The lanes not yet flagged: flagged and listed as in bound_and_select_lanes.
-        unsigned flagged = 0u;
-        for (int l = 0; l < lanes; ++l) flagged |= (flags[idx0 + l] != 0 ? 1u : 0u) << l;
-        const unsigned take = bits & ~flagged & ((1u << lanes) - 1u);
+        // The lanes not yet flagged, flagged and listed branch-free as in bound_and_select_lanes
+        // (a branch on "any lane below" mispredicts: which rows have one is random). With nothing
+        // listed before (the clear-scene pass) no lane is flagged.
         std::uint64_t flag_bytes = 0;
         std::memcpy(&flag_bytes, flags + idx0, static_cast<std::size_t>(lanes));
+        const unsigned take = bits & ~(fresh ? 0u : detail::cull_byte_bits(flag_bytes)) & ((1u << lanes) - 1u);
         flag_bytes |= detail::kCullByteTable[take];
         std::memcpy(flags + idx0, &flag_bytes, static_cast<std::size_t>(lanes));
         listed = detail::cull_append(list, listed, idx0, take);
@@ -816,15 +903,31 @@ class WholeArmAvoidance {
       const M take = lane_ok & ~r.special & L::lt(r.esf, best);
       best = L::sel(take, r.esf, best);
       best_position = L::sel(take, position, best_position);
-      const M special = r.special;
+      // The lanes by masks (branch-free for the common batch): the slots, in decreasing lane order
+      // so that a padding lane (a repeat of the last pair) never overrides the pair's own slot; the
+      // statuses of the whole batch from the penetration mask (kPenetration = 1, kOk = 0), the special
+      // lanes' overwritten below; the count of active lanes.
+      static_assert(static_cast<int>(EsfStatus::kOk) == 0 && static_cast<int>(EsfStatus::kPenetration) == 1,
+                    "the batch's statuses are stored as the bytes of its penetration mask");
+      const unsigned real = left >= kLanes ? (1u << kLanes) - 1u : (1u << left) - 1u;
+      const unsigned special = static_cast<unsigned>(L::bits(r.special)) & real;
+      const unsigned active_lanes = static_cast<unsigned>(L::bits(act)) & real & ~special;
+      for (int l = kLanes - 1; l >= 0; --l)
+        slots[eval_list_[static_cast<std::size_t>(k + (l < left ? l : left - 1))]] = batch * kLanes + l;
+      const std::uint64_t status_bytes = detail::kCullByteTable[static_cast<unsigned>(L::bits(r.penetration)) & 0xFFu];
+      std::memcpy(statuses + static_cast<std::size_t>(batch) * kLanes, &status_bytes, static_cast<std::size_t>(kLanes));
+      active += __builtin_popcount(active_lanes);
+      // Δp_S of the active lanes into their frames' sums and the special lanes by the scalar kernel,
+      // in lane order (the sums' rounding then depends only on the list's order); none of either in
+      // most batches of a clear or sparse scene.
+      if ((active_lanes | special) == 0u) continue;
       const FrameSums sums(dpx, dpy, dpz, mx, my, mz);
-      L::each([&](int l) RLFD_ESF_LAMBDA_INLINE {
-        if (l >= left) return;
-        const int slot = batch * kLanes + l;
+      for (unsigned todo = active_lanes | special; todo != 0u; todo &= todo - 1u) {
+        const int l = detail::cull_lowest_bit(todo);
         const int idx = eval_list_[static_cast<std::size_t>(k + l)];
-        slots[idx] = slot;
         const int c = static_cast<int>(static_cast<unsigned>(idx) % static_cast<unsigned>(num_capsules));
-        if (L::get(special, l) != 0) {  // rare: the scalar kernel, its result put in the lane
+        if (((special >> l) & 1u) != 0u) {  // rare: the scalar kernel, its result put in the lane
+          const int slot = batch * kLanes + l;
           LinkEsf<Scalar> out;
           detail::link_esf_into(axis(c), obstacles[idx / num_capsules], alpha, out);
           store_lane(r, l, out);
@@ -832,12 +935,10 @@ class WholeArmAvoidance {
           invalid = invalid || out.status == EsfStatus::kInvalidInput;
           accumulate_pair(c, out, active);
           closest.offer(out.esf, idx);
-          return;
+          continue;
         }
-        statuses[slot] = static_cast<unsigned char>(L::get(r.penetration, l) != 0 ? EsfStatus::kPenetration : EsfStatus::kOk);
-        active += L::get(act, l) != 0 ? 1 : 0;
         sums.add_lane(l, frame_acc_[static_cast<std::size_t>(cap_frame_[static_cast<std::size_t>(c)])].data());
-      });
+      }
     }
     L::each([&](int l) RLFD_ESF_LAMBDA_INLINE {
       if (L::get(best_position, l) >= Scalar(0))
@@ -996,8 +1097,24 @@ class WholeArmAvoidance {
     };
     for (int k = 0; k < evaluated; ++k) evaluate_pair(eval_list_[static_cast<std::size_t>(k)]);
     // Pass (4), only when nothing is within ρ0: branch and bound among the skipped pairs (a pair
-    // can only beat the running minimum when d_seg − bound does).
+    // can only beat the running minimum when d_seg − bound does) — not when every skipped pair's
+    // certified lower bound (rounded down) is beyond the horizon.
     if (num_obstacles > 0 && !(closest.index >= 0 && closest.esf <= rho0)) {
+      if (params_.esf_min_horizon < Eigen::NumTraits<Scalar>::infinity()) {
+        Scalar lower = Eigen::NumTraits<Scalar>::highest();
+        for (int j = 0; j < num_obstacles; ++j)
+          for (int c = 0; c < num_capsules; ++c) {
+            if (pair_evaluated_[pair_index(c, j)]) continue;
+            const std::size_t bi = bound_index(c, j);
+            const Scalar d = sqrt(detail::esf_max(pair_d2_[bi], Scalar(0)));
+            const Scalar l = (d - pair_bound_[bi]) - slack * (d + pair_bound_[bi]);
+            lower = detail::esf_min(l, lower);
+          }
+        if (lower > params_.esf_min_horizon && !(closest.index >= 0 && closest.esf <= lower)) {
+          if (invalid) return fail(AvoidanceStatus::kInvalidInput);
+          return finish(chain, data, active, evaluated, -1, &lower);
+        }
+      }
       if (closest.index < 0) {  // seed with the pair of smallest bounded margin
         int seed = 0;
         Scalar margin_best = Scalar(0);
@@ -1034,7 +1151,10 @@ class WholeArmAvoidance {
   /// M_k (accumulated by the passes (3)–(4)); column i of J_{S,v} is z_{i−1} × (S − o_{i−1}) (joint i
   /// moves frames >= i), so Σ_S J_{S,v}ᵀ Δp_S = z_{i−1} · (M_{>=i} − o_{i−1} × F_{>=i}), Eqs. (13)–(14),
   /// in one backward pass over the frames.
-  AvoidanceStatus finish(const Chain& chain, const Data& data, int active, int evaluated, int closest_index) noexcept {
+  /// `beyond_horizon`: not null when ESF_min was not sought (every skipped pair's certified lower
+  /// bound beyond AvoidanceParams::esf_min_horizon): *beyond_horizon is reported as esf_min.
+  AvoidanceStatus finish(const Chain& chain, const Data& data, int active, int evaluated, int closest_index,
+                         const Scalar* beyond_horizon = nullptr) noexcept {
     if (active == 0) {
       result_.qdot0.setZero();  // no pair within rho0: exactly zero (Eq. (12))
     } else {
@@ -1064,10 +1184,11 @@ class WholeArmAvoidance {
       result_.closest_frame = chain.capsule_frame(c);
       result_.closest_obstacle = j;
     } else {
-      result_.esf_min = Eigen::NumTraits<Scalar>::highest();
+      result_.esf_min = beyond_horizon != nullptr ? *beyond_horizon : Eigen::NumTraits<Scalar>::highest();
       result_.closest_capsule = result_.closest_frame = result_.closest_obstacle = -1;
       result_.closest = LinkEsf<Scalar>();
     }
+    result_.esf_min_exact = beyond_horizon == nullptr;
     if (!have_previous_) result_.esf_min_previous = result_.esf_min;
     have_previous_ = true;
     if (!detail::esf_is_finite(Scalar(result_.qdot0.sum()))) return fail(AvoidanceStatus::kInvalidInput);
@@ -1081,6 +1202,7 @@ class WholeArmAvoidance {
   AvoidanceStatus fail(AvoidanceStatus status) noexcept {
     result_.qdot0.setZero();
     result_.esf_min = Scalar(0);
+    result_.esf_min_exact = true;  // (the safe value 0, not a bound)
     if (!have_previous_) result_.esf_min_previous = Scalar(0);
     have_previous_ = true;
     result_.closest_capsule = result_.closest_frame = result_.closest_obstacle = -1;
@@ -1129,7 +1251,7 @@ class WholeArmAvoidance {
   // The single-precision culling bound of the SIMD passes: capsules (a, u, L, reach_c rounded up),
   // obstacles (centre, reach_o rounded up) and per pair (d2, reach).
   std::array<float, kCapsPadded> fax_{}, fay_{}, faz_{}, fux_{}, fuy_{}, fuz_{}, flength_{}, freach_c_{}, frad_c_{};
-  std::vector<float> fox_, foy_, foz_, freach_o_, frad_o_, fspeed2_o_;
+  std::vector<float> fox_, foy_, foz_, freach_o_, frad_o_;
   std::vector<float> pair_d2f_, pair_reachf_;
   // The culling bound of the scalar passes, in Scalar precision.
   std::array<Scalar, kCapsPadded> capsule_reach_{};
