@@ -480,15 +480,14 @@ class WholeArmAvoidance {
     using std::sqrt;
     Scalar check = prepare_capsules_lanes(data) + prepare_obstacles_lanes(obstacles, num_obstacles);
     if (!detail::esf_is_finite(check)) return fail(AvoidanceStatus::kInvalidInput);
-    for (auto& acc : frame_acc_) acc.fill(Scalar(0));
-    batches_used_ = 0;
+    batches_used_ = 0;  // (frame_acc_ is zero between evaluations: finish() and fail() clear it)
 
     // (2) the bound and the list, (3) the listed pairs.
     int evaluated = bound_and_select_lanes(num_obstacles);
     Closest closest;
     int active = 0;
     bool invalid = false;
-    evaluate_pairs_lanes(obstacles, 0, evaluated, closest, active, invalid);
+    if (evaluated > 0) evaluate_pairs_lanes(obstacles, 0, evaluated, closest, active, invalid);
     // (4) Only when nothing is within ρ0: the exact ESF_min among the skipped pairs (a skipped pair
     // can only beat the running minimum when its lower bound does) — unless every skipped pair's
     // lower bound is beyond the horizon, where an exact ESF_min is not asked for.
@@ -922,8 +921,9 @@ class WholeArmAvoidance {
       // most batches of a clear or sparse scene.
       if ((active_lanes | special) == 0u) continue;
       const FrameSums sums(dpx, dpy, dpz, mx, my, mz);
-      for (unsigned todo = active_lanes | special; todo != 0u; todo &= todo - 1u) {
-        const int l = detail::cull_lowest_bit(todo);
+      const unsigned todo = active_lanes | special;
+      L::each([&](int l) RLFD_ESF_LAMBDA_INLINE {  // (unrolled: in a busy scene most lanes are active)
+        if (((todo >> l) & 1u) == 0u) return;
         const int idx = eval_list_[static_cast<std::size_t>(k + l)];
         const int c = static_cast<int>(static_cast<unsigned>(idx) % static_cast<unsigned>(num_capsules));
         if (((special >> l) & 1u) != 0u) {  // rare: the scalar kernel, its result put in the lane
@@ -935,10 +935,10 @@ class WholeArmAvoidance {
           invalid = invalid || out.status == EsfStatus::kInvalidInput;
           accumulate_pair(c, out, active);
           closest.offer(out.esf, idx);
-          continue;
+          return;
         }
         sums.add_lane(l, frame_acc_[static_cast<std::size_t>(cap_frame_[static_cast<std::size_t>(c)])].data());
-      }
+      });
     }
     L::each([&](int l) RLFD_ESF_LAMBDA_INLINE {
       if (L::get(best_position, l) >= Scalar(0))
@@ -1055,7 +1055,7 @@ class WholeArmAvoidance {
       if (!(o.radius >= Scalar(0))) check = Eigen::NumTraits<Scalar>::quiet_NaN();
     }
     if (!detail::esf_is_finite(check)) return fail(AvoidanceStatus::kInvalidInput);
-    for (auto& acc : frame_acc_) acc.fill(Scalar(0));
+    // (frame_acc_ is zero between evaluations: finish() and fail() clear it)
 
     // Pass (2): the certified lower bound d_seg − (reach_c + reach_o) of every pair, and the list.
     const Scalar rho0 = params_.rho0;
@@ -1173,6 +1173,7 @@ class WholeArmAvoidance {
                      ez = mz - (o.x() * fy - o.y() * fx);
         result_.qdot0(i - 1) = params_.k_v * (R(0, 2) * ex + R(1, 2) * ey + R(2, 2) * ez);
       }
+      clear_frame_sums();
     }
     result_.active_pairs = active;
     result_.evaluated_pairs = evaluated;
@@ -1198,8 +1199,15 @@ class WholeArmAvoidance {
     return result_.status;
   }
 
+  /// The per-frame sums back to zero, as every evaluation expects them (only a pair within ρ0 adds
+  /// to them, and such a pair makes `active` > 0, so a clear evaluation leaves them zero).
+  void clear_frame_sums() noexcept {
+    for (auto& acc : frame_acc_) acc.fill(Scalar(0));
+  }
+
   /// Safe output: no avoidance motion and ESF_min = 0, which a controller treats as a stop.
   AvoidanceStatus fail(AvoidanceStatus status) noexcept {
+    clear_frame_sums();  // (an evaluation may fail after some pairs were accumulated)
     result_.qdot0.setZero();
     result_.esf_min = Scalar(0);
     result_.esf_min_exact = true;  // (the safe value 0, not a bound)
