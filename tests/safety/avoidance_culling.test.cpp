@@ -249,7 +249,7 @@ TEMPLATE_TEST_CASE("whole arm: ESF_min beyond the horizon is a certified lower b
   rlfd::WholeArmAvoidance<rlfd::YumiLeftArm, Scalar> exact(exact_params, 16), horizon(horizon_params, 16),
       below(below_params, 16), far(far_params, 16);
   int within = 0, bound_after_pairs = 0, bound_clear = 0;
-  for (int scene = 0; scene < 300; ++scene) {
+  for (int scene = 0; scene < 600; ++scene) {
     const Joints<Scalar> q = random_joints(chain, rng);
     const Joints<Scalar> qdot = (Joints<Scalar>::Random() * Scalar(0.8)).eval();
     const int count = scene % 3 == 1 ? 1 + scene % 3 : 1 + scene % 16;
@@ -294,7 +294,7 @@ TEMPLATE_TEST_CASE("whole arm: ESF_min beyond the horizon is a certified lower b
     if (rh.evaluated_pairs > 0) ++bound_after_pairs; else ++bound_clear;
   }
   INFO("within rho0 " << within << ", bound after pairs " << bound_after_pairs << ", clear " << bound_clear);
-  CHECK(within > 30);
-  CHECK(bound_after_pairs > 10);
-  CHECK(bound_clear > 30);
+  CHECK(within > 60);  // (each outcome seen often: the counts vary with the compiler's order of
+  CHECK(bound_after_pairs > 10);  // evaluating the scene generator's random arguments)
+  CHECK(bound_clear > 60);
 }

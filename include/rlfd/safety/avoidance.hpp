@@ -49,7 +49,8 @@ struct AvoidanceParams {
   /// the branch and bound for the exact ESF_min is skipped: esf_min is then that lower bound
   /// (the true ESF_min is >= it), esf_min_exact = false and no closest pair is reported; q̇0 = 0
   /// either way. The k-adapted CLIK needs ESF_min only up to ρ0 (ESF_min > ρ0 → pure task), so
-  /// esf_min_horizon = rho0 is the controller's setting. Any value <= ρ0 acts as ρ0. Not NaN.
+  /// esf_min_horizon = rho0 is the controller's setting. The horizon applied is max(horizon, ρ0): a
+  /// reported bound is always above ρ0. Not NaN.
   Scalar esf_min_horizon = Eigen::NumTraits<Scalar>::infinity();
 };
 
@@ -413,6 +414,10 @@ class WholeArmAvoidance {
     }
   };
 
+  /// The horizon as applied: at least ρ0 (ESF_min within ρ0 is always exact, and a reported lower
+  /// bound is then always above ρ0).
+  Scalar horizon() const noexcept { return params_.esf_min_horizon > params_.rho0 ? params_.esf_min_horizon : params_.rho0; }
+
   bool valid_pair(int capsule, int obstacle) const noexcept {
     return capsule >= 0 && capsule < num_capsules && obstacle >= 0 && obstacle < num_obstacles_;
   }
@@ -498,7 +503,7 @@ class WholeArmAvoidance {
         lower = smallest_lower_bound_lanes(num_obstacles, evaluated > 0);
       // (a pair evaluated at or below every skipped pair's lower bound is the exact ESF_min: the
       // branch and bound then lists nothing)
-      if (lower > params_.esf_min_horizon && !(closest.index >= 0 && closest.esf <= lower)) {
+      if (lower > horizon() && !(closest.index >= 0 && closest.esf <= lower)) {
         beyond_horizon = true;
       } else if (evaluated == 0) {
         // A clear scene (every lower bound > ρ0, so q̇0 = 0): one batch pass below U, the smallest
@@ -1110,7 +1115,7 @@ class WholeArmAvoidance {
             const Scalar l = (d - pair_bound_[bi]) - slack * (d + pair_bound_[bi]);
             lower = detail::esf_min(l, lower);
           }
-        if (lower > params_.esf_min_horizon && !(closest.index >= 0 && closest.esf <= lower)) {
+        if (lower > horizon() && !(closest.index >= 0 && closest.esf <= lower)) {
           if (invalid) return fail(AvoidanceStatus::kInvalidInput);
           return finish(chain, data, active, evaluated, -1, &lower);
         }
