@@ -15,9 +15,12 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -211,7 +214,60 @@ void to_lanes(const Scene<Scalar>& scene, int base, rlfd::detail::EsfBatchCapsul
   }
 }
 
+/// The same bits in every field (NaNs included).
+template <typename Scalar>
+bool same_bits(const rlfd::LinkEsf<Scalar>& x, const rlfd::LinkEsf<Scalar>& y) {
+  const auto fields = [](const rlfd::LinkEsf<Scalar>& e) {
+    return std::array<Scalar, 12>{e.esf, e.s, e.point.x(), e.point.y(), e.point.z(), e.point_velocity.x(),
+                                  e.point_velocity.y(), e.point_velocity.z(), e.gradient.x(), e.gradient.y(),
+                                  e.gradient.z(), e.distance};
+  };
+  const auto fx = fields(x), fy = fields(y);
+  return x.status == y.status && std::memcmp(fx.data(), fy.data(), sizeof(Scalar) * fx.size()) == 0;
+}
+
 }  // namespace
+
+TEMPLATE_TEST_CASE("link_esf_batch: the same bits for a pair whatever the count and offset",
+                   "[safety][esf][batch][bits]", float, double) {
+  // Each pair's result must not depend on where it falls in the batches (whole batches, the padded
+  // last batch) nor on its neighbours; the lanes the scalar kernel handles (coincident, invalid
+  // input) are its own result, bit for bit. (Not checked for float with FMA: there a pair in two
+  // interleaved batches, link_esf_batch_into2, may differ in the last bits from the same pair in a
+  // single batch; the compiler contracts the two instantiations differently.)
+  using Scalar = TestType;
+  constexpr int kCount = 1024 + 3 + 1;
+  const auto scene = make_scene<Scalar>(77, kCount, [](int i) { return i * 5; });  // every kind, mixed
+  const Scalar alpha = Scalar(0.03);
+  std::vector<rlfd::LinkEsf<Scalar>> all(kCount);
+  rlfd::link_esf_batch(scene.axes.data(), scene.obstacles.data(), kCount, alpha, all.data());
+  int scalar_lanes = 0;
+  for (int i = 0; i < kCount; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (all[k].status != rlfd::EsfStatus::kCoincident && all[k].status != rlfd::EsfStatus::kInvalidInput) continue;
+    ++scalar_lanes;
+    rlfd::LinkEsf<Scalar> scalar;
+    rlfd::detail::link_esf_into(scene.axes[k], scene.obstacles[k], alpha, scalar);
+    CHECK(same_bits(all[k], scalar));
+  }
+  CHECK(scalar_lanes > 50);
+#if defined(__FMA__)
+  if (!std::is_same<Scalar, double>::value) return;
+#endif
+  for (const int count : {0, 1, 3, 5, 8, 17, 1024 + 3}) {
+    for (const int offset : {0, 1}) {
+      INFO("count " << count << " offset " << offset);
+      std::vector<rlfd::LinkEsf<Scalar>> out(static_cast<std::size_t>(count) + 1);
+      out.back() = all.back();
+      rlfd::link_esf_batch(scene.axes.data() + offset, scene.obstacles.data() + offset, count, alpha, out.data());
+      int mismatches = 0;
+      for (int i = 0; i < count; ++i)
+        mismatches += !same_bits(out[static_cast<std::size_t>(i)], all[static_cast<std::size_t>(i + offset)]);
+      CHECK(mismatches == 0);
+      CHECK(same_bits(out.back(), all.back()));  // nothing written past out[count - 1]
+    }
+  }
+}
 
 TEMPLATE_TEST_CASE("batched link ESF agrees with the scalar kernel on thousands of seeded pairs",
                    "[safety][esf][batch]", float, double) {
