@@ -503,9 +503,9 @@ class WholeArmAvoidance {
         lower = smallest_lower_bound_lanes(num_obstacles, evaluated > 0);
       // (a pair evaluated at or below every skipped pair's lower bound is the exact ESF_min: the
       // branch and bound then lists nothing)
-      if (lower > horizon() && !(closest.index >= 0 && closest.esf <= lower)) {
-        beyond_horizon = true;
-      } else if (evaluated == 0) {
+      beyond_horizon = lower > horizon() && !(closest.index >= 0 && closest.esf <= lower);
+      bool min_certified = beyond_horizon;
+      if (!beyond_horizon && evaluated == 0) {
         // A clear scene (every lower bound > ρ0, so q̇0 = 0): one batch pass below U, the smallest
         // certified upper bound of a pair's ESF. The minimum m found is <= U (the pair that gives U
         // is listed), and then exact: every other pair's ESF is >= its lower bound >= U. (Checked
@@ -513,14 +513,10 @@ class WholeArmAvoidance {
         const Scalar upper = smallest_upper_bound_lanes(num_obstacles);
         evaluated = select_below_lanes(num_obstacles, upper, 0);
         evaluate_pairs_lanes(obstacles, 0, evaluated, closest, active, invalid);
-        if (!(closest.index >= 0 && closest.esf <= upper)) {
-          const int begin = evaluated;
-          const Scalar best = closest.index >= 0 ? closest.esf : smallest_upper_bound_lanes(num_obstacles);
-          evaluated = select_below_lanes(num_obstacles, best, evaluated);
-          evaluate_pairs_lanes(obstacles, begin, evaluated, closest, active, invalid);
-        }
-      } else {
-        // The branch and bound below the running minimum (pairs were evaluated, none within ρ0).
+        min_certified = closest.index >= 0 && closest.esf <= upper;
+      }
+      if (!min_certified) {
+        // The branch and bound below the running minimum (or, with nothing evaluated, below U).
         const int begin = evaluated;
         const Scalar best = closest.index >= 0 ? closest.esf : smallest_upper_bound_lanes(num_obstacles);
         evaluated = select_below_lanes(num_obstacles, best, evaluated);
@@ -652,8 +648,7 @@ class WholeArmAvoidance {
   /// and the products, a few 2^-24 relative, are covered by the factor 1 + kCullSlack), plus
   /// kCullSlack |o|_1 for the float rounding of the centre. The obstacles are read N at a time
   /// into Scalar lanes (esf_batch's transposes) and their images computed in N float lanes.
-  /// Returns a finiteness check (NaN or inf for a non-finite
-  /// obstacle or a negative radius).
+  /// Returns a finiteness check (NaN or inf for a non-finite obstacle or a negative radius).
   Scalar prepare_obstacles_lanes(const Obstacle<Scalar>* obstacles, int num_obstacles) noexcept {
     using L = detail::EsfLanes<Scalar>;
     using V = typename L::V;
@@ -737,19 +732,19 @@ class WholeArmAvoidance {
     return listed;
   }
 
-  /// Pass (4) when nothing is within ρ0 and nothing was evaluated: the smallest certified upper
-  /// bound of a pair's ESF,
-  /// ESF <= ESF(s_near) <= d_seg − radii + alpha max|v_O − v_P| <= sqrt(d2) + reach − 2 radii (1 − 2^-16)
-  /// (reach = radii + alpha (max|v_P| + |v_O|) inflated by kCullSlack, which also covers
-  /// d_seg − sqrt(d2)), rounded up by kCullSlack times the magnitudes involved.
-  Scalar smallest_upper_bound_lanes(int num_obstacles) const noexcept {
+  /// The smallest of bound(d, reach, radii) over the pairs (or, with `skip_evaluated`, over the pairs
+  /// not evaluated) in single-precision lanes, d = sqrt(d2) and reach from pass (2), radii = both
+  /// radii; NumTraits<float>::highest() when there is none. Padding lanes (capsules beyond the
+  /// last) never count.
+  template <typename Bound>
+  Scalar smallest_over_pairs_lanes(int num_obstacles, bool skip_evaluated, const Bound& bound) const noexcept {
     using LF = detail::EsfLanes<float>;
     using VF = typename LF::V;
+    using MF = typename LF::M;
     constexpr int kLanes = LF::N;
-    using detail::kCullSlack;
-    VF best = detail::cull_splat<VF>(Eigen::NumTraits<float>::highest());
-    const VF two_down = detail::cull_splat<VF>(2.0f * (1.0f - kCullSlack)), two = detail::cull_splat<VF>(2.0f),
-             slack = detail::cull_splat<VF>(kCullSlack);
+    const VF highest = detail::cull_splat<VF>(Eigen::NumTraits<float>::highest());
+    const VF lane = LF::gather([&](int l) { return static_cast<float>(l); });
+    VF best = highest;
     for (int j = 0; j < num_obstacles; ++j) {
       const VF radius_o = detail::cull_splat<VF>(frad_o_[static_cast<std::size_t>(j)]);
       for (int base = 0; base < num_capsules; base += kLanes) {
@@ -757,37 +752,6 @@ class WholeArmAvoidance {
         const VF d = detail::cull_sqrt(load_floats(&pair_d2f_[bi]));
         const VF reach = load_floats(&pair_reachf_[bi]);
         const VF radii = load_floats(&frad_c_[static_cast<std::size_t>(base)]) + radius_o;
-        const VF upper = (d + reach - two_down * radii) + slack * (d + reach + two * radii);
-        // Padding lanes (capsules beyond the last) do not count.
-        const VF lane = LF::gather([&](int l) { return static_cast<float>(base + l); });
-        best = LF::sel(LF::lt(lane, detail::cull_splat<VF>(static_cast<float>(num_capsules))), LF::vmin(best, upper), best);
-      }
-    }
-    float m = best[0];
-    for (int l = 1; l < kLanes; ++l) m = best[l] < m ? best[l] : m;
-    return static_cast<Scalar>(m);
-  }
-
-  /// Before pass (4), with a finite esf_min_horizon: the smallest certified lower bound
-  /// sqrt(d2) − reach of a pair's ESF (rounded down by kCullSlack times the magnitudes) over every
-  /// pair, or with `skip_evaluated` over the pairs not evaluated; NumTraits<float>::highest() when
-  /// there is none.
-  Scalar smallest_lower_bound_lanes(int num_obstacles, bool skip_evaluated) const noexcept {
-    using LF = detail::EsfLanes<float>;
-    using VF = typename LF::V;
-    using MF = typename LF::M;
-    constexpr int kLanes = LF::N;
-    const VF highest = detail::cull_splat<VF>(Eigen::NumTraits<float>::highest());
-    const VF slack = detail::cull_splat<VF>(detail::kCullSlack);
-    VF best = highest;
-    const VF lane = LF::gather([&](int l) { return static_cast<float>(l); });
-    for (int j = 0; j < num_obstacles; ++j) {
-      for (int base = 0; base < num_capsules; base += kLanes) {
-        const std::size_t bi = bound_index(base, j);
-        const VF d = detail::cull_sqrt(load_floats(&pair_d2f_[bi]));
-        const VF reach = load_floats(&pair_reachf_[bi]);
-        const VF lower = (d - reach) - slack * (d + reach);
-        // Padding lanes (capsules beyond the last) and, if asked, evaluated pairs do not count.
         MF counts = LF::lt(lane, detail::cull_splat<VF>(static_cast<float>(num_capsules - base)));
         if (skip_evaluated) {
           std::uint64_t flag_bytes = 0;
@@ -796,12 +760,39 @@ class WholeArmAvoidance {
           const unsigned flagged = detail::cull_byte_bits(flag_bytes);
           counts = counts & LF::gather_mask([&](int l) { return ((flagged >> l) & 1u) == 0u; });
         }
-        best = LF::vmin(best, LF::sel(counts, lower, highest));
+        best = LF::vmin(best, LF::sel(counts, bound(d, reach, radii), highest));
       }
     }
     float m = best[0];
     for (int l = 1; l < kLanes; ++l) m = best[l] < m ? best[l] : m;
     return static_cast<Scalar>(m);
+  }
+
+  /// Pass (4) when nothing is within ρ0 and nothing was evaluated: the smallest certified upper
+  /// bound of a pair's ESF,
+  /// ESF <= ESF(s_near) <= d_seg − radii + alpha max|v_O − v_P| <= sqrt(d2) + reach − 2 radii (1 − 2^-16)
+  /// (reach = radii + alpha (max|v_P| + |v_O|) inflated by kCullSlack, which also covers
+  /// d_seg − sqrt(d2)), rounded up by kCullSlack times the magnitudes involved.
+  Scalar smallest_upper_bound_lanes(int num_obstacles) const noexcept {
+    using VF = typename detail::EsfLanes<float>::V;
+    using detail::kCullSlack;
+    const VF two_down = detail::cull_splat<VF>(2.0f * (1.0f - kCullSlack)), two = detail::cull_splat<VF>(2.0f),
+             slack = detail::cull_splat<VF>(kCullSlack);
+    return smallest_over_pairs_lanes(num_obstacles, false, [&](const VF& d, const VF& reach, const VF& radii) {
+      return (d + reach - two_down * radii) + slack * (d + reach + two * radii);
+    });
+  }
+
+  /// Before pass (4), with a finite esf_min_horizon: the smallest certified lower bound
+  /// sqrt(d2) − reach of a pair's ESF (rounded down by kCullSlack times the magnitudes) over every
+  /// pair, or with `skip_evaluated` over the pairs not evaluated; NumTraits<float>::highest() when
+  /// there is none.
+  Scalar smallest_lower_bound_lanes(int num_obstacles, bool skip_evaluated) const noexcept {
+    using VF = typename detail::EsfLanes<float>::V;
+    const VF slack = detail::cull_splat<VF>(detail::kCullSlack);
+    return smallest_over_pairs_lanes(num_obstacles, skip_evaluated, [&](const VF& d, const VF& reach, const VF&) {
+      return (d - reach) - slack * (d + reach);
+    });
   }
 
   /// Pass (4): appends to eval_list_ (from `listed` on) every pair not yet evaluated whose lower
@@ -926,9 +917,9 @@ class WholeArmAvoidance {
       // most batches of a clear or sparse scene.
       if ((active_lanes | special) == 0u) continue;
       const FrameSums sums(dpx, dpy, dpz, mx, my, mz);
-      const unsigned todo = active_lanes | special;
+      const unsigned visited = active_lanes | special;  // the lanes with work left
       L::each([&](int l) RLFD_ESF_LAMBDA_INLINE {  // (unrolled: in a busy scene most lanes are active)
-        if (((todo >> l) & 1u) == 0u) return;
+        if (((visited >> l) & 1u) == 0u) return;
         const int idx = eval_list_[static_cast<std::size_t>(k + l)];
         const int c = static_cast<int>(static_cast<unsigned>(idx) % static_cast<unsigned>(num_capsules));
         if (((special >> l) & 1u) != 0u) {  // rare: the scalar kernel, its result put in the lane
