@@ -732,12 +732,12 @@ class WholeArmAvoidance {
     return listed;
   }
 
-  /// The smallest of bound(d, reach, radii) over the pairs (or, with `skip_evaluated`, over the pairs
+  /// The smallest of bound(d, reach, radii) over the pairs (or, with kSkipEvaluated, over the pairs
   /// not evaluated) in single-precision lanes, d = sqrt(d2) and reach from pass (2), radii = both
   /// radii; NumTraits<float>::highest() when there is none. Padding lanes (capsules beyond the
   /// last) never count.
-  template <typename Bound>
-  Scalar smallest_over_pairs_lanes(int num_obstacles, bool skip_evaluated, const Bound& bound) const noexcept {
+  template <bool kSkipEvaluated, typename Bound>
+  RLFD_ESF_INLINE Scalar smallest_over_pairs_lanes(int num_obstacles, const Bound& bound) const noexcept {
     using LF = detail::EsfLanes<float>;
     using VF = typename LF::V;
     using MF = typename LF::M;
@@ -753,7 +753,7 @@ class WholeArmAvoidance {
         const VF reach = load_floats(&pair_reachf_[bi]);
         const VF radii = load_floats(&frad_c_[static_cast<std::size_t>(base)]) + radius_o;
         MF counts = LF::lt(lane, detail::cull_splat<VF>(static_cast<float>(num_capsules - base)));
-        if (skip_evaluated) {
+        if constexpr (kSkipEvaluated) {
           std::uint64_t flag_bytes = 0;
           const int lanes = num_capsules - base < kLanes ? num_capsules - base : kLanes;
           std::memcpy(&flag_bytes, pair_evaluated_.data() + j * num_capsules + base, static_cast<std::size_t>(lanes));
@@ -778,7 +778,7 @@ class WholeArmAvoidance {
     using detail::kCullSlack;
     const VF two_down = detail::cull_splat<VF>(2.0f * (1.0f - kCullSlack)), two = detail::cull_splat<VF>(2.0f),
              slack = detail::cull_splat<VF>(kCullSlack);
-    return smallest_over_pairs_lanes(num_obstacles, false, [&](const VF& d, const VF& reach, const VF& radii) {
+    return smallest_over_pairs_lanes<false>(num_obstacles, [&](const VF& d, const VF& reach, const VF& radii) RLFD_ESF_LAMBDA_INLINE {
       return (d + reach - two_down * radii) + slack * (d + reach + two * radii);
     });
   }
@@ -790,9 +790,11 @@ class WholeArmAvoidance {
   Scalar smallest_lower_bound_lanes(int num_obstacles, bool skip_evaluated) const noexcept {
     using VF = typename detail::EsfLanes<float>::V;
     const VF slack = detail::cull_splat<VF>(detail::kCullSlack);
-    return smallest_over_pairs_lanes(num_obstacles, skip_evaluated, [&](const VF& d, const VF& reach, const VF&) {
+    const auto lower = [&](const VF& d, const VF& reach, const VF&) RLFD_ESF_LAMBDA_INLINE {
       return (d - reach) - slack * (d + reach);
-    });
+    };
+    return skip_evaluated ? smallest_over_pairs_lanes<true>(num_obstacles, lower)
+                          : smallest_over_pairs_lanes<false>(num_obstacles, lower);
   }
 
   /// Pass (4): appends to eval_list_ (from `listed` on) every pair not yet evaluated whose lower
