@@ -142,17 +142,25 @@ void BM_link_esf_throughput(benchmark::State& state) {
 /// lanes (structure of arrays, one EsfBatchCapsules / EsfBatchObstacles per N pairs, what
 /// WholeArmAvoidance gathers from its own arrays), through detail::link_esf_batch_lanes, the
 /// results kept in lanes; the lanes the fast path does not certify are recomputed by the scalar
-/// kernel inside the timed loop. Counter "per_pair": CPU time per pair.
+/// kernel after each batch, inside the timed loop. Counter "per_pair": CPU time per pair.
+/// Arg 0: batches independent of each other; 1: each batch's first input depends on the previous
+/// batch's result (an opaque zero times its gradient), so that batches cannot overlap: one batch's
+/// latency; 2: two independent batches interleaved in program order (link_esf_batch_lanes2).
+/// Reading them: 1 ≈ 0, independent batches do not overlap in the out-of-order window; 2 below 0,
+/// they would when interleaved (the window, not the instructions, bounds the kernel); 2 ≥ 0, the
+/// throughput of the kernel's instructions does.
 template <typename Scalar>
 void BM_link_esf_lanes(benchmark::State& state) {
   using L = rlfd::detail::EsfLanes<Scalar>;
   constexpr std::size_t kLanes = static_cast<std::size_t>(L::N);
+  const int mode = static_cast<int>(state.range(0));
   std::vector<rlfd::MovingCapsule<Scalar>> capsules;
   std::vector<rlfd::Obstacle<Scalar>> obstacles;
   random_pairs(capsules, obstacles, true);
   std::vector<rlfd::CapsuleAxis<Scalar>> prepared;
   for (const auto& c : capsules) prepared.push_back(rlfd::prepare_capsule(c));
   constexpr std::size_t kBatches = kPairs / kLanes;
+  static_assert(kBatches % 2 == 0, "mode 2 takes the batches two at a time");
   std::vector<rlfd::detail::EsfBatchCapsules<Scalar>> caps(kBatches);
   std::vector<rlfd::detail::EsfBatchObstacles<Scalar>> obs(kBatches);
   std::vector<rlfd::detail::EsfBatchResult<Scalar>> out(kBatches);
@@ -163,23 +171,47 @@ void BM_link_esf_lanes(benchmark::State& state) {
     rlfd::detail::esf_batch_gather<Scalar>(lk, ob, caps[b], obs[b]);
   }
   const Scalar alpha = Scalar(0.03);
+  volatile Scalar opaque_zero = Scalar(0);  // read once: the compiler cannot fold the dependency away
+  const typename L::V zero = L::splat(opaque_zero);
   rlfd::LinkEsf<Scalar> fallback;
+  const auto uncertified_lanes = [&](std::size_t b) {  // the scalar kernel, as the whole arm does
+    if (L::any(out[b].special))
+      for (std::size_t l = 0; l < kLanes; ++l)
+        if (out[b].special[static_cast<int>(l)] != 0) {
+          rlfd::detail::link_esf_into(prepared[b * kLanes + l], obstacles[b * kLanes + l], alpha, fallback);
+          benchmark::DoNotOptimize(fallback);
+        }
+  };
   for (auto _ : state) {
-    for (std::size_t b = 0; b < kBatches; ++b) {
-      rlfd::detail::link_esf_batch_lanes<Scalar>(caps[b], obs[b], alpha, out[b]);
-      if (L::any(out[b].special))
-        for (std::size_t l = 0; l < kLanes; ++l)
-          if (out[b].special[static_cast<int>(l)] != 0) {
-            rlfd::detail::link_esf_into(prepared[b * kLanes + l], obstacles[b * kLanes + l], alpha, fallback);
-            benchmark::DoNotOptimize(fallback);
-          }
+    if (mode == 1) {
+      typename L::V carry = zero;
+      for (std::size_t b = 0; b < kBatches; ++b) {
+        rlfd::detail::EsfBatchCapsules<Scalar> c = caps[b];
+        c.ax = c.ax + carry;
+        rlfd::detail::link_esf_batch_lanes<Scalar>(c, obs[b], alpha, out[b]);
+        uncertified_lanes(b);
+        carry = out[b].gx * zero;
+      }
+    } else if (mode == 2) {
+      for (std::size_t b = 0; b < kBatches; b += 2) {
+        rlfd::detail::link_esf_batch_lanes2<Scalar>(caps[b], obs[b], caps[b + 1], obs[b + 1], alpha, out[b], out[b + 1]);
+        uncertified_lanes(b);
+        uncertified_lanes(b + 1);
+      }
+    } else {
+      for (std::size_t b = 0; b < kBatches; ++b) {
+        rlfd::detail::link_esf_batch_lanes<Scalar>(caps[b], obs[b], alpha, out[b]);
+        uncertified_lanes(b);
+      }
     }
     benchmark::DoNotOptimize(out.data());
     benchmark::ClobberMemory();
   }
   state.counters["per_pair"] = benchmark::Counter(static_cast<double>(kBatches * kLanes),
                                                   benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
-  state.SetLabel("lane kernel, pairs in lanes, moving");
+  state.SetLabel(mode == 1   ? "lane kernel, pairs in lanes, moving, each batch after the previous one"
+                 : mode == 2 ? "lane kernel, pairs in lanes, moving, two batches interleaved (lanes2)"
+                             : "lane kernel, pairs in lanes, moving");
 }
 
 /// Roofline of the pair kernel: the throughput of its divide/square-root unit. Per pair the
@@ -399,8 +431,8 @@ BENCHMARK_TEMPLATE(BM_link_esf_prepared, double)->Arg(1)->Arg(0);
 BENCHMARK_TEMPLATE(BM_link_esf_prepared, float)->Arg(1);
 BENCHMARK_TEMPLATE(BM_link_esf_throughput, double)->Arg(0)->Arg(1);
 BENCHMARK_TEMPLATE(BM_link_esf_throughput, float)->Arg(0)->Arg(1);
-BENCHMARK_TEMPLATE(BM_link_esf_lanes, double);
-BENCHMARK_TEMPLATE(BM_link_esf_lanes, float);
+BENCHMARK_TEMPLATE(BM_link_esf_lanes, double)->Arg(0)->Arg(1)->Arg(2);
+BENCHMARK_TEMPLATE(BM_link_esf_lanes, float)->Arg(0)->Arg(1)->Arg(2);
 BENCHMARK_TEMPLATE(BM_roofline_div_sqrt, double)->Arg(0)->Arg(1);
 BENCHMARK_TEMPLATE(BM_roofline_div_sqrt, float)->Arg(0)->Arg(1);
 // Args: obstacles, mode (0 certified culling, 1 every pair exact, 2 culling with ESF_min horizon

@@ -232,9 +232,9 @@ TEMPLATE_TEST_CASE("link_esf_batch: the same bits for a pair whatever the count 
                    "[safety][esf][batch][bits]", float, double) {
   // Each pair's result must not depend on where it falls in the batches (whole batches, the padded
   // last batch) nor on its neighbours; the lanes the scalar kernel handles (coincident, invalid
-  // input) are its own result, bit for bit. (Not checked for float with FMA: there a pair in two
-  // interleaved batches, link_esf_batch_into2, may differ in the last bits from the same pair in a
-  // single batch; the compiler contracts the two instantiations differently.)
+  // input) are its own result, bit for bit. (link_esf_batch interleaves two batches only for double
+  // without FMA, where both paths round alike; with FMA the compiler contracts products and sums
+  // differently in the two instantiations.)
   using Scalar = TestType;
   constexpr int kCount = 1024 + 3 + 1;
   const auto scene = make_scene<Scalar>(77, kCount, [](int i) { return i * 5; });  // every kind, mixed
@@ -251,9 +251,6 @@ TEMPLATE_TEST_CASE("link_esf_batch: the same bits for a pair whatever the count 
     CHECK(same_bits(all[k], scalar));
   }
   CHECK(scalar_lanes > 50);
-#if defined(__FMA__)
-  if (!std::is_same<Scalar, double>::value) return;
-#endif
   for (const int count : {0, 1, 3, 5, 8, 17, 1024 + 3}) {
     for (const int offset : {0, 1}) {
       INFO("count " << count << " offset " << offset);

@@ -182,9 +182,9 @@ struct EsfExponentBits<float> {
 };
 
 /// Lane-wise helpers of the batched kernel on the native vector (masks: all-ones / all-zero lanes).
-// (EsfLanes2 below runs two vectors side by side: faster per pair on Zen 1 for float, where one
-// vector's dependency chain leaves the pipes idle; link_esf_batch uses it for whole pairs of float
-// batches, and for double without AVX.)
+// (EsfLanes2 below runs two vectors side by side; link_esf_batch uses it only for double in 2 lanes,
+// without AVX, where it is faster per pair on Zen 1. With AVX, and for float, single batches measure
+// faster.)
 template <typename Scalar>
 struct EsfLanes {
   using Simd = EsfSimd<Scalar>;
@@ -852,10 +852,11 @@ RLFD_ESF_INLINE void link_esf_batch_into2(const CapsuleAxis<Scalar>* links, cons
 
 /// Link ESF, Eqs. (8)–(11), of `count` independent pairs (links[i], obstacles[i]) -> out[i],
 /// evaluated in SIMD lanes, N at a time (N = 4 doubles / 8 floats with AVX, 2 / 4 without; other
-/// scalars pair by pair), two batches interleaved (2 N pairs) while they last except for double
-/// with AVX. Each result is link_esf(links[i], obstacles[i], alpha) to rounding (the same status;
-/// lanes the fast path does not certify are the scalar kernel's own result). noexcept,
-/// allocation-free; count <= 0 does nothing.
+/// scalars pair by pair; for double without AVX two batches interleaved, 2 N pairs, while they
+/// last). Each result is link_esf(links[i], obstacles[i], alpha) to rounding (the same status;
+/// lanes the fast path does not certify are the scalar kernel's own result), and the same bits
+/// whatever the pair's position in the arrays and the count. noexcept, allocation-free; count <= 0
+/// does nothing.
 template <typename Scalar>
 void link_esf_batch(const CapsuleAxis<Scalar>* links, const Obstacle<Scalar>* obstacles, int count,
                     const Scalar& alpha, LinkEsf<Scalar>* out) noexcept {
@@ -863,9 +864,12 @@ void link_esf_batch(const CapsuleAxis<Scalar>* links, const Obstacle<Scalar>* ob
   if constexpr (Simd::kEnabled) {
     constexpr int kLanes = detail::EsfLanes<Scalar>::N;
     int base = 0;
-    // Two batches interleaved (lanes2) pay for float; for double in 4 lanes (AVX) single batches
-    // measured faster on Zen 1 (lanes2's spills cost more than its second chain gains).
-    constexpr bool kInterleave = !(std::is_same<Scalar, double>::value && kLanes == 4);
+    // Two batches interleaved (lanes2) pay only for double in 2 lanes (SSE2, no FMA: every pair then
+    // gets the same bits in either path): 30.6–34.5 instead of 40 ns per pair on Zen 1. For double in
+    // 4 lanes (AVX) and for float, single batches measure faster (AVX float 13.3 instead of 14.5 ns,
+    // SSE2 float 22.0 instead of 22.3 ns): lanes2's spills cost more than its second chain gains. A
+    // pair's result then does not depend on its position in the array.
+    constexpr bool kInterleave = std::is_same<Scalar, double>::value && kLanes == 2;
     for (; kInterleave && base + 2 * kLanes <= count; base += 2 * kLanes)  // two batches interleaved
       detail::link_esf_batch_into2<Scalar>(links + base, obstacles + base, alpha, out + base);
     for (; base + kLanes <= count; base += kLanes) {  // whole batches
