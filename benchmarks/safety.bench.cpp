@@ -146,9 +146,9 @@ void BM_link_esf_throughput(benchmark::State& state) {
 /// Arg 0: batches independent of each other; 1: each batch's first input depends on the previous
 /// batch's result (an opaque zero times its gradient), so that batches cannot overlap: one batch's
 /// latency; 2: two independent batches interleaved in program order (link_esf_batch_lanes2).
-/// Reading them: 1 ≈ 0, independent batches do not overlap in the out-of-order window; 2 below 0,
-/// they would when interleaved (the window, not the instructions, bounds the kernel); 2 ≥ 0, the
-/// throughput of the kernel's instructions does.
+/// Reading them: 1 ≈ 0, independent batches gain nothing from overlapping in the out-of-order
+/// window; 2 below 0, a second chain in program order pays; 2 at or above 0, it does not (on Zen 1
+/// lanes2's spills outweigh it): a batch's cost is then that of its instruction stream.
 template <typename Scalar>
 void BM_link_esf_lanes(benchmark::State& state) {
   using L = rlfd::detail::EsfLanes<Scalar>;
