@@ -190,7 +190,7 @@ void BM_link_esf_lanes(benchmark::State& state) {
         c.ax = c.ax + carry;
         rlfd::detail::link_esf_batch_lanes<Scalar>(c, obs[b], alpha, out[b]);
         uncertified_lanes(b);
-        carry = out[b].gx * zero;
+        carry = L::sel(out[b].special, zero, out[b].gx) * zero;  // (a special lane may hold NaN)
       }
     } else if (mode == 2) {
       for (std::size_t b = 0; b < kBatches; b += 2) {
