@@ -132,6 +132,8 @@ class EmEngine {
       gacc_.resize(nf_ * K_ * EmPacket<Scalar>::size);
       g_.resize(nf_, K_);
       lam_.resize(D_, D_);
+      mu_.resize(D_);
+      eta_.resize(D_);
     }
   }
 
@@ -292,15 +294,14 @@ class EmEngine {
       for (int p = 0; p < P_; ++p) {
         if (!factor_covariance(m, i, p, message)) return false;
         spd_inverse_from_cholesky(l_, linv_, lam_);
-        const Eigen::Matrix<Scalar, Eigen::Dynamic, 1> mu =
-            m.means.col(i).segment(static_cast<Eigen::Index>(p) * D_, D_) - center_.segment(static_cast<Eigen::Index>(p) * D_, D_);
-        const Eigen::Matrix<Scalar, Eigen::Dynamic, 1> eta = lam_ * mu;
+        mu_ = m.means.col(i).segment(static_cast<Eigen::Index>(p) * D_, D_) - center_.segment(static_cast<Eigen::Index>(p) * D_, D_);
+        eta_.noalias() = lam_ * mu_;
         Scalar* wrow = &w_(i, static_cast<Eigen::Index>(p) * per_frame);
         Eigen::Index q = 0;
         for (int a = 0; a < D_; ++a)
           for (int b = a; b < D_; ++b) wrow[q++] = (a == b ? Scalar(-0.5) : Scalar(-1)) * lam_(a, b);
-        for (int a = 0; a < D_; ++a) wrow[q++] = eta(a);
-        constant += Scalar(-0.5) * mu.dot(eta) - Scalar(0.5) * static_cast<Scalar>(D_) * ln_2pi<Scalar>() -
+        for (int a = 0; a < D_; ++a) wrow[q++] = eta_(a);
+        constant += Scalar(-0.5) * mu_.dot(eta_) - Scalar(0.5) * static_cast<Scalar>(D_) * ln_2pi<Scalar>() -
                     Scalar(0.5) * log_det_from_cholesky(l_);
       }
       w_(i, nf_ - 1) = constant;
@@ -371,7 +372,7 @@ class EmEngine {
     return true;
   }
 
-  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> center_;
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> center_, mu_, eta_;  // mu_, eta_: one component's frame block
   Eigen::Index nf_ = 0, num_chunks_ = 0;
   RowMatrixX w_, fb_, lc_;
   VectorX gacc_;
