@@ -1,6 +1,7 @@
 // Tests of rlfd/core/task_frame.hpp. Oracles: Eigen's Isometry3 and Quaternion composition of poses,
 // explicit inverses in long double, and pbdlib's frame-local data (tpgmm01/data_in_frames.csv = A\(x-b)).
 #include "rlfd/core/task_frame.hpp"
+#include "rlfd/io/csv.hpp"
 
 #include <Eigen/Geometry>
 #include <catch2/catch.hpp>
@@ -10,7 +11,6 @@
 #include <limits>
 #include <map>
 #include <random>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -33,20 +33,11 @@ Eigen::Matrix<Scalar, 3, 1> random_position(std::mt19937& rng) {
   return Eigen::Vector3d(u(rng), u(rng), u(rng)).cast<Scalar>();
 }
 
-// Reads a numeric CSV with a header line (peer data); false if the file is missing.
-bool read_rows(const std::string& path, std::vector<std::vector<double>>& rows) {
-  std::ifstream in(path);
-  if (!in) return false;
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    std::stringstream ls(line);
-    std::string cell;
-    std::vector<double> row;
-    while (std::getline(ls, cell, ',')) row.push_back(std::stod(cell));
-    rows.push_back(row);
-  }
+// Reads a numeric CSV with a header line (peer data) by the library's reader; false if the file is
+// missing.
+bool read_rows(const std::string& path, Eigen::MatrixXd& rows) {
+  if (!std::ifstream(path).good()) return false;
+  rows = rlfd::read_csv(path).values;
   return true;
 }
 
@@ -214,7 +205,7 @@ TEST_CASE("Fixed-size to_local and to_world of a vector do not allocate", "[core
 
 TEST_CASE("Frame-local data matches pbdlib's A\\(x-b) (tpgmm01)", "[core][task_frame][peer]") {
   const std::string dir = std::string(RLFD_PEER_DATA_DIR) + "/pbdlib-oracle/tpgmm01/";
-  std::vector<std::vector<double>> frames, demos, local;
+  Eigen::MatrixXd frames, demos, local;
   if (std::string(RLFD_PEER_DATA_DIR).empty() || !read_rows(dir + "frames.csv", frames) ||
       !read_rows(dir + "demos.csv", demos) || !read_rows(dir + "data_in_frames.csv", local)) {
     WARN("SKIPPED: pbdlib oracle data not found (RLFD_PEER_DATA_DIR = '" << RLFD_PEER_DATA_DIR
@@ -223,18 +214,26 @@ TEST_CASE("Frame-local data matches pbdlib's A\\(x-b) (tpgmm01)", "[core][task_f
   }
   // frames.csv: demo, frame, A11, A12, A21, A22, b1, b2 (A row-major).
   std::map<std::pair<int, int>, rlfd::TaskFrame<double, 2>> frame_of;
-  for (const auto& r : frames) {
+  REQUIRE(frames.cols() == 8);
+  for (Eigen::Index i = 0; i < frames.rows(); ++i) {
+    const auto r = frames.row(i);
     Eigen::Matrix2d a;
     a << r[2], r[3], r[4], r[5];
     frame_of.emplace(std::make_pair(static_cast<int>(r[0]), static_cast<int>(r[1])),
                      rlfd::TaskFrame<double, 2>(a, Eigen::Vector2d(r[6], r[7])));
   }
   // demos.csv: demo, k, x1, x2.
+  REQUIRE(demos.cols() == 4);
   std::map<std::pair<int, int>, Eigen::Vector2d> sample;
-  for (const auto& r : demos) sample[{static_cast<int>(r[0]), static_cast<int>(r[1])}] = Eigen::Vector2d(r[2], r[3]);
+  for (Eigen::Index i = 0; i < demos.rows(); ++i) {
+    const auto r = demos.row(i);
+    sample[{static_cast<int>(r[0]), static_cast<int>(r[1])}] = Eigen::Vector2d(r[2], r[3]);
+  }
   // data_in_frames.csv: demo, k, frame, x1, x2.
-  REQUIRE(local.size() == 1600);
-  for (const auto& r : local) {
+  REQUIRE(local.rows() == 1600);
+  REQUIRE(local.cols() == 5);
+  for (Eigen::Index i = 0; i < local.rows(); ++i) {
+    const auto r = local.row(i);
     const int demo = static_cast<int>(r[0]);
     const int k = static_cast<int>(r[1]);
     const int frame = static_cast<int>(r[2]);

@@ -1,5 +1,6 @@
 // YuMi models against independent oracles: Orocos KDL on the public URDF (80 reference rows, both
 // arms, both geometries) and central finite differences of the forward kinematics.
+#include "rlfd/io/csv.hpp"
 #include "rlfd/robot/yumi.hpp"
 
 #include "support/approx.hpp"
@@ -13,7 +14,6 @@
 #include <fstream>
 #include <limits>
 #include <random>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -29,25 +29,21 @@ struct KdlRow {
   Eigen::Matrix<double, 6, 7> J;
 };
 
+// The numeric rows of a CSV file with a header line and '#' comments, by the library's reader.
+std::vector<std::vector<double>> read_numeric_rows(const std::string& path) {
+  const rlfd::CsvTable table = rlfd::read_csv(path);
+  std::vector<std::vector<double>> rows(static_cast<std::size_t>(table.values.rows()));
+  for (Eigen::Index i = 0; i < table.values.rows(); ++i)
+    for (Eigen::Index j = 0; j < table.values.cols(); ++j) rows[static_cast<std::size_t>(i)].push_back(table.values(i, j));
+  return rows;
+}
+
 std::vector<KdlRow> read_kdl_rows(const std::string& file) {
   const std::string path = std::string(RLFD_TEST_DATA_DIR) + "/yumi/" + file;
-  std::ifstream in(path);
   INFO("reading " << path);
-  REQUIRE(in.good());
+  REQUIRE(std::ifstream(path).good());
   std::vector<KdlRow> rows;
-  std::string line;
-  bool header_seen = false;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    if (!header_seen) {  // column names
-      header_seen = true;
-      continue;
-    }
-    std::vector<double> v;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
-    INFO("line: " << line.substr(0, 40));
+  for (const std::vector<double>& v : read_numeric_rows(path)) {
     REQUIRE(v.size() == 64u);
     KdlRow r;
     r.id = static_cast<int>(v[0]);
@@ -299,26 +295,6 @@ TEST_CASE("YuMi online calls do not allocate", "[robot][yumi][no_alloc]") {
 
 namespace {
 
-std::vector<std::vector<double>> read_robotstudio_cases(const std::string& path) {
-  std::ifstream in(path);
-  std::vector<std::vector<double>> rows;
-  std::string line;
-  bool header_seen = false;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    if (!header_seen) {
-      header_seen = true;
-      continue;
-    }
-    std::vector<double> v;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
-    rows.push_back(v);
-  }
-  return rows;
-}
-
 template <typename Model>
 void robotstudio_errors(const std::vector<std::vector<double>>& rows, double& worst_mm, double& worst_deg) {
   using C = rlfd::SerialChain<rlfd::YumiArm<Model::side, Model::geometry, rlfd::YumiTool::tool0>>;
@@ -352,7 +328,7 @@ TEST_CASE("YuMi ABB-nominal geometry reproduces RobotStudio flange poses", "[rob
     WARN("SKIPPED: RobotStudio reference poses not found (RLFD_PEER_DATA_DIR = '" << peer << "')");
     return;
   }
-  const auto rows = read_robotstudio_cases(path);
+  const auto rows = read_numeric_rows(path);
   REQUIRE(rows.size() == 10u);
   double mm = 0.0, degs = 0.0;
   robotstudio_errors<rlfd::YumiLeftArmAbb>(rows, mm, degs);
