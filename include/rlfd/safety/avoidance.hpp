@@ -919,9 +919,9 @@ class WholeArmAvoidance {
       // most batches of a clear or sparse scene.
       if ((active_lanes | special) == 0u) continue;
       const FrameSums sums(dpx, dpy, dpz, mx, my, mz);
-      const unsigned visited = active_lanes | special;  // the lanes with work left
+      const unsigned pending = active_lanes | special;  // the lanes with work left
       L::each([&](int l) RLFD_ESF_LAMBDA_INLINE {  // (unrolled: in a busy scene most lanes are active)
-        if (((visited >> l) & 1u) == 0u) return;
+        if (((pending >> l) & 1u) == 0u) return;
         const int idx = eval_list_[static_cast<std::size_t>(k + l)];
         const int c = static_cast<int>(static_cast<unsigned>(idx) % static_cast<unsigned>(num_capsules));
         if (((special >> l) & 1u) != 0u) {  // rare: the scalar kernel, its result put in the lane
