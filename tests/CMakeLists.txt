@@ -58,6 +58,11 @@ if(RLFD_BUILD_EXAMPLES)
   target_compile_definitions(rlfd_test_cli_cli PRIVATE RLFD_CLI_PATH="$<TARGET_FILE:rlfd_cli>")
   add_dependencies(rlfd_test_cli_cli rlfd_cli)
   catch_discover_tests(rlfd_test_cli_cli TEST_PREFIX "cli/cli: ")
+  add_executable(rlfd_test_cli_cli_online cli/cli_online.test.cpp)
+  target_link_libraries(rlfd_test_cli_cli_online PRIVATE rlfd_testing)
+  target_compile_definitions(rlfd_test_cli_cli_online PRIVATE RLFD_CLI_PATH="$<TARGET_FILE:rlfd_cli>")
+  add_dependencies(rlfd_test_cli_cli_online rlfd_cli)
+  catch_discover_tests(rlfd_test_cli_cli_online TEST_PREFIX "cli/cli_online: ")
 endif()
 
 # Consumer projects: rlfd through find_package after an install, and through add_subdirectory.

@@ -80,6 +80,35 @@ class Args {
     return has(name) ? parse_integer(value(name), "--" + name) : fallback;
   }
 
+  /// The value of --name as exactly `fields.size()` comma-separated finite numbers (`fields` names them
+  /// for the message), or `fallback` when the option is absent.
+  std::vector<double> numbers(const std::string& name, const std::vector<std::string>& fields,
+                              const std::vector<double>& fallback) const {
+    return has(name) ? parse_numbers(value(name), fields, "--" + name) : fallback;
+  }
+
+  /// "a,b,c" as numbers, exactly one per name in `fields`; `what` names the source in messages.
+  static std::vector<double> parse_numbers(const std::string& text, const std::vector<std::string>& fields,
+                                           const std::string& what) {
+    std::vector<std::string> items(1);
+    for (char c : text) {
+      if (c == ',') {
+        items.emplace_back();
+      } else {
+        items.back() += c;
+      }
+    }
+    std::string expected;
+    for (const auto& f : fields) expected += (expected.empty() ? "" : ",") + f;
+    if (items.size() != fields.size()) {
+      throw UsageError(what + ": expected " + std::to_string(fields.size()) + " comma-separated numbers " + expected +
+                       ", got " + std::to_string(text.empty() ? 0 : items.size()) + " in '" + text + "'");
+    }
+    std::vector<double> out;
+    for (std::size_t i = 0; i < items.size(); ++i) out.push_back(parse_number(items[i], what + " " + fields[i]));
+    return out;
+  }
+
   static double parse_number(const std::string& text, const std::string& what) {
     char* end = nullptr;
     const double v = std::strtod(text.c_str(), &end);

@@ -58,6 +58,17 @@ const std::vector<Command>& commands() {
        "  dimension; --steps N spans the training time range, --times reads a column t.\n"
        "  TRAJ.csv: t, the GMR mean, and the covariance (diagonal, or full row-major with --full-cov).\n",
        run_reproduce},
+      {"esf", "elementary safety field of a moving link capsule and a moving obstacle (Eqs. 5-11)",
+       "usage: rlfd esf --capsule ax,ay,az,bx,by,bz,radius --obstacle cx,cy,cz,radius,vx,vy,vz\n"
+       "                [--velocity-a vx,vy,vz] [--omega wx,wy,wz] [--alpha A] [--json]\n"
+       "  The capsule is the segment a-b swept by radius; its point a moves with --velocity-a and it turns with\n"
+       "  --omega (a point at s along the axis moves with v_a + omega x (s u)); both default to 0. The obstacle is a\n"
+       "  sphere with centre, radius and velocity. Metres, seconds, rad/s, one frame. --alpha is the velocity gain\n"
+       "  of Eq. (7) in seconds (default 0.03, the library's AvoidanceParams default).\n"
+       "  Prints `esf` (the minimum over the axis, radii subtracted), `s` (its arc length from a), `point x y z`,\n"
+       "  `point_velocity vx vy vz`, `gradient gx gy gz` (dESF/dx at the point, velocities fixed), `distance`\n"
+       "  (geometric capsule-sphere distance) and `status` (ok, penetration, coincident).\n",
+       run_esf},
   };
   return list;
 }

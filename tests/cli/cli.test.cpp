@@ -3,64 +3,19 @@
 #include "rlfd/io/csv.hpp"
 #include "rlfd/io/model_io.hpp"
 
-#include "support/temp_dir.hpp"
-
-#include <catch2/catch.hpp>
-
-#include <sys/wait.h>
+#include "cli_run.hpp"
 
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <map>
 #include <random>
-#include <sstream>
 #include <string>
 #include <vector>
 
 namespace {
 
-struct Run {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-  std::map<std::string, std::vector<std::string>> values;  ///< `name v1 v2 ...` lines of stdout
-
-  double number(const std::string& name, std::size_t i = 0) const {
-    const auto it = values.find(name);
-    if (it == values.end() || it->second.size() <= i) FAIL("no value '" << name << "' in the output:\n" << out);
-    return std::stod(it->second[i]);
-  }
-};
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-/// Runs `rlfd ARGS` in a shell, capturing stdout and stderr.
-Run rlfd_cli(const std::string& args) {
-  const rlfd::test::TempDir io;
-  const std::string cmd = std::string("'") + RLFD_CLI_PATH + "' " + args + " >'" + io.file("out") + "' 2>'" +
-                          io.file("err") + "' </dev/null";
-  const int status = std::system(cmd.c_str());
-  Run r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = read_text(io.file("out"));
-  r.err = read_text(io.file("err"));
-  std::istringstream lines(r.out);
-  std::string line;
-  while (std::getline(lines, line)) {
-    std::istringstream words(line);
-    std::string name, v;
-    words >> name;
-    while (words >> v) r.values[name].push_back(v);
-  }
-  return r;
-}
+using Run = rlfd::test::CliRun;
+using rlfd::test::rlfd_cli;
+using rlfd::test::write_text;
 
 std::string peer_dir() { return RLFD_PEER_DATA_DIR; }
 
@@ -71,8 +26,6 @@ bool have_peer(const std::string& sub) {
   }
   return true;
 }
-
-void write_text(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 
 /// The plain O(NM) DTW recursion with Euclidean local cost, written independently of the library.
 double naive_dtw(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
@@ -90,7 +43,7 @@ double naive_dtw(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
 TEST_CASE("rlfd --help and every subcommand's --help", "[cli]") {
   const Run top = rlfd_cli("--help");
   CHECK(top.exit_code == 0);
-  for (const char* sub : {"fk", "dtw", "align", "gmm-fit", "tpgmm-fit", "reproduce"}) {
+  for (const char* sub : {"fk", "dtw", "align", "gmm-fit", "tpgmm-fit", "reproduce", "esf"}) {
     CHECK_THAT(top.out, Catch::Contains(sub));
     const Run help = rlfd_cli(std::string(sub) + " --help");
     CHECK(help.exit_code == 0);
