@@ -24,6 +24,17 @@ option(RLFD_BUILD_EXAMPLES "Build the rlfd examples and the rlfd command-line to
 option(RLFD_SANITIZE "Build tests with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RLFD_NATIVE "Use -march=native for the project's own examples and benchmarks" ON)
 option(RLFD_BUILD_FUZZERS "Build the libFuzzer targets (Clang only)" OFF)
+# -Werror belongs to CI and developers (.ci/run, the presets, scripts/compile-checks), not to a user's
+# first build; a fuzzer build (a developer tool, scripts/fuzz) has it by default.
+if(RLFD_BUILD_FUZZERS)
+  set(rlfd_werror_default ON)
+else()
+  set(rlfd_werror_default OFF)
+endif()
+option(RLFD_WERROR "Treat warnings as errors in the project's own targets" ${rlfd_werror_default})
+set(RLFD_COMPILE_CHECKS "" CACHE STRING
+    "-march levels (e.g. x86-64-v4;x86-64-v3) at which to compile, without linking or running, one \
+translation unit per SIMD kernel header (tests/compile_checks); empty = none")
 set(RLFD_PEER_DATA_DIR "" CACHE PATH
     "Folder with peer reference data (pbdlib-oracle/, yumi/, lasa/); empty = look for ../shared/data")
 
@@ -71,16 +82,59 @@ else()
   set(rlfd_peer_data "${RLFD_PEER_DATA_DIR}")
 endif()
 
-# Warnings for everything the project compiles itself (never forced on consumers).
+# Warnings for everything the project compiles itself (never forced on consumers). They are errors
+# only with RLFD_WERROR (CI, the presets): a user's first build passes where a newer or different
+# compiler warns, while CI fails on any warning of ours.
 add_library(rlfd_warnings INTERFACE)
-target_compile_options(rlfd_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror)
+target_compile_options(rlfd_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+  $<$<BOOL:${RLFD_WERROR}>:-Werror>)
+
+# rlfd_arch_options(<out_var> <arch>): the compile options for code built with -march=<arch>.
+# GCC 12 (12.2 on Debian 12) reports the deliberately self-initialised placeholder of its own AVX-512
+# intrinsics (`__m256d __Y = __Y;` in _mm256_undefined_pd, an operand of _mm512_extractf64x4_pd and
+# many others, which Eigen's 512-bit reductions call) as "'__Y' (may be) used uninitialized" once the
+# intrinsic is inlined into our code, so a system header's inlined code breaks -Werror (GCC PR 105593).
+# C++'s -Wall enables -Winit-self, which is what makes `x = x` count as a use of an uninitialised
+# value. Where a probe shows that the compiler does this at <arch>, -Wno-init-self is added for the
+# targets built at that level only: it silences self-initialisation alone (real, maybe-uninitialised
+# reads are still reported), and every other target keeps -Winit-self.
+function(rlfd_arch_options out_var arch)
+  include(CheckCXXSourceCompiles)
+  string(MAKE_C_IDENTIFIER "${arch}" arch_id)
+  set(probe [=[
+#include <immintrin.h>
+#if defined(__AVX512F__)
+__m256d rlfd_probe(__m512d x) { return _mm512_extractf64x4_pd(x, 1); }
+#endif
+int main() { return 0; }
+]=])
+  set(CMAKE_REQUIRED_QUIET ON)
+  set(CMAKE_REQUIRED_FLAGS "-march=${arch} -O2 -Wall -Werror")
+  check_cxx_source_compiles("${probe}" rlfd_intrinsics_clean_${arch_id})
+  set(options -march=${arch})
+  if(NOT rlfd_intrinsics_clean_${arch_id})
+    set(CMAKE_REQUIRED_FLAGS "-march=${arch} -O2 -Wall -Werror -Wno-init-self")
+    check_cxx_source_compiles("${probe}" rlfd_intrinsics_clean_without_init_self_${arch_id})
+    if(rlfd_intrinsics_clean_without_init_self_${arch_id})
+      message(STATUS "rlfd: -march=${arch}: ${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} flags its own "
+                     "AVX-512 intrinsics (GCC PR 105593); -Wno-init-self for the targets built at this level")
+      list(APPEND options -Wno-init-self)
+    endif()
+  endif()
+  set(${out_var} ${options} PARENT_SCOPE)
+endfunction()
+
+# -march=native: the native kernel tests and (with RLFD_NATIVE) the examples and benchmarks.
+add_library(rlfd_native INTERFACE)
+rlfd_arch_options(rlfd_native_options native)
+target_compile_options(rlfd_native INTERFACE ${rlfd_native_options})
 
 # Speed flags for examples and benchmarks in optimised builds (never forced on consumers).
 # Without -fno-math-errno GCC does not vectorise loops that call sqrt.
 add_library(rlfd_speed INTERFACE)
 target_compile_options(rlfd_speed INTERFACE
   $<$<NOT:$<CONFIG:Debug>>:-O3 -fno-math-errno>
-  $<$<AND:$<NOT:$<CONFIG:Debug>>,$<BOOL:${RLFD_NATIVE}>>:-march=native>)
+  "$<$<AND:$<NOT:$<CONFIG:Debug>>,$<BOOL:${RLFD_NATIVE}>>:${rlfd_native_options}>")
 
 if(RLFD_BUILD_TESTS)
   enable_testing()
@@ -91,6 +145,9 @@ if(RLFD_BUILD_BENCHMARKS)
 endif()
 if(RLFD_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+if(RLFD_COMPILE_CHECKS)
+  add_subdirectory(tests/compile_checks)
 endif()
 if(RLFD_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
