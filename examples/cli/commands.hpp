@@ -25,5 +25,6 @@ int run_gmm_fit(const std::vector<std::string>& args, std::ostream& out);
 int run_tpgmm_fit(const std::vector<std::string>& args, std::ostream& out);
 int run_reproduce(const std::vector<std::string>& args, std::ostream& out);
 int run_esf(const std::vector<std::string>& args, std::ostream& out);
+int run_simulate(const std::vector<std::string>& args, std::ostream& out);
 
 }  // namespace rlfd_cli

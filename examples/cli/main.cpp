@@ -69,6 +69,21 @@ const std::vector<Command>& commands() {
        "  `point_velocity vx vy vz`, `gradient gx gy gz` (dESF/dx at the point, velocities fixed), `distance`\n"
        "  (geometric capsule-sphere distance) and `status` (ok, penetration, coincident).\n",
        run_esf},
+      {"simulate", "closed-loop kinematic run of the YuMi left arm with the reactive controller and moving obstacles",
+       "usage: rlfd simulate MODEL --frames FRAMES.csv --q0 q1,q2,q3,q4,q5,q6,q7 [--obstacles OBSTACLES.csv]\n"
+       "                     --dt DT --duration T --out CYCLES.csv [--controller paper|clik-only|no-avoidance] [--json]\n"
+       "  MODEL: a tpgmm model of t,x,y,z,qw,qx,qy,qz with time as input (tpgmm-fit on pose demos); FRAMES.csv as\n"
+       "  for reproduce (demo = 1). The YuMi left arm (URDF, TCP) starts at --q0 (rad, physical order, inside the\n"
+       "  joint limits) and runs floor(T/DT) cycles at t = 0, DT, ...: qdot = controller.step(t, q, obstacles, DT),\n"
+       "  q <- q + qdot DT. OBSTACLES.csv: columns t,id,x,y,z,radius, rows of one id with increasing t; positions\n"
+       "  and radii interpolated linearly, the velocity that of the segment; held (zero velocity) before the first\n"
+       "  and after the last row. --controller: paper (k-adapted CLIK, Eqs. 15-17; default), clik-only (standard\n"
+       "  CLIK with null-space avoidance always), no-avoidance (the task alone).\n"
+       "  CYCLES.csv, one row per cycle: t, q1..q7, x,y,z,qw,qx,qy,qz (TCP), xn,yn,zn (target), mode (0 task,\n"
+       "  1 null_space, 2 variant, 3 stop), k, esf_min, closest_capsule, closest_obstacle (id), clearance, status.\n"
+       "  Prints cycles, min_esf, min_clearance, collisions (cycles with clearance <= 0), final_position_error,\n"
+       "  cycles per mode, failed_cycles, step_time_median_us, step_time_max_us.\n",
+       run_simulate},
   };
   return list;
 }

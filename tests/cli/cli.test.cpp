@@ -43,7 +43,7 @@ double naive_dtw(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
 TEST_CASE("rlfd --help and every subcommand's --help", "[cli]") {
   const Run top = rlfd_cli("--help");
   CHECK(top.exit_code == 0);
-  for (const char* sub : {"fk", "dtw", "align", "gmm-fit", "tpgmm-fit", "reproduce", "esf"}) {
+  for (const char* sub : {"fk", "dtw", "align", "gmm-fit", "tpgmm-fit", "reproduce", "esf", "simulate"}) {
     CHECK_THAT(top.out, Catch::Contains(sub));
     const Run help = rlfd_cli(std::string(sub) + " --help");
     CHECK(help.exit_code == 0);
