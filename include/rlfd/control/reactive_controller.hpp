@@ -114,6 +114,9 @@ struct ReactiveControllerSettings {
   Scalar model_time_rate = Scalar(1);
   /// Added to the diagonal of GMR's output covariance (the tube's σ_n² never falls below it).
   Scalar output_regularization = Scalar(1e-6);
+  /// Form a component's product of Gaussians only when its time activation can matter at t (the output
+  /// is the full product's up to rounding; learn/tpgmm.hpp, TpGmr). Off: every product on every frame change.
+  bool skip_negligible_components = true;
 };
 
 /// A capsule attached to the tool frame (a grasped object): the segment p0–p1 in tool coordinates swept by radius.
@@ -298,6 +301,7 @@ class ReactiveController {
     TpReproductionOptions<Scalar> o;
     o.gmr.quaternion_output = 3;  // outputs [x, y, z, qw, qx, qy, qz]
     o.gmr.output_regularization = s.output_regularization;
+    o.skip_negligible_components = s.skip_negligible_components;
     return o;
   }
   template <typename ModelScalar>
@@ -478,7 +482,13 @@ class ReactiveController {
       const Scalar a = abs(qdot(i));
       if (a * scale > velocity_limit_(i)) scale = velocity_limit_(i) / a;
     }
-    if (scale < Scalar(1)) qdot *= scale;
+    if (scale < Scalar(1)) {
+      qdot *= scale;
+      for (int i = 0; i < dof; ++i) {  // the product may round one ulp past the limit
+        if (qdot(i) > velocity_limit_(i)) qdot(i) = velocity_limit_(i);
+        if (qdot(i) < -velocity_limit_(i)) qdot(i) = -velocity_limit_(i);
+      }
+    }
     if (!detail::all_finite_values(qdot)) return fail(ControlStatus::kNumericalFailure);
 
     cmd_.qdot = qdot;

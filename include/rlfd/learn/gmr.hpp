@@ -198,6 +198,24 @@ class Gmr {
     return true;
   }
 
+  /// Marks component i inactive (activation 0) until the next set_component(i, ...). noexcept.
+  void deactivate_component(int i) noexcept {
+    if (i >= 0 && i < num_components()) valid_[static_cast<std::size_t>(i)] = false;
+  }
+  /// Whether component i takes part in the regression.
+  bool component_active(int i) const noexcept { return valid_[static_cast<std::size_t>(i)]; }
+  /// ln(π_i N(x | μ_i^I, Σ_i^II)), the unnormalised log activation of component i at x (−inf when inactive).
+  /// noexcept; allocation-free for a fixed InDim.
+  Scalar log_activation(int i, const InVector& x) const noexcept {
+    const std::size_t s = static_cast<std::size_t>(i);
+    if (!valid_[s]) return -std::numeric_limits<Scalar>::infinity();
+    InVector y = x - mu_in_[s];
+    detail::forward_substitute(chol_in_[s], y);
+    return log_c_[s] - Scalar(0.5) * y.squaredNorm();
+  }
+  /// ln(ε/K): a component whose activation is below e^cut of the largest one's gets activation 0.
+  Scalar log_cut() const noexcept { return log_cut_; }
+
   /// GMR at input x: output mean and covariance; activations in ws.h. noexcept, allocation-free.
   GmrStatus predict(const InVector& x, OutVector& mean, OutMatrix& covariance, Workspace& ws) const noexcept {
     return predict_impl<true, false>(x, mean, &covariance, nullptr, ws);

@@ -17,6 +17,9 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -270,6 +273,9 @@ struct TpReproductionOptions {
   bool orthogonal_frames = false;
   /// GMR settings for the output (regularisation, quaternion block).
   GmrOptions<Scalar> gmr;
+  /// TpGmr with a one-dimensional input (time): when frames change, a component's product is formed only
+  /// once its time activation can matter (see TpGmr); the output is the full product's up to rounding.
+  bool skip_negligible_components = false;
 };
 
 /// The product of the frame Gaussians mapped into the world for the current frames, per component (Eq. 4):
@@ -306,6 +312,8 @@ class TpgmmProduct {
     const std::size_t kp = static_cast<std::size_t>(k_) * static_cast<std::size_t>(p_);
     lambda_.assign(kp, Matrix::Zero(d_, d_));
     eta_.assign(kp, Vector::Zero(d_));
+    mu_.assign(kp, Vector::Zero(d_));
+    sigma_.assign(kp, Matrix::Zero(d_, d_));
     Matrix l(d_, d_), linv(d_, d_);
     for (int i = 0; i < k_; ++i)
       for (int p = 0; p < p_; ++p) {
@@ -316,6 +324,8 @@ class TpgmmProduct {
         Matrix& lam = lambda_[idx(i, p)];
         detail::spd_inverse_from_cholesky(l, linv, lam);
         eta_[idx(i, p)].noalias() = lam * model.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)];
+        mu_[idx(i, p)] = model.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)];
+        sigma_[idx(i, p)] = model.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)];
       }
     a_.assign(static_cast<std::size_t>(p_), Matrix::Identity(d_, d_));
     b_.assign(static_cast<std::size_t>(p_), Vector::Zero(d_));
@@ -417,62 +427,91 @@ class TpgmmProduct {
         return last_status_;
       }
     }
-    for (int i = 0; i < k_; ++i) {
-      acc_.setZero();
-      vacc_.setZero();
-      for (int p = 0; p < p_; ++p) {
-        const std::size_t s = idx(i, p);
-        const Matrix& bt = bt_[static_cast<std::size_t>(p)];
-        const Matrix& lam = lambda_[s];
-        const int* first = block_first(p);
-        const int* last = block_last(p);
-        // V = Λ Bᵀ by whole-column axpys, only over the non-zero block of B's row j (block-diagonal frames
-        // such as blockdiag(1, R, L(q)) skip the zero blocks; a dense frame is one block).
-        for (Eigen::Index j = 0; j < d_; ++j) {
-          const Eigen::Index k0 = first[j], k1 = last[j];
-          if constexpr (Dim != Eigen::Dynamic) {
-            Vector col = bt(j, k0) * lam.col(k0);  // accumulated in registers
-            for (Eigen::Index k = k0 + 1; k <= k1; ++k) col.noalias() += bt(j, k) * lam.col(k);
-            v_.col(j) = col;
-          } else {
-            v_.col(j).noalias() = bt(j, k0) * lam.col(k0);
-            for (Eigen::Index k = k0 + 1; k <= k1; ++k) v_.col(j).noalias() += bt(j, k) * lam.col(k);
-          }
-        }
-        // η += B (η_i^p + Λ c_p), B block by block.
-        vtmp_ = eta_[s];
-        vtmp_.noalias() += lam.lazyProduct(c_[static_cast<std::size_t>(p)]);
-        for (Eigen::Index j = 0; j < d_; ++j) {
-          Scalar acc_j(0);
-          for (Eigen::Index k = first[j]; k <= last[j]; ++k) acc_j += bt(j, k) * vtmp_(k);
-          vacc_(j) += acc_j;
-        }
-        // Λ += B V: with Vᵀ = B Λ (Λ symmetric), column j of B Λ Bᵀ is Σ_k B_jk (row k of V)ᵀ; the rows of V
-        // are made contiguous by one row-major copy so that these are whole-column axpys too.
-        vr_ = v_;
-        for (Eigen::Index j = 0; j < d_; ++j) {
-          if constexpr (Dim != Eigen::Dynamic) {
-            Vector col = acc_.col(j);
-            for (Eigen::Index k = first[j]; k <= last[j]; ++k) col.noalias() += bt(j, k) * vr_.row(k).transpose();
-            acc_.col(j) = col;
-          } else {
-            for (Eigen::Index k = first[j]; k <= last[j]; ++k) acc_.col(j).noalias() += bt(j, k) * vr_.row(k).transpose();
-          }
-        }
-      }
-      const std::size_t si = static_cast<std::size_t>(i);
-      if (!detail::cholesky_in_place(acc_)) {  // one Cholesky per component; reads the lower triangle
-        valid_[si] = false;
-        last_status_ = ProductStatus::degenerate;
-        continue;
-      }
-      detail::spd_inverse_from_cholesky(acc_, work2_, product_.covariances[si]);
-      product_.means[si].noalias() = product_.covariances[si].lazyProduct(vacc_);
-      valid_[si] = true;
-    }
+    for (int i = 0; i < k_; ++i)
+      if (!update_component(i)) last_status_ = ProductStatus::degenerate;
     dirty_ = false;
     ++version_;
     return last_status_;
+  }
+
+  /// Recomputes component i alone for the current frames by the generic kernel (Eq. 4): Λ̂ = Σ_p B_p Λ_i^p B_pᵀ,
+  /// η̂ = Σ_p B_p (η_i^p + Λ_i^p c_p), Σ̂ = Λ̂⁻¹, μ̂ = Σ̂ η̂; for callers that need only some components now
+  /// (TpGmr with skip_negligible_components). Does not change dirty(); after frames change, call
+  /// begin_partial_update() first. Returns false (component invalid) if Λ̂ is not positive definite.
+  bool update_component(int i) noexcept {
+    if (i < 0 || i >= k_) return false;
+    acc_.setZero();
+    vacc_.setZero();
+    for (int p = 0; p < p_; ++p) {
+      const std::size_t s = idx(i, p);
+      const Matrix& bt = bt_[static_cast<std::size_t>(p)];
+      const Matrix& lam = lambda_[s];
+      const int* first = block_first(p);
+      const int* last = block_last(p);
+      // V = Λ Bᵀ by whole-column axpys, only over the non-zero block of B's row j (block-diagonal frames
+      // such as blockdiag(1, R, L(q)) skip the zero blocks; a dense frame is one block).
+      for (Eigen::Index j = 0; j < d_; ++j) {
+        const Eigen::Index k0 = first[j], k1 = last[j];
+        if constexpr (Dim != Eigen::Dynamic) {
+          Vector col = bt(j, k0) * lam.col(k0);  // accumulated in registers
+          for (Eigen::Index k = k0 + 1; k <= k1; ++k) col.noalias() += bt(j, k) * lam.col(k);
+          v_.col(j) = col;
+        } else {
+          v_.col(j).noalias() = bt(j, k0) * lam.col(k0);
+          for (Eigen::Index k = k0 + 1; k <= k1; ++k) v_.col(j).noalias() += bt(j, k) * lam.col(k);
+        }
+      }
+      // η += B (η_i^p + Λ c_p), B block by block.
+      vtmp_ = eta_[s];
+      vtmp_.noalias() += lam.lazyProduct(c_[static_cast<std::size_t>(p)]);
+      for (Eigen::Index j = 0; j < d_; ++j) {
+        Scalar acc_j(0);
+        for (Eigen::Index k = first[j]; k <= last[j]; ++k) acc_j += bt(j, k) * vtmp_(k);
+        vacc_(j) += acc_j;
+      }
+      // Λ += B V: with Vᵀ = B Λ (Λ symmetric), column j of B Λ Bᵀ is Σ_k B_jk (row k of V)ᵀ; the rows of V
+      // are made contiguous by one row-major copy so that these are whole-column axpys too.
+      vr_ = v_;
+      for (Eigen::Index j = 0; j < d_; ++j) {
+        if constexpr (Dim != Eigen::Dynamic) {
+          Vector col = acc_.col(j);
+          for (Eigen::Index k = first[j]; k <= last[j]; ++k) col.noalias() += bt(j, k) * vr_.row(k).transpose();
+          acc_.col(j) = col;
+        } else {
+          for (Eigen::Index k = first[j]; k <= last[j]; ++k) acc_.col(j).noalias() += bt(j, k) * vr_.row(k).transpose();
+        }
+      }
+    }
+    const std::size_t si = static_cast<std::size_t>(i);
+    if (!detail::cholesky_in_place(acc_)) {  // one Cholesky per component; reads the lower triangle
+      valid_[si] = false;
+      return false;
+    }
+    detail::spd_inverse_from_cholesky(acc_, work2_, product_.covariances[si]);
+    product_.means[si].noalias() = product_.covariances[si].lazyProduct(vacc_);
+    valid_[si] = true;
+    return true;
+  }
+
+  /// Accepts the current frames without recomputing: dirty() becomes false, version() advances, and only
+  /// the components passed to update_component() afterwards are current. noexcept.
+  void begin_partial_update() noexcept {
+    dirty_ = false;
+    fast_path_used_ = false;
+    last_status_ = ProductStatus::ok;
+    ++version_;
+  }
+  /// Frame p's B_p = A_p⁻ᵀ and c_p = A_p⁻¹ b_p (as used by the product).
+  const Matrix& frame_inverse_transpose(int p) const noexcept { return bt_[static_cast<std::size_t>(p)]; }
+  const Vector& frame_local_offset(int p) const noexcept { return c_[static_cast<std::size_t>(p)]; }
+  /// Component i's frame-local precision Λ_i^p = (Σ_i^p)⁻¹, mean μ_i^p and covariance Σ_i^p.
+  const Matrix& local_precision(int i, int p) const noexcept { return lambda_[idx(i, p)]; }
+  const Vector& local_mean(int i, int p) const noexcept { return mu_[idx(i, p)]; }
+  const Matrix& local_covariance(int i, int p) const noexcept { return sigma_[idx(i, p)]; }
+  /// True when index j is a 1×1 diagonal block of frame p's B_p (the coordinate j is only scaled by the frame).
+  bool is_scalar_block(int p, int j) const noexcept {
+    const std::size_t o = static_cast<std::size_t>(p) * static_cast<std::size_t>(d_) + static_cast<std::size_t>(j);
+    return blk_first_[o] == j && blk_last_[o] == j;
   }
 
   /// The product mixture of the last update() (world frame).
@@ -497,8 +536,8 @@ class TpgmmProduct {
   int* block_last(int p) noexcept { return blk_last_.data() + static_cast<std::size_t>(p) * static_cast<std::size_t>(d_); }
   int k_ = 0, p_ = 0, d_ = 0;
   bool orthogonal_ = false;
-  std::vector<Matrix> lambda_, a_, bt_;
-  std::vector<Vector> eta_, b_, c_;
+  std::vector<Matrix> lambda_, sigma_, a_, bt_;
+  std::vector<Vector> eta_, mu_, b_, c_;
   GaussianMixture<Scalar, Dim> product_;
   std::vector<bool> valid_;
   using RowMajorMatrix = Eigen::Matrix<Scalar, Dim, Dim, (Dim == 1 ? Eigen::ColMajor : Eigen::RowMajor)>;
@@ -534,6 +573,19 @@ GaussianMixture<Scalar> product_of_frames(const TaskParameterizedGmm<Scalar>& mo
 /// Online TP-GMR, the paper's reproduction: product of the frame Gaussians for the current frames (Eq. 4,
 /// cached while frames are still), then GMR from the input dimensions (time) to the output dimensions.
 /// Dim is the model dimension (8 for the paper), InDim/OutDim the GMR split (1 and 7).
+///
+/// With options.skip_negligible_components (a fixed one-dimensional input τ, and τ only scaled by every
+/// frame: a 1×1 block of A_p, as time in the paper's frames blockdiag(1, R, L(q))), a frame change forms no
+/// product at once; predict(x) forms a component's product only when a certified upper bound of its log
+/// activation at x is within ln(ε/K) − 1 of the largest exact log activation among the formed ones. GMR
+/// gives activation 0 below ln(ε/K) anyway, so the output equals the full product's up to rounding. The
+/// bound, for component i with frame-p world Gaussians N(m_p, S_p), m_p = A_p μ_i^p + b_p, S_p = A_p Σ_i^p A_pᵀ,
+/// and product N(μ̂, Σ̂):
+/// - Σ̂_ττ ≥ 1 / Σ_p (B_p Λ_i^p B_pᵀ)_ττ (a diagonal entry of an inverse is at least the inverse of the entry);
+/// - Σ̂_ττ ≤ Σ_p (S_p)_ττ / P² (harmonic ≤ arithmetic mean of the S_p: (Σ_p S_p⁻¹)⁻¹ ⪯ Σ_p S_p / P²);
+/// - |μ̂_τ − m_0,τ| ≤ sqrt((S_0)_ττ D), D = Σ_{p≥1} (m_0 − m_p)ᵀ S_p⁻¹ (m_0 − m_p): μ̂ minimises
+///   Σ_p (x − m_p)ᵀ S_p⁻¹ (x − m_p), whose value at m_0 is D, and each term bounds (x_τ − m_p,τ)² / (S_p)_ττ.
+/// The skipped components' entries of product() are stale until formed (component_current()).
 template <typename Scalar, int Dim = Eigen::Dynamic, int InDim = Eigen::Dynamic, int OutDim = Eigen::Dynamic>
 class TpGmr {
  public:
@@ -548,6 +600,24 @@ class TpGmr {
   TpGmr(const TaskParameterizedGmm<Scalar>& model, const std::vector<int>& input_dims, const std::vector<int>& output_dims,
         const TpReproductionOptions<Scalar>& options = {})
       : product_(model, options.orthogonal_frames), gmr_(initial_mixture(model), input_dims, output_dims, options.gmr) {
+    const std::size_t k = static_cast<std::size_t>(model.num_components());
+    skip_ = options.skip_negligible_components && InDim == 1 && input_dims.size() == 1;
+    input_ = input_dims.empty() ? 0 : input_dims[0];
+    current_.assign(k, 1);
+    center_.assign(k, Scalar(0));
+    radius_.assign(k, Scalar(0));
+    var_lo_.assign(k, Scalar(1));
+    var_hi_.assign(k, Scalar(1));
+    log_prior_.assign(k, Scalar(0));
+    bound_.assign(k, Scalar(0));
+    m0_.setZero(model.dim());
+    z_.setZero(model.dim());
+    lz_.setZero(model.dim());
+    for (std::size_t i = 0; i < k; ++i) {
+      using std::log;
+      const Scalar pi = model.priors(static_cast<Eigen::Index>(i));
+      log_prior_[i] = pi > Scalar(0) ? Scalar(log(pi)) : -std::numeric_limits<Scalar>::infinity();
+    }
     refresh();
   }
 
@@ -561,22 +631,27 @@ class TpGmr {
     return product_.set_frame(p, f.A, f.b);
   }
 
-  /// Brings the product and the regression up to date (no work while the frames are still). noexcept.
+  /// Brings the product and the regression up to date (no work while the frames are still). With
+  /// skip_negligible_components the products are formed by predict() as they are needed. noexcept.
   ProductStatus update() noexcept {
     if (!product_.dirty()) return status_;
+    if (skip_ && partial_bounds()) return status_;
     status_ = product_.update();
     refresh();
+    std::fill(current_.begin(), current_.end(), static_cast<unsigned char>(1));
     return status_;
   }
 
   /// Updates if needed, then GMR at x. noexcept, allocation-free.
   GmrStatus predict(const InVector& x, OutVector& mean, OutMatrix& covariance, Workspace& ws) noexcept {
     update();
+    form_needed(x);
     return gmr_.predict(x, mean, covariance, ws);
   }
   /// As predict, with the derivative of the mean with respect to x.
   GmrStatus predict(const InVector& x, OutVector& mean, OutMatrix& covariance, Jacobian& dmean_dx, Workspace& ws) noexcept {
     update();
+    form_needed(x);
     return gmr_.predict(x, mean, covariance, dmean_dx, ws);
   }
 
@@ -584,6 +659,14 @@ class TpGmr {
   const TpgmmProduct<Scalar, Dim>& product() const noexcept { return product_; }
   const GmrType& gmr() const noexcept { return gmr_; }
   ProductStatus status() const noexcept { return status_; }
+  /// Whether component i's product is formed for the current frames (always, without skipping).
+  bool component_current(int i) const noexcept { return current_[static_cast<std::size_t>(i)] != 0; }
+  /// How many components' products are formed for the current frames.
+  int components_formed() const noexcept {
+    int n = 0;
+    for (unsigned char c : current_) n += c != 0;
+    return n;
+  }
 
  private:
   static GaussianMixture<Scalar, Dim> initial_mixture(const TaskParameterizedGmm<Scalar>& model) {
@@ -592,17 +675,109 @@ class TpGmr {
     return p.product();
   }
   void refresh() noexcept {
+    for (int i = 0; i < product_.num_components(); ++i) refresh_component(i);
+  }
+  void refresh_component(int i) noexcept {
     const auto& m = product_.product();
-    for (int i = 0; i < product_.num_components(); ++i) {
+    const std::size_t s = static_cast<std::size_t>(i);
+    if (!product_.component_valid(i) || !gmr_.set_component(i, m.priors(i), m.means[s], m.covariances[s]))
+      gmr_.set_component(i, Scalar(0), m.means[s], m.covariances[s]);
+  }
+
+  /// After a frame change with skipping: the time-activation bounds of every component (see the class
+  /// comment), no product formed yet. False (nothing changed) when the input is not a scalar block of
+  /// every frame: then the full product is formed.
+  bool partial_bounds() noexcept {
+    using std::sqrt;
+    const int k = product_.num_components(), np = product_.num_frames(), t = input_;
+    for (int p = 0; p < np; ++p)
+      if (!product_.is_scalar_block(p, t)) return false;
+    product_.begin_partial_update();
+    status_ = ProductStatus::ok;
+    for (int i = 0; i < k; ++i) {
       const std::size_t s = static_cast<std::size_t>(i);
-      if (!product_.component_valid(i) || !gmr_.set_component(i, m.priors(i), m.means[s], m.covariances[s]))
-        gmr_.set_component(i, Scalar(0), m.means[s], m.covariances[s]);
+      Scalar lambda_tt(0), s_sum(0), s0(0);
+      for (int p = 0; p < np; ++p) {
+        const Scalar beta = product_.frame_inverse_transpose(p)(t, t);  // B_p(τ, τ) = 1 / A_p(τ, τ)
+        lambda_tt += beta * beta * product_.local_precision(i, p)(t, t);
+        const Scalar s_p = product_.local_covariance(i, p)(t, t) / (beta * beta);
+        s_sum += s_p;
+        if (p == 0) s0 = s_p;
+      }
+      // m_0 = A_0 μ_0 + b_0, and D = Σ_{p≥1} zᵀ Λ_p z with z = A_p⁻¹ (m_0 − b_p) − μ_p = B_pᵀ m_0 − c_p − μ_p.
+      m0_.noalias() = product_.frame_A(0) * product_.local_mean(i, 0);
+      m0_ += product_.frame_b(0);
+      Scalar d(0);
+      for (int p = 1; p < np; ++p) {
+        z_.noalias() = product_.frame_inverse_transpose(p).transpose() * m0_;
+        z_ -= product_.frame_local_offset(p);
+        z_ -= product_.local_mean(i, p);
+        lz_.noalias() = product_.local_precision(i, p) * z_;
+        d += z_.dot(lz_);
+      }
+      const Scalar np2 = static_cast<Scalar>(np * np);
+      var_lo_[s] = Scalar(1) / lambda_tt;
+      var_hi_[s] = s_sum / np2;
+      center_[s] = m0_(t);
+      radius_[s] = sqrt(s0 * (d > Scalar(0) ? d : Scalar(0)));
+      current_[s] = 0;
+      gmr_.deactivate_component(i);
+    }
+    return true;
+  }
+
+  /// Forms, for input x, the products of the components not yet formed whose bound can reach the largest
+  /// formed activation within ln(ε/K) − 1 (largest bound first).
+  void form_needed(const InVector& x) noexcept {
+    if (!skip_) return;
+    using std::abs;
+    using std::log;
+    const int k = product_.num_components();
+    const Scalar ninf = -std::numeric_limits<Scalar>::infinity();
+    const Scalar xt = x(0);
+    if (!detail::all_finite(x)) return;
+    Scalar best = ninf;
+    bool pending = false;
+    for (int i = 0; i < k; ++i) {
+      const std::size_t s = static_cast<std::size_t>(i);
+      if (current_[s]) {
+        const Scalar w = gmr_.log_activation(i, x);
+        if (w > best) best = w;
+        continue;
+      }
+      Scalar gap = abs(xt - center_[s]) - radius_[s];
+      if (!(gap > Scalar(0))) gap = Scalar(0);
+      bound_[s] = log_prior_[s] - Scalar(0.5) * Scalar(log(Scalar(2) * Scalar(EIGEN_PI) * var_lo_[s])) -
+                  gap * gap / (Scalar(2) * var_hi_[s]);
+      if (!(bound_[s] == bound_[s])) bound_[s] = std::numeric_limits<Scalar>::infinity();  // NaN: form it
+      pending = true;
+    }
+    if (!pending) return;
+    const Scalar margin = gmr_.log_cut() - Scalar(1);
+    for (;;) {
+      int j = -1;
+      for (int i = 0; i < k; ++i)
+        if (!current_[static_cast<std::size_t>(i)] && (j < 0 || bound_[static_cast<std::size_t>(i)] > bound_[static_cast<std::size_t>(j)]))
+          j = i;
+      if (j < 0) return;
+      const std::size_t sj = static_cast<std::size_t>(j);
+      if (best > ninf && bound_[sj] < best + margin) return;
+      if (!product_.update_component(j)) status_ = ProductStatus::degenerate;
+      refresh_component(j);
+      current_[sj] = 1;
+      const Scalar w = gmr_.log_activation(j, x);
+      if (w > best) best = w;
     }
   }
 
   TpgmmProduct<Scalar, Dim> product_;
   GmrType gmr_;
   ProductStatus status_ = ProductStatus::ok;
+  bool skip_ = false;
+  int input_ = 0;
+  std::vector<unsigned char> current_;
+  std::vector<Scalar> center_, radius_, var_lo_, var_hi_, log_prior_, bound_;
+  typename TpgmmProduct<Scalar, Dim>::Vector m0_, z_, lz_;  ///< scratch of partial_bounds()
 };
 
 /// TP-GMR by GMR in each frame, then the product of the per-frame outputs mapped into the world
