@@ -335,6 +335,19 @@ TEST_CASE("Controller: update_frames moves the target by the product of Gaussian
   CHECK(c.update_frames(bad) == rlfd::ControlStatus::kInvalidFrame);
   const auto& cmd2 = c.step(0.5, kHome, nullptr, 0, 0.001);
   CHECK((cmd2.target_position - (x.segment<3>(1) + w * shift)).norm() < 1e-9);
+  // A scaled frame is not rigid: refused with rigid_frames (the default), used without.
+  auto scaled = frames;
+  scaled[1].A *= 2.0;
+  CHECK(c.update_frames(scaled) == rlfd::ControlStatus::kInvalidFrame);
+  auto s = settings_snap();
+  s.rigid_frames = false;
+  rlfd::ReactiveController<Arm> general(m, s);
+  CHECK(general.update_frames(scaled) == rlfd::ControlStatus::kOk);
+  // Frame 1 maps local x to 2 x + b: its world Gaussian has mean 2 μ + b and variance 4 · 1e-4.
+  const Eigen::Vector3d mu1 = 2.0 * x.segment<3>(1) + shift;
+  const double w1 = (1 / 4e-4) / (1.0 + 1 / 4e-4);
+  const auto& cmd3 = general.step(0.5, kHome, nullptr, 0, 0.001);
+  CHECK((cmd3.target_position - ((1 - w1) * x.segment<3>(1) + w1 * mu1)).norm() < 1e-9);
 }
 
 TEST_CASE("Controller: joint position limits stop motion past them; speed limits scale q̇ uniformly",

@@ -65,9 +65,10 @@ Eigen::Matrix<Scalar, 3, 1> angular_velocity_from_quaternion_rate(const Eigen::M
 /// once, then applies J† = Jᵀ (J Jᵀ + λ² I)⁻¹ to any number of task vectors.
 ///
 /// Damping rule: λ² = (1 − (σ_min/ε)²) λ_max² when σ_min < ε, else 0, where σ_min, the smallest
-/// singular value of J, is estimated by inverse iteration on the Cholesky factor of J Jᵀ (three
-/// steps, warm-started from the previous cycle's singular vector: cheap, and accurate exactly where
-/// it matters, near a singularity, where σ_min is well separated from the others). A rank-deficient
+/// singular value of J, is estimated by inverse iteration on the Cholesky factor of J Jᵀ (one step
+/// per factor(), warm-started from the previous call's singular vector: cheap, and it converges within
+/// a few cycles, fastest exactly where it matters, near a singularity, where σ_min is well separated
+/// from the others). A rank-deficient
 /// J Jᵀ (its Cholesky factorisation fails) counts as σ_min = 0. The estimate is a Rayleigh quotient,
 /// so never below the true σ_min: the damping is never larger than the rule's.
 template <typename Scalar, int DoF>
@@ -97,17 +98,16 @@ class DlsSolver {
     const Scalar eps2 = params.singular_threshold * params.singular_threshold;
     Scalar sigma2 = Scalar(0);
     l_ = jjt;
-    if (cholesky6(l_)) {
-      // Inverse iteration on (J Jᵀ)⁻¹ = L⁻ᵀ L⁻¹ for its largest eigenvalue 1/σ_min².
+    if (cholesky6(l_, inv_diag_)) {
+      // One step of inverse iteration on (J Jᵀ)⁻¹ = L⁻ᵀ L⁻¹ (its largest eigenvalue is 1/σ_min²) per cycle,
+      // warm-started from the previous cycle's vector: J changes little from one cycle to the next.
       Vector6 x = v_min_;
-      for (int it = 0; it < 3; ++it) {
-        solve6(l_, x);
-        const Scalar n = x.norm();
-        if (!(n > Scalar(0)) || !detail::is_finite_value(n)) {
-          x.setConstant(Scalar(1) / sqrt(Scalar(6)));
-          break;
-        }
-        x /= n;
+      solve6(l_, inv_diag_, x);
+      const Scalar n = x.norm();
+      if (!(n > Scalar(0)) || !detail::is_finite_value(n)) {
+        x.setConstant(Scalar(1) / sqrt(Scalar(6)));
+      } else {
+        x *= Scalar(1) / n;
       }
       v_min_ = x;
       sigma2 = x.dot(jjt * x);  // Rayleigh quotient: >= σ_min²
@@ -120,7 +120,7 @@ class DlsSolver {
     if (lambda2 > Scalar(0) || sigma2 <= Scalar(0)) {
       l_ = jjt;
       l_.diagonal().array() += lambda2;
-      if (!cholesky6(l_)) return false;
+      if (!cholesky6(l_, inv_diag_)) return false;
     }
     return true;
   }
@@ -128,7 +128,7 @@ class DlsSolver {
   /// J† y = Jᵀ (J Jᵀ + λ² I)⁻¹ y, after factor().
   JointVector solve(const Vector6& y) const noexcept {
     Vector6 z = y;
-    solve6(l_, z);
+    solve6(l_, inv_diag_, z);
     return j_.transpose() * z;
   }
 
@@ -142,7 +142,7 @@ class DlsSolver {
     Eigen::Matrix<Scalar, 6, DoF> z = j_;
     for (int c = 0; c < DoF; ++c) {
       Vector6 col = z.col(c);
-      solve6(l_, col);
+      solve6(l_, inv_diag_, col);
       z.col(c) = col;
     }
     Eigen::Matrix<Scalar, DoF, DoF> p = -(j_.transpose() * z);
@@ -155,7 +155,7 @@ class DlsSolver {
     Matrix6 inv = Matrix6::Identity();
     for (int c = 0; c < 6; ++c) {
       Vector6 col = inv.col(c);
-      solve6(l_, col);
+      solve6(l_, inv_diag_, col);
       inv.col(c) = col;
     }
     return j_.transpose() * inv;
@@ -167,8 +167,9 @@ class DlsSolver {
   Scalar sigma_min() const noexcept { return sigma_min_; }
 
  private:
-  /// In-place lower Cholesky factor of a 6×6 SPD matrix (lower triangle read); false if not SPD.
-  static bool cholesky6(Matrix6& a) noexcept {
+  /// In-place lower Cholesky factor of a 6×6 SPD matrix (lower triangle read), with the reciprocals of its
+  /// diagonal in inv_diag (the solves then multiply instead of dividing); false if not SPD.
+  static bool cholesky6(Matrix6& a, Vector6& inv_diag) noexcept {
     using std::sqrt;
     for (int j = 0; j < 6; ++j) {
       Scalar d = a(j, j);
@@ -177,6 +178,7 @@ class DlsSolver {
       const Scalar ljj = sqrt(d);
       a(j, j) = ljj;
       const Scalar inv = Scalar(1) / ljj;
+      inv_diag(j) = inv;
       for (int i = j + 1; i < 6; ++i) {
         Scalar s = a(i, j);
         for (int k = 0; k < j; ++k) s -= a(i, k) * a(j, k);
@@ -186,21 +188,22 @@ class DlsSolver {
     return true;
   }
   /// x ← (L Lᵀ)⁻¹ x.
-  static void solve6(const Matrix6& l, Vector6& x) noexcept {
+  static void solve6(const Matrix6& l, const Vector6& inv_diag, Vector6& x) noexcept {
     for (int i = 0; i < 6; ++i) {
       Scalar s = x(i);
       for (int k = 0; k < i; ++k) s -= l(i, k) * x(k);
-      x(i) = s / l(i, i);
+      x(i) = s * inv_diag(i);
     }
     for (int i = 5; i >= 0; --i) {
       Scalar s = x(i);
       for (int k = i + 1; k < 6; ++k) s -= l(k, i) * x(k);
-      x(i) = s / l(i, i);
+      x(i) = s * inv_diag(i);
     }
   }
 
   Jacobian j_ = Jacobian::Zero();
   Matrix6 l_ = Matrix6::Identity();
+  Vector6 inv_diag_ = Vector6::Ones();
   Vector6 v_min_;
   Scalar sigma_min_ = Scalar(0);
   Scalar damping_ = Scalar(0);

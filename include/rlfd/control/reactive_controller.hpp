@@ -65,7 +65,7 @@ inline const char* to_string(ControlPolicy p) noexcept {
 enum class ControlStatus : std::uint8_t {
   kOk = 0,
   kDegenerateProduct = 1,     ///< a component's product of Gaussians was not positive definite (it is left out)
-  kInvalidFrame = 2,          ///< update_frames: a frame was not finite or singular, or the count is wrong (kept)
+  kInvalidFrame = 2,          ///< update_frames: a frame was not finite, singular, not rigid (rigid_frames) or the count is wrong (kept)
   kInvalidTime = 3,           ///< step: t is not finite
   kInvalidTimeStep = 4,       ///< step: dt is not finite or not > 0
   kInvalidJointPosition = 5,  ///< step: q has a NaN or an infinity
@@ -114,9 +114,14 @@ struct ReactiveControllerSettings {
   Scalar model_time_rate = Scalar(1);
   /// Added to the diagonal of GMR's output covariance (the tube's σ_n² never falls below it).
   Scalar output_regularization = Scalar(1e-6);
-  /// Form a component's product of Gaussians only when its time activation can matter at t (the output
-  /// is the full product's up to rounding; learn/tpgmm.hpp, TpGmr). Off: every product on every frame change.
-  bool skip_negligible_components = true;
+  /// Form a component's product of Gaussians only when a certified bound of its time activation can matter
+  /// at t (the output is the full product's up to rounding; learn/tpgmm.hpp, TpGmr). It pays when the frames
+  /// agree well relative to the components' spread in time; otherwise it forms all of them one at a time,
+  /// which is slower than the full product's vectorised kernel (docs/benchmarks.md): off by default.
+  bool skip_negligible_components = false;
+  /// The frames are rigid (every A orthogonal, as TaskFrame::from_pose gives): A⁻ᵀ = A, no inversion per
+  /// frame change. update_frames() then refuses a frame whose A is not orthogonal to √ε (kInvalidFrame).
+  bool rigid_frames = true;
 };
 
 /// A capsule attached to the tool frame (a grasped object): the segment p0–p1 in tool coordinates swept by radius.
@@ -221,8 +226,18 @@ class ReactiveController {
   ControlStatus update_frames(const Frame* frames, int count) noexcept {
     if (frames == nullptr || count != frames_) return ControlStatus::kInvalidFrame;
     ControlStatus s = ControlStatus::kOk;
-    for (int p = 0; p < count; ++p)
+    for (int p = 0; p < count; ++p) {
+      if (settings_.rigid_frames) {
+        using std::sqrt;
+        const Eigen::Matrix<Scalar, 8, 8> gram = frames[p].A.transpose() * frames[p].A;
+        const Scalar off = (gram - Eigen::Matrix<Scalar, 8, 8>::Identity()).cwiseAbs().maxCoeff();
+        if (!(off <= sqrt(Eigen::NumTraits<Scalar>::epsilon()))) {  // also NaN
+          s = ControlStatus::kInvalidFrame;
+          continue;
+        }
+      }
       if (!tp_gmr_.set_frame(p, frames[p].A, frames[p].b)) s = ControlStatus::kInvalidFrame;
+    }
     const ProductStatus ps = tp_gmr_.update();
     if (s == ControlStatus::kOk && ps == ProductStatus::degenerate) s = ControlStatus::kDegenerateProduct;
     return s;
@@ -302,6 +317,7 @@ class ReactiveController {
     o.gmr.quaternion_output = 3;  // outputs [x, y, z, qw, qx, qy, qz]
     o.gmr.output_regularization = s.output_regularization;
     o.skip_negligible_components = s.skip_negligible_components;
+    o.orthogonal_frames = s.rigid_frames;
     return o;
   }
   template <typename ModelScalar>

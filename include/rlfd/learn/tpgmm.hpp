@@ -586,6 +586,11 @@ GaussianMixture<Scalar> product_of_frames(const TaskParameterizedGmm<Scalar>& mo
 /// - |μ̂_τ − m_0,τ| ≤ sqrt((S_0)_ττ D), D = Σ_{p≥1} (m_0 − m_p)ᵀ S_p⁻¹ (m_0 − m_p): μ̂ minimises
 ///   Σ_p (x − m_p)ᵀ S_p⁻¹ (x − m_p), whose value at m_0 is D, and each term bounds (x_τ − m_p,τ)² / (S_p)_ττ.
 /// The skipped components' entries of product() are stale until formed (component_current()).
+///
+/// With a fixed one-dimensional input, the regression of a formed component (its conditional mean and
+/// covariance, most of a refresh) is set up only once its exact log activation at x comes within
+/// ln(ε/K) − 1 of the largest: the others would get activation 0 from GMR anyway, so the output is the
+/// same as with every component refreshed.
 template <typename Scalar, int Dim = Eigen::Dynamic, int InDim = Eigen::Dynamic, int OutDim = Eigen::Dynamic>
 class TpGmr {
  public:
@@ -601,9 +606,14 @@ class TpGmr {
         const TpReproductionOptions<Scalar>& options = {})
       : product_(model, options.orthogonal_frames), gmr_(initial_mixture(model), input_dims, output_dims, options.gmr) {
     const std::size_t k = static_cast<std::size_t>(model.num_components());
-    skip_ = options.skip_negligible_components && InDim == 1 && input_dims.size() == 1;
+    lazy_ = InDim == 1 && input_dims.size() == 1;
+    skip_ = options.skip_negligible_components && lazy_;
     input_ = input_dims.empty() ? 0 : input_dims[0];
     current_.assign(k, 1);
+    in_gmr_.assign(k, 1);
+    t_mean_.assign(k, Scalar(0));
+    t_var_.assign(k, Scalar(1));
+    t_logc_.assign(k, Scalar(0));
     center_.assign(k, Scalar(0));
     radius_.assign(k, Scalar(0));
     var_lo_.assign(k, Scalar(1));
@@ -637,8 +647,12 @@ class TpGmr {
     if (!product_.dirty()) return status_;
     if (skip_ && partial_bounds()) return status_;
     status_ = product_.update();
-    refresh();
-    std::fill(current_.begin(), current_.end(), static_cast<unsigned char>(1));
+    if (lazy_) {
+      for (int i = 0; i < product_.num_components(); ++i) formed(i);
+    } else {
+      refresh();
+      std::fill(current_.begin(), current_.end(), static_cast<unsigned char>(1));
+    }
     return status_;
   }
 
@@ -661,6 +675,8 @@ class TpGmr {
   ProductStatus status() const noexcept { return status_; }
   /// Whether component i's product is formed for the current frames (always, without skipping).
   bool component_current(int i) const noexcept { return current_[static_cast<std::size_t>(i)] != 0; }
+  /// Whether component i's regression is set up (it takes part in GMR) for the current frames.
+  bool component_in_regression(int i) const noexcept { return in_gmr_[static_cast<std::size_t>(i)] != 0; }
   /// How many components' products are formed for the current frames.
   int components_formed() const noexcept {
     int n = 0;
@@ -682,6 +698,32 @@ class TpGmr {
     const std::size_t s = static_cast<std::size_t>(i);
     if (!product_.component_valid(i) || !gmr_.set_component(i, m.priors(i), m.means[s], m.covariances[s]))
       gmr_.set_component(i, Scalar(0), m.means[s], m.covariances[s]);
+  }
+
+  /// Component i's product is formed for the current frames: its exact time marginal is cached and its
+  /// regression left out until its activation can matter (form_needed()).
+  void formed(int i) noexcept {
+    using std::log;
+    const std::size_t s = static_cast<std::size_t>(i);
+    current_[s] = 1;
+    in_gmr_[s] = 0;
+    gmr_.deactivate_component(i);
+    const auto& m = product_.product();
+    const Scalar v = m.covariances[s](input_, input_);
+    if (!product_.component_valid(i) || !(v > Scalar(0)) || !(log_prior_[s] > -std::numeric_limits<Scalar>::infinity())) {
+      t_logc_[s] = -std::numeric_limits<Scalar>::infinity();
+      t_var_[s] = Scalar(1);
+      t_mean_[s] = Scalar(0);
+      return;
+    }
+    t_mean_[s] = m.means[s](input_);
+    t_var_[s] = v;
+    t_logc_[s] = log_prior_[s] - Scalar(0.5) * Scalar(log(Scalar(2) * Scalar(EIGEN_PI) * v));
+  }
+  /// The exact log activation ln(π_i N(x | μ̂_i,τ, Σ̂_i,ττ)) of a formed component.
+  Scalar exact_log_activation(std::size_t s, const Scalar& x) const noexcept {
+    const Scalar d = x - t_mean_[s];
+    return t_logc_[s] - d * d / (Scalar(2) * t_var_[s]);
   }
 
   /// After a frame change with skipping: the time-activation bounds of every component (see the class
@@ -721,28 +763,31 @@ class TpGmr {
       center_[s] = m0_(t);
       radius_[s] = sqrt(s0 * (d > Scalar(0) ? d : Scalar(0)));
       current_[s] = 0;
+      in_gmr_[s] = 0;
       gmr_.deactivate_component(i);
     }
     return true;
   }
 
-  /// Forms, for input x, the products of the components not yet formed whose bound can reach the largest
-  /// formed activation within ln(ε/K) − 1 (largest bound first).
+  /// For input x: forms the products of the components not yet formed whose bound can reach the largest
+  /// exact log activation within ln(ε/K) − 1 (largest bound first), then sets up the regression of every
+  /// formed component whose exact log activation is within that margin.
   void form_needed(const InVector& x) noexcept {
-    if (!skip_) return;
+    if (!lazy_) return;
     using std::abs;
     using std::log;
+    if (!detail::all_finite(x)) return;
     const int k = product_.num_components();
     const Scalar ninf = -std::numeric_limits<Scalar>::infinity();
     const Scalar xt = x(0);
-    if (!detail::all_finite(x)) return;
+    const Scalar margin = gmr_.log_cut() - Scalar(1);
     Scalar best = ninf;
     bool pending = false;
     for (int i = 0; i < k; ++i) {
       const std::size_t s = static_cast<std::size_t>(i);
       if (current_[s]) {
-        const Scalar w = gmr_.log_activation(i, x);
-        if (w > best) best = w;
+        bound_[s] = exact_log_activation(s, xt);
+        if (bound_[s] > best) best = bound_[s];
         continue;
       }
       Scalar gap = abs(xt - center_[s]) - radius_[s];
@@ -752,31 +797,38 @@ class TpGmr {
       if (!(bound_[s] == bound_[s])) bound_[s] = std::numeric_limits<Scalar>::infinity();  // NaN: form it
       pending = true;
     }
-    if (!pending) return;
-    const Scalar margin = gmr_.log_cut() - Scalar(1);
-    for (;;) {
+    while (pending) {
       int j = -1;
       for (int i = 0; i < k; ++i)
         if (!current_[static_cast<std::size_t>(i)] && (j < 0 || bound_[static_cast<std::size_t>(i)] > bound_[static_cast<std::size_t>(j)]))
           j = i;
-      if (j < 0) return;
+      if (j < 0) break;
       const std::size_t sj = static_cast<std::size_t>(j);
-      if (best > ninf && bound_[sj] < best + margin) return;
+      if (best > ninf && bound_[sj] < best + margin) break;
       if (!product_.update_component(j)) status_ = ProductStatus::degenerate;
-      refresh_component(j);
-      current_[sj] = 1;
-      const Scalar w = gmr_.log_activation(j, x);
-      if (w > best) best = w;
+      formed(j);
+      bound_[sj] = exact_log_activation(sj, xt);
+      if (bound_[sj] > best) best = bound_[sj];
+    }
+    for (int i = 0; i < k; ++i) {
+      const std::size_t s = static_cast<std::size_t>(i);
+      if (current_[s] && !in_gmr_[s] && bound_[s] > ninf && bound_[s] >= best + margin) {
+        refresh_component(i);
+        in_gmr_[s] = 1;
+      }
     }
   }
 
   TpgmmProduct<Scalar, Dim> product_;
   GmrType gmr_;
   ProductStatus status_ = ProductStatus::ok;
-  bool skip_ = false;
+  bool lazy_ = false;  ///< one-dimensional input: regressions set up as needed
+  bool skip_ = false;  ///< skip_negligible_components in effect
   int input_ = 0;
-  std::vector<unsigned char> current_;
-  std::vector<Scalar> center_, radius_, var_lo_, var_hi_, log_prior_, bound_;
+  std::vector<unsigned char> current_;  ///< product formed for the current frames
+  std::vector<unsigned char> in_gmr_;   ///< regression set up for the current frames
+  std::vector<Scalar> center_, radius_, var_lo_, var_hi_, log_prior_, bound_;  ///< bounds (skipping), scratch
+  std::vector<Scalar> t_mean_, t_var_, t_logc_;  ///< exact time marginal of each formed component
   typename TpgmmProduct<Scalar, Dim>::Vector m0_, z_, lz_;  ///< scratch of partial_bounds()
 };
 
