@@ -158,7 +158,7 @@ struct Scene {
 };
 
 template <typename S>
-rlfd::ReactiveController<Arm, S> make_controller(bool skip = true) {
+rlfd::ReactiveController<Arm, S> make_controller(bool skip = false) {
   rlfd::ReactiveControllerSettings<S> s;
   s.obstacle_capacity = 64;
   s.skip_negligible_components = skip;
@@ -166,7 +166,8 @@ rlfd::ReactiveController<Arm, S> make_controller(bool skip = true) {
 }
 
 /// One cycle: (update_frames when moving) + step, the joints integrated so the arm keeps moving.
-/// skip_products 0 forms every component's product on every frame change (the full Eq. 4).
+/// skip_products 1 turns on skip_negligible_components (off by default: every component's product on
+/// every frame change, the full Eq. 4).
 template <typename S>
 void BM_controller_step(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
@@ -197,12 +198,12 @@ void BM_controller_step(benchmark::State& state) {
 }
 BENCHMARK_TEMPLATE(BM_controller_step, double)
     ->ArgNames({"obstacles", "moving_frames", "skip_products"})
-    ->ArgsProduct({{1, 8, 64}, {1, 0}, {1}})
-    ->Args({8, 1, 0});
+    ->ArgsProduct({{1, 8, 64}, {1, 0}, {0}})
+    ->Args({8, 1, 1});
 BENCHMARK_TEMPLATE(BM_controller_step, float)
     ->ArgNames({"obstacles", "moving_frames", "skip_products"})
-    ->ArgsProduct({{1, 8, 64}, {1, 0}, {1}})
-    ->Args({8, 1, 0});
+    ->ArgsProduct({{1, 8, 64}, {1, 0}, {0}})
+    ->Args({8, 1, 1});
 
 /// 10^5 consecutive cycles of the moving scene (frames moving, 8 obstacles), each timed with
 /// steady_clock: median, 99.9th percentile and maximum [µs] as counters (the benchmark's own time is
