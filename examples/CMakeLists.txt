@@ -10,3 +10,6 @@ endforeach()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
   add_subdirectory(cli)
 endif()
+
+# The pick-and-pour experiment (the main demo).
+add_subdirectory(pick_and_pour)

@@ -1,0 +1,65 @@
+#pragma once
+// The settings of the library's reactive controller (control/reactive_controller.hpp) for this
+// experiment: the paper's k table (ρ0 = 0.3 m, ρ1 = 0.2 m, λ = 1), the options the runner exposes, the
+// two baselines, and the can as a capsule attached to the tool.
+
+#include "task.hpp"
+
+#include "rlfd/control/reactive_controller.hpp"
+
+#include <cmath>
+#include <vector>
+
+namespace pick_and_pour {
+
+using Controller = rlfd::ReactiveController<Arm, double>;
+
+/// The controllers compared: the paper's, and the two baselines.
+inline const std::vector<rlfd::ControlPolicy>& all_controllers() {
+  static const std::vector<rlfd::ControlPolicy> c{rlfd::ControlPolicy::kPaper, rlfd::ControlPolicy::kClikOnly,
+                                                  rlfd::ControlPolicy::kNoAvoidance};
+  return c;
+}
+
+/// What the experiment sets beyond the paper's k table (flags of rlfd_pick_and_pour).
+struct ControllerOptions {
+  bool evade_on_contact = false;  ///< ESF_min ≤ 0: false = the paper's protective stop, true = k = 0 and evade
+  double recovery_time = 0.5;     ///< [s] k's ramp back to 1 (control/k_adaptation.hpp)
+  double alpha = 0.03;            ///< [s] the ESF's velocity gain, Eq. (7)
+  double eta = 50;                ///< η of Eq. (12)
+};
+
+/// The controller's settings for this experiment: the paper's k table (ρ0 = 0.3 m, ρ1 = 0.2 m, λ = 1).
+inline rlfd::ReactiveControllerSettings<double> controller_settings(rlfd::ControlPolicy policy,
+                                                                    const ControllerOptions& o = {}) {
+  rlfd::ReactiveControllerSettings<double> s;
+  s.policy = policy;
+  s.adaptation.rho0 = 0.3;
+  s.adaptation.rho1 = 0.2;
+  s.adaptation.lambda = 1.0;
+  s.adaptation.recovery_time = o.recovery_time;
+  s.adaptation.on_contact = o.evade_on_contact ? rlfd::ContactPolicy::kEvadeOnly : rlfd::ContactPolicy::kProtectiveStop;
+  s.avoidance.alpha = o.alpha;
+  s.avoidance.eta = o.eta;
+  s.obstacle_capacity = 32;
+  s.attached_capsule_capacity = 2;
+  return s;
+}
+
+/// The can as a capsule in the tool frame: it encloses the cylinder (radius r, height h, the TCP
+/// grasp_height above the bottom) with a capsule of radius r + 0.007 whose segment ends where the
+/// cylinder's rims are still inside the caps.
+struct CanCapsule {
+  Vector3 p0 = Vector3::Zero(), p1 = Vector3::Zero();
+  double radius = 0;
+};
+inline CanCapsule can_capsule(const Scene& scene) {
+  CanCapsule c;
+  c.radius = scene.can_radius + 0.007;
+  const double inset = std::sqrt(c.radius * c.radius - scene.can_radius * scene.can_radius);  // cap covers the rim
+  c.p0 = Vector3(0.0, -scene.grasp_height + inset, 0.0);
+  c.p1 = Vector3(0.0, scene.can_height - scene.grasp_height - inset, 0.0);
+  return c;
+}
+
+}  // namespace pick_and_pour

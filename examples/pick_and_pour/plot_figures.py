@@ -1,0 +1,1271 @@
+#!/usr/bin/env python3
+"""The paper's figures (Figs. 5-7 and 9), the success-against-speed chart and an animation of the arm
+avoiding an obstacle, from the files of one rlfd_pick_and_pour run.
+
+    /usr/bin/python3 examples/pick_and_pour/plot_figures.py RUN_DIR [--out DIR]
+
+RUN_DIR is the --out folder of rlfd_pick_and_pour. The script reads only what the program writes:
+demos/, aligned_equal/, aligned_learned/, weights.csv, pick_and_pour.model, gmr/, trials.csv and
+cycles.csv (docs/pick-and-pour.md, docs/file-formats.md). It writes into DIR (default RUN_DIR/figures)
+and prints the path of every file it wrote, one per line:
+
+    fig5_alignment.png       demonstrations before and after DTW, equal and learned weights; α(t), β(t)
+    fig6_components.png      TP-GMM components in each task frame; the generalised attractor
+    fig7_tube.png            GMR x, y, z and orientation over time, the ±λσ tube, an executed trial
+    fig9_avoidance.png       end effector and obstacle in x-y with the tube; ESF_min and k over time
+    success_vs_speed.png     success and clearance against obstacle speed, the three controllers
+    avoidance.gif            the arm's capsules, the obstacles, the can and the bucket in 3-D
+
+The GMR of a trial's frames (the tube of Figs. 7 and 9) is computed here from the model file: the
+product of the frames' Gaussians (Eq. 4), then GMR on time, as the controller does; the result is
+checked against the controller's own target (xn, yn, zn in cycles.csv). The arm is drawn by forward
+kinematics of the YuMi left arm (include/rlfd/robot/yumi.hpp: URDF DH table, base transform, link
+capsules, Smart Gripper TCP), checked against the TCP positions x, y, z in cycles.csv.
+
+A missing or malformed input file is refused with one line naming it (exit status 1).
+Needs NumPy, Matplotlib and Pillow (Debian: python3-numpy python3-matplotlib python3-pil).
+"""
+
+import argparse
+import io
+import math
+import os
+import sys
+
+try:
+    import numpy as np
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+    from matplotlib.patches import Ellipse, Patch, Rectangle, Circle
+    from matplotlib.collections import PatchCollection
+    from PIL import Image
+except ImportError as error:  # pragma: no cover - depends on the machine
+    sys.stderr.write("plot_figures: needs NumPy, Matplotlib and Pillow (Debian: python3-numpy python3-matplotlib "
+                     "python3-pil; scripts/deps installs them): %s\n" % error)
+    sys.exit(3)
+
+PROG = "plot_figures"
+
+# ---------------------------------------------------------------------------------------------- constants
+
+# The scene of examples/pick_and_pour/task.hpp (struct Scene) [m]; the program does not write it.
+CAN_RADIUS = 0.033
+CAN_HEIGHT = 0.12
+BUCKET_RADIUS = 0.09
+BUCKET_HEIGHT = 0.10
+
+# The YuMi left arm (include/rlfd/robot/yumi.hpp, URDF geometry, Smart Gripper TCP), physical joint order.
+# Standard DH rows (a, alpha, d, theta_offset): A_i = Rz(q_i + offset) Tz(d) Tx(a) Rx(alpha).
+_HALF_PI = 1.5707963267948966
+YUMI_DH = np.array([
+    [-0.03, -_HALF_PI, 0.1, 0.0],
+    [0.03, _HALF_PI, 0.0, 0.0],
+    [0.04188, -_HALF_PI, 0.25156, 0.0],
+    [-0.0405, _HALF_PI, 0.0, _HALF_PI],
+    [0.027, -_HALF_PI, 0.265, 0.0],
+    [-0.027, _HALF_PI, 0.0, 0.0],
+    [0.0, 0.0, 0.036, 0.0],
+])
+# yumi_body -> DH frame 0 (rotation row-major, translation).
+YUMI_BASE_R = np.array([
+    [0.5715600334470412, 0.10484681413680653, 0.81383430360938858],
+    [-0.61697771433947779, 0.70878713901555546, 0.34199311626782281],
+    [-0.54097839899061606, -0.697587225464676, 0.46980254862446713],
+])
+YUMI_BASE_P = np.array([0.05355, 0.0725, 0.41492])
+YUMI_TCP_OFFSET = 0.1142  # tool0 -> TCP along tool0's z
+
+
+def _capsule_from_cylinder(frame, axis, point, s_min, s_max, radius):
+    u = np.zeros(3)
+    u["xyz".index(axis[1])] = 1.0 if axis[0] == "+" else -1.0
+    point = np.asarray(point, float)
+    return frame, point + s_min * u, point + s_max * u, radius
+
+
+# Link capsules on DH frames 1..7 and the gripper on frame 7 (yumi_capsules()).
+YUMI_CAPSULES = [
+    _capsule_from_cylinder(1, "-y", [0.0161, 0.0, 0.0158], -0.1000, 0.0489, 0.0825),
+    _capsule_from_cylinder(2, "+z", [-0.0154, -0.0190, 0.0], -0.0483, 0.1728, 0.0793),
+    _capsule_from_cylinder(3, "-y", [-0.0228, 0.0, 0.0210], -0.0787, 0.0482, 0.0759),
+    _capsule_from_cylinder(4, "+z", [0.0195, -0.0201, 0.0], -0.0482, 0.1646, 0.0747),
+    _capsule_from_cylinder(5, "-y", [-0.0139, 0.0, 0.0172], -0.1004, 0.0320, 0.0631),
+    _capsule_from_cylinder(6, "+z", [0.0124, -0.0170, 0.0], -0.0663, 0.0328, 0.0584),
+    _capsule_from_cylinder(7, "+z", [0.0, 0.0, 0.0], -0.0180, 0.0055, 0.0315),
+    _capsule_from_cylinder(7, "+z", [0.0, 0.0039, 0.0], 0.0, 0.0971, 0.0420),
+]
+
+# The rows of the k table (control/k_adaptation.hpp, ControlMode) as cycles.csv's `mode` numbers them.
+MODE_NAMES = ["task (ESF_min > ρ0)", "null space (ρ1 < ESF_min ≤ ρ0)", "variant (ESF_min ≤ ρ1)", "stop (ESF_min ≤ 0)"]
+MODE_SHORT = ["task", "null space", "variant", "stop"]
+MODE_COLOURS = ["#e8f4e8", "#fff3c4", "#ffd8b0", "#f7b6b6"]
+CONTROLLERS = ["paper", "clik-only", "no-avoidance"]
+CONTROLLER_COLOURS = {"paper": "#1f77b4", "clik-only": "#ff7f0e", "no-avoidance": "#7f7f7f"}
+# Obstacle-speed bins of the program's table.md (crossing and crowd trials).
+SPEED_BINS = [(0.0, 0.25, "0.05–0.25"), (0.25, 0.5, "0.25–0.50"), (0.5, 0.75, "0.50–0.75"), (0.75, 1.0 + 1e-9, "0.75–1.00")]
+
+
+class InputError(Exception):
+    """A missing or malformed input file; the message names it."""
+
+
+# ------------------------------------------------------------------------------------------------ reading
+
+
+def _open(path):
+    if not os.path.isfile(path):
+        raise InputError("%s: file not found (written by rlfd_pick_and_pour)" % path)
+    try:
+        return open(path, "r", encoding="utf-8", newline="")
+    except OSError as e:
+        raise InputError("%s: cannot read: %s" % (path, e.strerror))
+
+
+def _number(text, path, line, name):
+    text = text.strip()
+    if text == "":
+        return math.nan
+    try:
+        return float(text)
+    except ValueError:
+        raise InputError("%s:%d: column '%s': '%s' is not a number" % (path, line, name, text))
+
+
+class Table:
+    """A CSV table: numeric columns as float arrays (an empty field is NaN), text columns as lists."""
+
+    def __init__(self, path, columns, data, lines):
+        self.path, self.columns, self._data, self.lines = path, columns, data, lines
+
+    def __getitem__(self, name):
+        return self._data[name]
+
+    def __contains__(self, name):
+        return name in self._data
+
+    def __len__(self):
+        return len(self.lines)
+
+    def rows(self, mask):
+        return Table(self.path, self.columns, {k: (v[mask] if isinstance(v, np.ndarray) else [x for x, m in zip(v, mask) if m])
+                                               for k, v in self._data.items()}, [l for l, m in zip(self.lines, mask) if m])
+
+
+def read_csv(path, required, text=(), keep=None, allow_empty=False):
+    """Reads a CSV file in the library's layout (io/csv.hpp: '#' comments, a header line, comma-separated
+    fields). `required`: columns that must be present; `text`: columns kept as strings; `keep(fields)`:
+    an optional filter on a row's raw fields (for the large cycles.csv)."""
+    with _open(path) as f:
+        header = None
+        names = []
+        cols = {}
+        lines = []
+        for lineno, raw in enumerate(f, 1):
+            s = raw.rstrip("\r\n")
+            if not s.strip() or s.lstrip().startswith("#"):
+                continue
+            fields = s.split(",")
+            if header is None:
+                header = [x.strip() for x in fields]
+                if len(set(header)) != len(header) or "" in header:
+                    raise InputError("%s:%d: the header has empty or repeated column names" % (path, lineno))
+                missing = [c for c in required if c not in header]
+                if missing:
+                    raise InputError("%s:%d: no column '%s' in the header" % (path, lineno, missing[0]))
+                names = header
+                cols = {c: [] for c in names}
+                continue
+            if len(fields) != len(names):
+                raise InputError("%s:%d: %d fields, the header has %d" % (path, lineno, len(fields), len(names)))
+            if keep is not None and not keep(fields):
+                continue
+            for c, v in zip(names, fields):
+                cols[c].append(v.strip() if c in text else _number(v, path, lineno, c))
+            lines.append(lineno)
+        if header is None:
+            raise InputError("%s: no header line" % path)
+        if not lines and not allow_empty:
+            raise InputError("%s: no data rows" % path)
+    data = {c: (v if c in text else np.asarray(v, float)) for c, v in cols.items()}
+    for c in required:
+        if c not in text and c in data and not np.all(np.isfinite(data[c]) | np.isinf(data[c])) and c not in ("first_contact_t",):
+            bad = lines[int(np.argmax(np.isnan(data[c])))]
+            raise InputError("%s:%d: column '%s' is empty or NaN" % (path, bad, c))
+    return Table(path, names, data, lines)
+
+
+POSE_COLUMNS = ["t", "x", "y", "z", "qw", "qx", "qy", "qz"]
+
+
+def read_pose(path):
+    t = read_csv(path, POSE_COLUMNS)
+    m = np.column_stack([t[c] for c in POSE_COLUMNS])
+    if not np.all(np.isfinite(m)):
+        raise InputError("%s: a sample is not finite" % path)
+    if len(m) > 1 and np.any(np.diff(m[:, 0]) <= 0):
+        raise InputError("%s: time is not increasing" % path)
+    return m
+
+
+def demo_files(run, folder):
+    d = os.path.join(run, folder)
+    if not os.path.isdir(d):
+        raise InputError("%s: folder not found (written by rlfd_pick_and_pour)" % d)
+    names = sorted(n for n in os.listdir(d) if n.startswith("demo_") and n.endswith(".csv"))
+    if not names:
+        raise InputError("%s: no demo_NN.csv files" % d)
+    return [os.path.join(d, n) for n in names]
+
+
+def read_frames(path):
+    """demo,frame,x,y,z,qw,qx,qy,qz -> {demo: [(p, q), ...] in frame order}."""
+    t = read_csv(path, ["demo", "frame", "x", "y", "z", "qw", "qx", "qy", "qz"])
+    out = {}
+    for i in range(len(t)):
+        d, f = int(t["demo"][i]), int(t["frame"][i])
+        p = np.array([t["x"][i], t["y"][i], t["z"][i]])
+        q = np.array([t["qw"][i], t["qx"][i], t["qy"][i], t["qz"][i]])
+        n = np.linalg.norm(q)
+        if not (np.all(np.isfinite(p)) and np.isfinite(n) and n > 0.5):
+            raise InputError("%s:%d: not a pose (position and unit quaternion)" % (path, t.lines[i]))
+        out.setdefault(d, {})[f] = (p, q / n)
+    frames = {}
+    for d, fs in out.items():
+        if sorted(fs) != list(range(1, len(fs) + 1)):
+            raise InputError("%s: demonstration %d's frames are not numbered 1..P" % (path, d))
+        frames[d] = [fs[k] for k in sorted(fs)]
+    return frames
+
+
+class Model:
+    """A TP-GMM in the library's model file (io/model_io.hpp, format version 1)."""
+
+    def __init__(self, priors, means, covs, columns):
+        self.priors, self.means, self.covs, self.columns = priors, means, covs, columns  # (K,), (K,P,D), (K,P,D,D)
+
+    @property
+    def num_components(self):
+        return len(self.priors)
+
+
+def read_model(path):
+    with _open(path) as f:
+        tokens = []
+        for lineno, raw in enumerate(f, 1):
+            for tok in raw.split("#", 1)[0].split():
+                tokens.append((tok, lineno))
+    pos = [0]
+
+    def fail(msg):
+        line = tokens[min(pos[0], len(tokens) - 1)][1] if tokens else 1
+        raise InputError("%s:%d: %s" % (path, line, msg))
+
+    def word(expected=None):
+        if pos[0] >= len(tokens):
+            fail("the file ends early" + (" (expected '%s')" % expected if expected else ""))
+        tok = tokens[pos[0]][0]
+        if expected is not None and tok != expected:
+            fail("expected '%s', found '%s'" % (expected, tok))
+        pos[0] += 1
+        return tok
+
+    def number():
+        tok = word()
+        try:
+            v = float(tok)
+        except ValueError:
+            pos[0] -= 1
+            fail("expected a number, found '%s'" % tok)
+        if not math.isfinite(v):
+            pos[0] -= 1
+            fail("a number is not finite")
+        return v
+
+    def integer():
+        v = number()
+        if v != int(v) or v < 1:
+            pos[0] -= 1
+            fail("expected a whole number >= 1")
+        return int(v)
+
+    word("rlfd-model")
+    version = word()
+    if version != "1":
+        pos[0] -= 1
+        fail("model format version %s, this script reads version 1" % version)
+    word("type")
+    if word() != "tpgmm":
+        pos[0] -= 1
+        fail("expected a tpgmm model")
+    word("dim")
+    D = integer()
+    word("frames")
+    P = integer()
+    word("components")
+    K = integer()
+    columns = None
+    layout = None
+    while pos[0] < len(tokens) and tokens[pos[0]][0] != "component":
+        key = word()
+        if key == "columns":
+            columns = [word() for _ in range(D)]
+        elif key == "input_dims":
+            dims = [int(number())]
+            if dims != [0]:
+                fail("the input dimension is not time (dimension 0)")
+        elif key == "input_range":
+            number(), number()
+        elif key == "frame_layout":
+            layout = word()
+        elif key == "regularization":
+            number()
+        else:
+            pos[0] -= 1
+            fail("unknown keyword '%s'" % key)
+    if D != 8 or layout != "pose":
+        fail("expected the 8-D pose layout [t, x, y, z, qw, qx, qy, qz] with frame_layout pose")
+    priors = np.zeros(K)
+    means = np.zeros((K, P, D))
+    covs = np.zeros((K, P, D, D))
+    for k in range(K):
+        word("component")
+        if integer() != k + 1:
+            pos[0] -= 1
+            fail("components are not numbered 1..%d" % K)
+        word("prior")
+        priors[k] = number()
+        for p in range(P):
+            word("frame")
+            if integer() != p + 1:
+                pos[0] -= 1
+                fail("frames are not numbered 1..%d" % P)
+            word("mean")
+            means[k, p] = [number() for _ in range(D)]
+            word("covariance")
+            covs[k, p] = np.array([number() for _ in range(D * D)]).reshape(D, D)
+            c = covs[k, p]
+            if not np.allclose(c, c.T, rtol=1e-9, atol=0) or np.any(np.linalg.eigvalsh(0.5 * (c + c.T)) <= 0):
+                fail("component %d, frame %d: the covariance is not symmetric positive definite" % (k + 1, p + 1))
+    word("end")
+    if abs(priors.sum() - 1) > 1e-6 or np.any(priors < 0):
+        raise InputError("%s: the priors are not >= 0 with sum 1" % path)
+    return Model(priors, means, covs, columns)
+
+
+# ----------------------------------------------------------------------------------------------- geometry
+
+
+def quat_to_rot(q):
+    """Rotation matrices of (w, x, y, z) quaternions, shape (..., 4) -> (..., 3, 3)."""
+    q = np.asarray(q, float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)
+
+
+def quat_left(q):
+    """The matrix L(q) with L(q) p = q ⊗ p (Hamilton), the quaternion block of a pose frame's A."""
+    w, x, y, z = q
+    return np.array([[w, -x, -y, -z], [x, w, -z, y], [y, z, w, -x], [z, -y, x, w]])
+
+
+def frame_matrix(p, q):
+    """A = blockdiag(1, R(q), L(q)), b = [0, p, 0] for the 8-D layout [t, x, y, z, qw, qx, qy, qz]."""
+    A = np.zeros((8, 8))
+    A[0, 0] = 1
+    A[1:4, 1:4] = quat_to_rot(q)
+    A[4:8, 4:8] = quat_left(q)
+    b = np.zeros(8)
+    b[1:4] = p
+    return A, b
+
+
+def can_tilt_deg(quats):
+    """Tilt of the grasped can's axis (the tool's y axis) from the vertical [deg]."""
+    R = quat_to_rot(quats)
+    return np.degrees(np.arccos(np.clip(R[..., 2, 1], -1, 1)))
+
+
+def yumi_frames(q):
+    """Forward kinematics of the YuMi left arm: q (N, 7) -> transforms of DH frames 0..7 and the TCP,
+    shape (N, 9, 4, 4), in the base frame yumi_body."""
+    q = np.atleast_2d(q)
+    n = len(q)
+    T = np.zeros((n, 9, 4, 4))
+    base = np.eye(4)
+    base[:3, :3], base[:3, 3] = YUMI_BASE_R, YUMI_BASE_P
+    T[:, 0] = base
+    for i, (a, alpha, d, offset) in enumerate(YUMI_DH):
+        th = q[:, i] + offset
+        c, s = np.cos(th), np.sin(th)
+        ca, sa = math.cos(alpha), math.sin(alpha)
+        A = np.zeros((n, 4, 4))
+        A[:, 0, 0], A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = c, -s * ca, s * sa, a * c
+        A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = s, c * ca, -c * sa, a * s
+        A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = sa, ca, d
+        A[:, 3, 3] = 1
+        T[:, i + 1] = T[:, i] @ A
+    tcp = np.eye(4)
+    tcp[2, 3] = YUMI_TCP_OFFSET
+    T[:, 8] = T[:, 7] @ tcp
+    return T
+
+
+def yumi_capsules(T):
+    """Capsule segments of one configuration's frames T (9, 4, 4): list of (a, b, radius)."""
+    out = []
+    for frame, p0, p1, r in YUMI_CAPSULES:
+        R, o = T[frame, :3, :3], T[frame, :3, 3]
+        out.append((o + R @ p0, o + R @ p1, r))
+    return out
+
+
+def segment_point_distance(a, b, c):
+    ab = b - a
+    L2 = float(ab @ ab)
+    s = 0.0 if L2 == 0 else min(1.0, max(0.0, float((c - a) @ ab) / L2))
+    return float(np.linalg.norm(a + s * ab - c))
+
+
+def fit_shoulder(frames, path):
+    """The point every object frame's x axis points away from (task.hpp: an object's frame has x along
+    the approach direction from the arm's joint-1 axis), fitted to the demonstrations' can and bucket
+    frames; with it the frames of any placement follow from its x, y."""
+    rows, rhs, lines = [], [], []
+    for fs in frames.values():
+        for p, q in fs[1:]:
+            R = quat_to_rot(q)
+            d = R[:2, 0]
+            n = np.array([-d[1], d[0]])
+            rows.append(n)
+            rhs.append(n @ p[:2])
+            lines.append((p, d))
+    if len(rows) < 2:
+        raise InputError("%s: too few object frames to place new frames" % path)
+    S, *_ = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)
+    worst = max(abs(math.atan2(d[1], d[0]) - math.atan2(p[1] - S[1], p[0] - S[0])) for p, d in lines)
+    worst = min(worst, abs(worst - 2 * math.pi))
+    if worst > 1e-6:
+        raise InputError("%s: the object frames do not face one common point (%.2g rad off)" % (path, worst))
+    return S
+
+
+def object_pose(xy, z, shoulder):
+    yaw = math.atan2(xy[1] - shoulder[1], xy[0] - shoulder[0])
+    return np.array([xy[0], xy[1], z]), np.array([math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)])
+
+
+# ------------------------------------------------------------------------------------------ TP-GMM and GMR
+
+
+def product_of_frames(model, frames):
+    """Eq. (4): the mixture in the world for frames [(A, b)] (product of every frame's Gaussian)."""
+    K, P, D = model.means.shape
+    mu = np.zeros((K, D))
+    sigma = np.zeros((K, D, D))
+    for k in range(K):
+        lam = np.zeros((D, D))
+        eta = np.zeros(D)
+        for p, (A, b) in enumerate(frames):
+            m = A @ model.means[k, p] + b
+            S = A @ model.covs[k, p] @ A.T
+            Si = np.linalg.inv(S)
+            lam += Si
+            eta += Si @ m
+        sigma[k] = np.linalg.inv(lam)
+        sigma[k] = 0.5 * (sigma[k] + sigma[k].T)
+        mu[k] = sigma[k] @ eta
+    return mu, sigma
+
+
+def gmr(priors, mu, sigma, times):
+    """GMR from time (dimension 0) to the other 7: mean (T, 7) with the quaternion block re-normalised,
+    covariance (T, 7, 7) with the spread of the component means."""
+    times = np.asarray(times, float)
+    st = sigma[:, 0, 0]
+    log_h = np.log(priors)[None, :] - 0.5 * np.log(2 * math.pi * st)[None, :] - 0.5 * (times[:, None] - mu[None, :, 0]) ** 2 / st[None, :]
+    log_h -= log_h.max(axis=1, keepdims=True)
+    h = np.exp(log_h)
+    h /= h.sum(axis=1, keepdims=True)
+    gain = sigma[:, 1:, 0] / st[:, None]  # (K, 7)
+    mu_i = mu[None, :, 1:] + gain[None] * (times[:, None, None] - mu[None, :, 0:1])  # (T, K, 7)
+    cond = sigma[:, 1:, 1:] - np.einsum("ki,kj->kij", sigma[:, 1:, 0], sigma[:, 0, 1:]) / st[:, None, None]
+    mean = np.einsum("tk,tki->ti", h, mu_i)
+    dev = mu_i - mean[:, None, :]
+    cov = np.einsum("tk,kij->tij", h, cond) + np.einsum("tk,tki,tkj->tij", h, dev, dev)
+    q = mean[:, 3:7]
+    mean[:, 3:7] = q / np.linalg.norm(q, axis=1, keepdims=True)
+    return mean, cov
+
+
+def orientation_sigma(mean_q, cov):
+    """σ_θ = 2 √tr(P Σ_q P), P = I − q_n q_nᵀ: the tube's orientation width (docs/theory.md §6)."""
+    out = np.zeros(len(mean_q))
+    for i, (q, C) in enumerate(zip(mean_q, cov[:, 3:7, 3:7])):
+        P = np.eye(4) - np.outer(q, q)
+        out[i] = 2 * math.sqrt(max(np.trace(P @ C @ P), 0.0))
+    return out
+
+
+def quat_angle(a, b):
+    """Sign-invariant rotation angle between unit quaternions, row by row [rad]."""
+    d = np.abs(np.sum(a * b, axis=1)) / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1))
+    return 2 * np.arccos(np.clip(d, 0, 1))
+
+
+# ------------------------------------------------------------------------------------------------ the run
+
+
+class Run:
+    """Lazy access to one run's files."""
+
+    def __init__(self, folder):
+        if not os.path.isdir(folder):
+            raise InputError("%s: run folder not found (the --out folder of rlfd_pick_and_pour)" % folder)
+        self.folder = folder
+        self._cache = {}
+
+    def path(self, *parts):
+        return os.path.join(self.folder, *parts)
+
+    def _get(self, key, fn):
+        if key not in self._cache:
+            self._cache[key] = fn()
+        return self._cache[key]
+
+    @property
+    def model(self):
+        return self._get("model", lambda: read_model(self.path("pick_and_pour.model")))
+
+    @property
+    def demo_frames(self):
+        return self._get("frames", lambda: read_frames(self.path("demos", "frames.csv")))
+
+    @property
+    def shoulder(self):
+        return self._get("shoulder", lambda: fit_shoulder(self.demo_frames, self.path("demos", "frames.csv")))
+
+    @property
+    def table_z(self):
+        return float(next(iter(self.demo_frames.values()))[1][0][2])
+
+    @property
+    def trials(self):
+        cols = ["scenario", "controller", "trial", "can_x", "can_y", "bucket_x", "bucket_y", "max_speed", "success",
+                "clearance_ok", "min_clearance", "min_esf"]
+        return self._get("trials", lambda: read_csv(self.path("trials.csv"), cols, text=("scenario", "controller")))
+
+    def frames_for(self, can_xy, bucket_xy):
+        z = self.table_z
+        base = (np.zeros(3), np.array([1.0, 0, 0, 0]))
+        return [frame_matrix(*pose) for pose in (base, object_pose(can_xy, z, self.shoulder), object_pose(bucket_xy, z, self.shoulder))]
+
+    def cycles(self, wanted):
+        """Rows of cycles.csv for the (scenario, controller, trial) keys in `wanted` -> {key: Table}."""
+        key = ("cycles",) + tuple(sorted(wanted))
+        if key in self._cache:
+            return self._cache[key]
+        wanted_keys = {(s, c, str(int(t))) for s, c, t in wanted}
+        path = self.path("cycles.csv")
+        required = ["scenario", "controller", "trial", "t"] + ["q%d" % i for i in range(1, 8)] + \
+                   ["x", "y", "z", "qw", "qx", "qy", "qz", "xn", "yn", "zn", "can_x", "can_y", "can_z",
+                    "bucket_x", "bucket_y", "bucket_z", "mode", "k", "esf_min", "clearance"]
+        table = read_csv(path, required, text=("scenario", "controller", "trial"),
+                         keep=lambda f: (f[0], f[1], f[2]) in wanted_keys, allow_empty=True)
+        out = {}
+        for s, c, t in wanted:
+            mask = np.array([(a, b, d) == (s, c, str(int(t))) for a, b, d in zip(table["scenario"], table["controller"], table["trial"])], bool)
+            if not mask.any():
+                raise InputError("%s: no cycles of trial %s/%s/%d (was the run made with --cycles none?)" % (path, s, c, t))
+            rows = table.rows(mask)
+            if np.any(np.diff(rows["t"]) <= 0):
+                raise InputError("%s: trial %s/%s/%d: time is not increasing" % (path, s, c, t))
+            for name in required[3:]:
+                if name != "esf_min" and name != "clearance" and not np.all(np.isfinite(rows[name])):
+                    raise InputError("%s:%d: column '%s' is not finite" % (path, rows.lines[int(np.argmin(np.isfinite(rows[name])))], name))
+            out[(s, c, t)] = rows
+        self._cache[key] = out
+        return out
+
+
+def obstacles_of(rows):
+    """Obstacle spheres of cycles rows: centres (N, M, 3) and radii (N, M), NaN where absent."""
+    idx = []
+    i = 1
+    while ("o%d_x" % i) in rows:
+        idx.append(i)
+        i += 1
+    n = len(rows["t"])
+    c = np.full((n, len(idx), 3), np.nan)
+    r = np.full((n, len(idx)), np.nan)
+    for j, i in enumerate(idx):
+        c[:, j] = np.column_stack([rows["o%d_%s" % (i, a)] for a in "xyz"])
+        r[:, j] = rows["o%d_r" % i]
+    keep = [j for j in range(len(idx)) if np.any(np.isfinite(r[:, j]))]
+    return c[:, keep], r[:, keep]
+
+
+def tcp_of(rows):
+    return np.column_stack([rows["x"], rows["y"], rows["z"]])
+
+
+def check_fk(rows, path):
+    """The YuMi model here against the TCP positions the program wrote."""
+    q = np.column_stack([rows["q%d" % i] for i in range(1, 8)])
+    step = max(1, len(q) // 200)
+    T = yumi_frames(q[::step])
+    err = np.max(np.abs(T[:, 8, :3, 3] - tcp_of(rows)[::step]))
+    if err > 1e-4:
+        raise InputError("%s: the TCP of q1..q7 misses x, y, z by %.3g m; the script draws the YuMi left arm "
+                         "(URDF geometry, Smart Gripper TCP) of include/rlfd/robot/yumi.hpp" % (path, err))
+
+
+def trial_tube(run, rows, trial_row):
+    """GMR of the model for a trial's frames at its cycle times (the bucket frame follows the bucket):
+    mean (N, 7), covariance (N, 7, 7). Checked against the controller's target xn, yn, zn."""
+    trials = run.trials
+    can_xy = (trials["can_x"][trial_row], trials["can_y"][trial_row])
+    t = rows["t"]
+    bxy = np.column_stack([rows["bucket_x"], rows["bucket_y"]])
+    mean = np.zeros((len(t), 7))
+    cov = np.zeros((len(t), 7, 7))
+    keys, inverse = np.unique(np.round(bxy, 9), axis=0, return_inverse=True)
+    inverse = np.ravel(inverse)
+    model = run.model
+    for j, b in enumerate(keys):
+        sel = inverse == j
+        mu, sigma = product_of_frames(model, run.frames_for(can_xy, b))
+        mean[sel], cov[sel] = gmr(model.priors, mu, sigma, t[sel])
+    target = np.column_stack([rows["xn"], rows["yn"], rows["zn"]])
+    err = np.max(np.abs(mean[:, :3] - target))
+    if err > 5e-4:
+        raise InputError("%s: the GMR of pick_and_pour.model for this trial's frames misses the controller's target "
+                         "xn, yn, zn by %.3g m" % (run.path("cycles.csv"), err))
+    return mean, cov
+
+
+# ------------------------------------------------------------------------------------------------ choices
+
+
+def pick_trial(run, scenarios, prefer_threat):
+    """A trial of the paper's controller: the first scenario in `scenarios` that the run has; among its
+    trials a successful one; with prefer_threat the one the no-avoidance baseline came closest to
+    hitting (else the lowest index). Returns (scenario, trial index, row in trials.csv)."""
+    tr = run.trials
+    for scen in scenarios:
+        rows = [i for i in range(len(tr)) if tr["scenario"][i] == scen and tr["controller"][i] == "paper"]
+        if not rows:
+            continue
+        ok = [i for i in rows if tr["success"][i] == 1] or rows
+        if prefer_threat:
+            base = {int(tr["trial"][i]): tr["min_clearance"][i] for i in range(len(tr))
+                    if tr["scenario"][i] == scen and tr["controller"][i] == "no-avoidance"}
+            if base:
+                ok.sort(key=lambda i: (base.get(int(tr["trial"][i]), math.inf), tr["trial"][i]))
+            else:
+                ok.sort(key=lambda i: (tr["min_esf"][i], tr["trial"][i]))
+        else:
+            ok.sort(key=lambda i: tr["trial"][i])
+        i = ok[0]
+        return scen, int(tr["trial"][i]), i
+    raise InputError("%s: no trial of the paper's controller in scenario %s" % (tr.path, " or ".join(scenarios)))
+
+
+def row_of(run, scenario, controller, trial):
+    tr = run.trials
+    for i in range(len(tr)):
+        if tr["scenario"][i] == scenario and tr["controller"][i] == controller and int(tr["trial"][i]) == trial:
+            return i
+    return None
+
+
+# ------------------------------------------------------------------------------------------------ figures
+
+
+def save(fig, path, dpi, compact):
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    plt.close(fig)
+    buf.seek(0)
+    img = Image.open(buf)
+    if compact:
+        img = img.convert("RGB").quantize(colors=128, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+    img.save(path, format="PNG", optimize=True)
+    return path
+
+
+def spread(demos):
+    """Mean over sample index of the RMS distance of the demonstrations' values to their mean [units]."""
+    n = min(len(d) for d in demos)
+    a = np.stack([d[:n] for d in demos])
+    return float(np.mean(np.sqrt(np.mean((a - a.mean(axis=0)) ** 2, axis=0))))
+
+
+def reference_index(aligned, raw):
+    """The reference: the demonstration DTW left unchanged (it is aligned onto itself)."""
+    for i, (a, r) in enumerate(zip(aligned, raw)):
+        if a.shape == r.shape and np.allclose(a[:, :4], r[:, :4], atol=1e-9):
+            return i
+    return None
+
+
+def fig5(run, out, dpi, compact):
+    raw = [read_pose(p) for p in demo_files(run.folder, "demos")]
+    equal = [read_pose(p) for p in demo_files(run.folder, "aligned_equal")]
+    learned = [read_pose(p) for p in demo_files(run.folder, "aligned_learned")]
+    if not (len(raw) == len(equal) == len(learned)):
+        raise InputError("%s: %d demonstrations, %d aligned with equal weights, %d with learned weights" %
+                         (run.folder, len(raw), len(equal), len(learned)))
+    w = read_csv(run.path("weights.csv"), ["t", "alpha", "beta"])
+    events = read_csv(run.path("demos", "events.csv"), ["demo", "grasp", "pour_start", "pour_full", "upright"])
+    ref_l = reference_index(learned, raw)
+    ref_e = reference_index(equal, raw)
+    if ref_l is not None and len(w) != len(learned[ref_l]):
+        raise InputError("%s: %d rows, the reference demonstration has %d samples" % (w.path, len(w), len(learned[ref_l])))
+
+    cmap = plt.get_cmap("viridis")
+    colours = [cmap(i / max(1, len(raw) - 1)) for i in range(len(raw))]
+    fig = plt.figure(figsize=(13, 8.6), constrained_layout=True)
+    gs = fig.add_gridspec(3, 3, height_ratios=[1, 1, 0.8])
+    sets = [(raw, "demonstrations, own clocks", None), (equal, "aligned by DTW, equal weights α = β = ½", ref_e),
+            (learned, "aligned by DTW, learned weights α(t), β(t)", ref_l)]
+    quantities = [("z", "height z [m]", lambda m: m[:, 3], 1000, "mm"),
+                  ("tilt", "can tilt from vertical [deg]", lambda m: can_tilt_deg(m[:, 4:8]), 1, "deg")]
+    axes = []
+    for r, (qname, ylabel, fn, scale, unit) in enumerate(quantities):
+        for c, (demos, title, ref) in enumerate(sets):
+            ax = fig.add_subplot(gs[r, c], sharey=axes[r * 3] if c else None)
+            axes.append(ax)
+            values = [fn(m) for m in demos]
+            for i, (m, v) in enumerate(zip(demos, values)):
+                ax.plot(m[:, 0], v, color=colours[i], lw=1.6 if i == ref else 0.9,
+                        label=("demonstration %d" % (i + 1)) if r == 0 and c == 0 and i < 99 else None, zorder=3 if i == ref else 2)
+            if ref is not None:
+                ax.plot([], [], color="k", lw=1.6, label="reference (demo %d, thick)" % (ref + 1))
+            s = spread(values) * scale
+            ax.set_title("%s\nspread %.1f %s" % (title, s, unit) if r == 0 else "spread %.1f %s" % (s, unit), fontsize=10)
+            ax.set_xlabel("time [s]" if c == 0 else "time on the reference's clock [s]")
+            if c == 0:
+                ax.set_ylabel(ylabel)
+            ax.grid(alpha=0.3)
+            if c > 0 and ref is not None:
+                ax.legend(loc="upper left", fontsize=8)
+    axes[0].legend(loc="upper left", fontsize=7, ncol=2)
+    ax = fig.add_subplot(gs[2, :])
+    ax.plot(w["t"], w["alpha"], color="#1f77b4", lw=1.8, label="α(t), position weight")
+    ax.plot(w["t"], w["beta"], color="#d62728", lw=1.8, label="β(t), orientation weight")
+    ax.axhline(0.5, color="grey", ls=":", lw=1, label="equal weights (½)")
+    if ref_l is not None:
+        row = [i for i in range(len(events)) if int(events["demo"][i]) == ref_l + 1]
+        if row:
+            i = row[0]
+            for name, label in (("grasp", "grasp"), ("pour_start", "pour starts"), ("pour_full", "fully tilted"),
+                                ("upright", "upright")):
+                ax.axvline(events[name][i], color="k", lw=0.8, ls="--")
+                ax.text(events[name][i], 1.02, label, rotation=0, ha="center", va="bottom", fontsize=8,
+                        transform=ax.get_xaxis_transform())
+    ax.set_ylim(0, 1)
+    ax.set_xlabel("time on the reference's clock [s]")
+    ax.set_ylabel("weight in Eq. (1)")
+    ax.set_title("learned DTW weights, Eq. (2)", fontsize=10, pad=14)
+    ax.legend(loc="center left", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.suptitle("Fig. 5 — demonstrations before and after alignment", fontsize=13)
+    return save(fig, os.path.join(out, "fig5_alignment.png"), dpi, compact)
+
+
+def ellipse(ax, mean2, cov2, colour, n_sigma=1.0, lw=1.0, alpha=0.35):
+    vals, vecs = np.linalg.eigh(cov2)
+    vals = np.maximum(vals, 0)
+    angle = math.degrees(math.atan2(vecs[1, 1], vecs[0, 1]))
+    e = Ellipse(mean2, 2 * n_sigma * math.sqrt(vals[1]), 2 * n_sigma * math.sqrt(vals[0]), angle=angle,
+                facecolor=colour, edgecolor=colour, alpha=alpha, lw=lw)
+    ax.add_patch(e)
+    ax.add_patch(Ellipse(mean2, e.width, e.height, angle=angle, facecolor="none", edgecolor=colour, lw=lw))
+
+
+def fig6(run, out, dpi, compact):
+    model = run.model
+    frames = run.demo_frames
+    learned = [read_pose(p) for p in demo_files(run.folder, "aligned_learned")]
+    if len(frames) != len(learned):
+        raise InputError("%s: frames of %d demonstrations, %d aligned demonstrations" %
+                         (run.path("demos", "frames.csv"), len(frames), len(learned)))
+    K, P, _ = model.means.shape
+    if P != 3:
+        raise InputError("%s: %d frames, expected 3 (base, can, bucket)" % (run.path("pick_and_pour.model"), P))
+    tmax = max(float(np.max(m[:, 0])) for m in learned)
+    norm = matplotlib.colors.Normalize(0, tmax)
+    cmap = plt.get_cmap("plasma")
+    fig, axes = plt.subplots(2, 5, figsize=(20, 8), constrained_layout=True)
+    frame_names = ["base frame", "can frame", "bucket frame"]
+    projections = [((1, 2), "x [m]", "y [m]"), ((1, 3), "x [m]", "z [m]")]
+    order = np.argsort(model.means[:, 0, 0])
+    for p in range(P):
+        for r, (dims, xl, yl) in enumerate(projections):
+            ax = axes[r, p]
+            for d, m in zip(sorted(frames), learned):
+                pf, qf = frames[d][p]
+                R = quat_to_rot(qf)
+                local = (m[:, 1:4] - pf) @ R  # R^T (x - p)
+                ax.plot(local[:, dims[0] - 1], local[:, dims[1] - 1], color="0.6", lw=0.6, zorder=1)
+            for k in order:
+                mu = model.means[k, p]
+                S = model.covs[k, p]
+                i, j = dims
+                ellipse(ax, mu[[i, j]], S[np.ix_([i, j], [i, j])], cmap(norm(mu[0])))
+            ax.plot([], [], color="0.6", lw=0.6, label="aligned demonstrations")
+            ax.plot(0, 0, "k+", ms=10, mew=1.5, label="frame origin")
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.set_xlabel(xl + " (%s)" % frame_names[p].split()[0])
+            ax.set_ylabel(yl)
+            ax.set_title("%s, %s–%s" % (frame_names[p], xl[0], yl[0]), fontsize=10)
+            ax.grid(alpha=0.3)
+            if p == 0 and r == 0:
+                ax.legend(loc="best", fontsize=8)
+    for c, name in enumerate(["new_1", "new_2"]):
+        g = read_csv(run.path("gmr", name + ".csv"), POSE_COLUMNS)
+        fr = read_frames(run.path("gmr", "frames_%s.csv" % name))
+        if 1 not in fr or len(fr[1]) != P:
+            raise InputError("%s: expected %d frames of one placement" % (run.path("gmr", "frames_%s.csv" % name), P))
+        mats = [frame_matrix(pf, qf) for pf, qf in fr[1]]
+        mu, sigma = product_of_frames(model, mats)
+        can, bucket = fr[1][1][0], fr[1][2][0]
+        for r, (dims, xl, yl) in enumerate(projections):
+            ax = axes[r, 3 + c]
+            for k in order:
+                i, j = dims
+                ellipse(ax, mu[k, [i, j]], sigma[k][np.ix_([i, j], [i, j])], cmap(norm(mu[k, 0])))
+            ax.plot(g[xl[0]], g[yl[0]], color="k", lw=1.6, label="GMR reproduction", zorder=4)
+            if r == 0:
+                ax.add_patch(Circle(can[:2], CAN_RADIUS, facecolor="none", edgecolor="#2ca02c", lw=1.5, label="can"))
+                ax.add_patch(Circle(bucket[:2], BUCKET_RADIUS, facecolor="none", edgecolor="#8c564b", lw=1.5, label="bucket"))
+            else:
+                ax.add_patch(Rectangle((can[0] - CAN_RADIUS, can[2]), 2 * CAN_RADIUS, CAN_HEIGHT, facecolor="none",
+                                       edgecolor="#2ca02c", lw=1.5, label="can"))
+                ax.add_patch(Rectangle((bucket[0] - BUCKET_RADIUS, bucket[2]), 2 * BUCKET_RADIUS, BUCKET_HEIGHT,
+                                       facecolor="none", edgecolor="#8c564b", lw=1.5, label="bucket"))
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.set_xlabel(xl + " (world)")
+            ax.set_ylabel(yl)
+            ax.set_title("generalised, new placement %d, %s–%s" % (c + 1, xl[0], yl[0]), fontsize=10)
+            ax.grid(alpha=0.3)
+            ax.legend(loc="best", fontsize=8)
+    sm = matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap)
+    fig.colorbar(sm, ax=axes, shrink=0.6, label="component's mean time [s]")
+    fig.suptitle("Fig. 6 — TP-GMM components (1σ ellipses, K = %d) in each task frame, and their product "
+                 "for two new can and bucket placements (Eq. 4)" % K, fontsize=13)
+    return save(fig, os.path.join(out, "fig6_components.png"), dpi, compact)
+
+
+def fig7(run, out, dpi, compact, lam):
+    scen, trial, row = pick_trial(run, ["generalisation", "moving-bucket", "null-space", "crossing", "crowd"], False)
+    rows = run.cycles([(scen, "paper", trial)])[(scen, "paper", trial)]
+    mean, cov = trial_tube(run, rows, row)
+    t = rows["t"]
+    x = tcp_of(rows)
+    q = np.column_stack([rows[c] for c in ("qw", "qx", "qy", "qz")])
+    q = q * np.sign(np.sum(q * mean[:, 3:7], axis=1))[:, None]
+    sd = np.sqrt(np.maximum(np.diagonal(cov, axis1=1, axis2=2), 0))
+    fig, axes = plt.subplots(3, 2, figsize=(13, 9), sharex=True, constrained_layout=True)
+    ratios = []
+    for i, name in enumerate("xyz"):
+        ax = axes[i, 0]
+        ax.fill_between(t, mean[:, i] - lam * sd[:, i], mean[:, i] + lam * sd[:, i], color="#aec7e8", label="±λσ tube (λ = %g)" % lam)
+        ax.plot(t, mean[:, i], color="#1f77b4", lw=1.4, label="GMR mean")
+        ax.plot(t, x[:, i], color="k", lw=0.9, ls="--", label="executed TCP")
+        ax.set_ylabel("%s [m]" % name)
+        ax.grid(alpha=0.3)
+        ratios.append(np.abs(x[:, i] - mean[:, i]) / np.maximum(lam * sd[:, i], 1e-12))
+        if i == 0:
+            ax.legend(loc="best", fontsize=8)
+    ax = axes[0, 1]
+    qc = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728"]
+    for j, name in enumerate(("qw", "qx", "qy", "qz")):
+        m, s = mean[:, 3 + j], sd[:, 3 + j]
+        ax.fill_between(t, m - lam * s, m + lam * s, color=qc[j], alpha=0.25)
+        ax.plot(t, m, color=qc[j], lw=1.3, label=name)
+        ax.plot(t, q[:, j], color="k", lw=0.8, ls="--")
+    ax.plot([], [], color="k", lw=0.8, ls="--", label="executed")
+    ax.set_ylabel("orientation quaternion [1]")
+    ax.legend(loc="best", fontsize=8, ncol=3)
+    ax.grid(alpha=0.3)
+    ax = axes[1, 1]
+    theta = quat_angle(q, mean[:, 3:7])
+    s_theta = orientation_sigma(mean[:, 3:7], cov)
+    ax.fill_between(t, 0, np.degrees(lam * s_theta), color="#c5b0d5", label="λσ_θ (tube)")
+    ax.plot(t, np.degrees(theta), color="k", lw=0.9, label="executed: angle to the GMR orientation")
+    ax.set_ylabel("orientation error [deg]")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+    ratios.append(theta / np.maximum(lam * s_theta, 1e-12))
+    ax = axes[2, 1]
+    ratio = np.max(np.vstack(ratios), axis=0)
+    ax.plot(t, ratio, color="k", lw=1.0, label="executed: max over x, y, z, θ of |error| / λσ")
+    ax.axhline(1, color="#d62728", lw=1.2, ls="--", label="tube boundary")
+    ax.set_ylim(0, max(1.2, min(float(np.max(ratio)) * 1.05, 5)))
+    ax.set_ylabel("tube ratio [1]")
+    ax.set_xlabel("time [s]")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+    axes[2, 0].set_xlabel("time [s]")
+    inside = float(np.mean(ratio <= 1)) * 100
+    fig.suptitle("Fig. 7 — GMR of the learned task for the frames of %s trial %d, its ±λσ tube, and the paper's "
+                 "controller executing it (inside the tube %.1f %% of the time)" % (scen, trial, inside), fontsize=12)
+    return save(fig, os.path.join(out, "fig7_tube.png"), dpi, compact), (scen, trial, inside)
+
+
+def shade_modes(ax, t, mode):
+    """Background spans by the k table's row of each cycle."""
+    mode = np.asarray(mode).astype(int)
+    start = 0
+    for i in range(1, len(t) + 1):
+        if i == len(t) or mode[i] != mode[start]:
+            end = t[i] if i < len(t) else t[-1]
+            m = min(max(mode[start], 0), 3)
+            ax.axvspan(t[start], end, color=MODE_COLOURS[m], lw=0, zorder=0)
+            start = i
+
+
+def avoidance_trial(run, scenario):
+    order = [scenario] + [s for s in ("crossing", "null-space", "crowd") if s != scenario]
+    return pick_trial(run, order, True)
+
+
+def fig9(run, out, dpi, compact, lam, rho0, rho1, choice):
+    scen, trial, row = choice
+    wanted = [(scen, "paper", trial)]
+    base_row = row_of(run, scen, "no-avoidance", trial)
+    if base_row is not None:
+        wanted.append((scen, "no-avoidance", trial))
+    cyc = run.cycles(wanted)
+    rows = cyc[(scen, "paper", trial)]
+    check_fk(rows, run.path("cycles.csv"))
+    mean, cov = trial_tube(run, rows, row)
+    t = rows["t"]
+    x = tcp_of(rows)
+    sd = np.sqrt(np.maximum(np.diagonal(cov, axis1=1, axis2=2), 0))
+    centres, radii = obstacles_of(rows)
+    esf = rows["esf_min"]
+    fig = plt.figure(figsize=(14, 7.5), constrained_layout=True)
+    gs = fig.add_gridspec(2, 2, width_ratios=[1.1, 1])
+    ax = fig.add_subplot(gs[:, 0])
+    step = max(1, len(t) // 600)
+    boxes = [Rectangle((mean[i, 0] - lam * sd[i, 0], mean[i, 1] - lam * sd[i, 1]), 2 * lam * sd[i, 0], 2 * lam * sd[i, 1])
+             for i in range(0, len(t), step)]
+    ax.add_collection(PatchCollection(boxes, facecolor="#c6dbef", edgecolor="none", zorder=0))
+    band = Patch(facecolor="#c6dbef", label="allowed band ±λσ (λ = %g)" % lam)
+    ax.plot(mean[:, 0], mean[:, 1], color="#1f77b4", lw=1.0, ls=":", label="GMR target")
+    if base_row is not None:
+        b = tcp_of(cyc[(scen, "no-avoidance", trial)])
+        ax.plot(b[:, 0], b[:, 1], color="0.45", lw=1.0, ls="--", label="end effector, no avoidance")
+    ax.plot(x[:, 0], x[:, 1], color="k", lw=1.6, label="end effector, paper's controller")
+    finite = np.isfinite(esf)
+    i_min = int(np.nanargmin(np.where(finite, esf, np.nan))) if finite.any() else None
+    for j in range(centres.shape[1]):
+        c = centres[:, j]
+        ok = np.isfinite(c[:, 0])
+        ax.plot(c[ok, 0], c[ok, 1], color="#d62728", lw=1.2, label="obstacle centre" if j == 0 else None)
+        if ok.sum() > 2:
+            k = np.flatnonzero(ok)
+            mid = k[len(k) // 2]
+            nxt = k[min(len(k) - 1, len(k) // 2 + max(1, len(k) // 50))]
+            ax.annotate("", xy=c[nxt, :2], xytext=c[mid, :2], arrowprops=dict(arrowstyle="->", color="#d62728", lw=1.5))
+        if i_min is not None and np.isfinite(radii[i_min, j]):
+            ax.add_patch(Circle(c[i_min, :2], radii[i_min, j], facecolor="#d62728", alpha=0.3, edgecolor="#d62728",
+                                label="obstacle at ESF_min (t = %.2f s)" % t[i_min] if j == 0 else None))
+    if i_min is not None:
+        ax.plot(*x[i_min, :2], "o", color="k", ms=6, label="end effector at ESF_min")
+    can0 = (rows["can_x"][0], rows["can_y"][0])
+    ax.add_patch(Circle(can0, CAN_RADIUS, facecolor="none", edgecolor="#2ca02c", lw=1.3, label="can (start)"))
+    ax.add_patch(Circle((rows["bucket_x"][0], rows["bucket_y"][0]), BUCKET_RADIUS, facecolor="none", edgecolor="#8c564b",
+                        lw=1.3, label="bucket"))
+    lo = np.nanmin(np.vstack([x[:, :2], mean[:, :2]]), axis=0) - 0.12
+    hi = np.nanmax(np.vstack([x[:, :2], mean[:, :2]]), axis=0) + 0.12
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("paths in the x–y plane", fontsize=10)
+    handles, _ = ax.get_legend_handles_labels()
+    ax.legend(handles=[band] + handles, loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+
+    ax1 = fig.add_subplot(gs[0, 1])
+    shade_modes(ax1, t, rows["mode"])
+    ax1.plot(t, np.where(finite, esf, np.nan), color="k", lw=1.2, label="ESF_min")
+    ax1.plot(t, np.where(np.isfinite(rows["clearance"]), rows["clearance"], np.nan), color="#9467bd", lw=1.0, ls="--",
+             label="clearance (geometric)")
+    ax1.axhline(rho0, color="#2ca02c", ls=":", lw=1.2, label="ρ0 = %g m" % rho0)
+    ax1.axhline(rho1, color="#ff7f0e", ls=":", lw=1.2, label="ρ1 = %g m" % rho1)
+    ax1.axhline(0, color="#d62728", ls="-", lw=0.8)
+    top = max(0.5, rho0 * 1.6)
+    ax1.set_ylim(min(-0.02, float(np.nanmin(np.where(finite, esf, np.nan))) - 0.02) if finite.any() else -0.02, top)
+    ax1.set_ylabel("ESF_min, clearance [m]")
+    ax1.set_title("elementary safety field (values above %.2g m clipped)" % top, fontsize=10)
+    ax1.legend(loc="lower right", fontsize=8)
+    ax1.grid(alpha=0.3)
+    ax2 = fig.add_subplot(gs[1, 1], sharex=ax1)
+    shade_modes(ax2, t, rows["mode"])
+    ax2.plot(t, rows["k"], color="k", lw=1.4, label="k of Eq. (15)")
+    ax2.set_ylim(-0.05, 1.08)
+    ax2.set_xlabel("time [s]")
+    ax2.set_ylabel("k [1]")
+    handles = [Patch(facecolor=MODE_COLOURS[m], edgecolor="0.6", label=MODE_NAMES[m]) for m in range(4)]
+    ax2.legend(handles=[ax2.lines[0]] + handles, loc="lower left", fontsize=8, title="row of the k table", title_fontsize=8)
+    ax2.set_title("k over time, background: the active row of the k table", fontsize=10)
+    ax2.grid(alpha=0.3)
+    tr = run.trials
+    fig.suptitle("Fig. 9 — %s trial %d, paper's controller: %s, min clearance %.3f m" %
+                 (scen, trial, "success" if tr["success"][row] == 1 else "failed", tr["min_clearance"][row]), fontsize=12)
+    return save(fig, os.path.join(out, "fig9_avoidance.png"), dpi, compact)
+
+
+def fig_speed(run, out, dpi, compact):
+    tr = run.trials
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5), constrained_layout=True)
+    obstacle = [i for i in range(len(tr)) if tr["scenario"][i] in ("crossing", "crowd")]
+    controllers = [c for c in CONTROLLERS if any(tr["controller"][i] == c for i in obstacle)]
+    width = 0.8 / max(1, len(controllers))
+    for ci, c in enumerate(controllers):
+        succ, med, mins, ns = [], [], [], []
+        for lo, hi, _ in SPEED_BINS:
+            sel = [i for i in obstacle if tr["controller"][i] == c and lo < tr["max_speed"][i] <= hi]
+            ns.append(len(sel))
+            succ.append(100 * np.mean([tr["success"][i] for i in sel]) if sel else np.nan)
+            cl = np.array([tr["min_clearance"][i] for i in sel])
+            med.append(float(np.median(cl)) if sel else np.nan)
+            mins.append(float(np.min(cl)) if sel else np.nan)
+        xs = np.arange(len(SPEED_BINS)) + (ci - (len(controllers) - 1) / 2) * width
+        bars = axes[0].bar(xs, np.nan_to_num(succ), width, color=CONTROLLER_COLOURS[c], label=c)
+        for xb, n, s in zip(xs, ns, succ):
+            axes[0].text(xb, (0 if np.isnan(s) else s) + 1, "n=%d" % n, ha="center", va="bottom", fontsize=7)
+        axes[1].bar(xs, np.nan_to_num(med), width, color=CONTROLLER_COLOURS[c], label="%s, median" % c)
+        axes[1].plot(xs, mins, "v", color="k", ms=5, label="smallest" if ci == 0 else None)
+        del bars
+    for ax in axes:
+        ax.set_xticks(np.arange(len(SPEED_BINS)))
+        ax.set_xticklabels([b[2] for b in SPEED_BINS])
+        ax.set_xlabel("fastest obstacle speed [m/s]")
+        ax.grid(alpha=0.3, axis="y")
+    axes[0].set_ylabel("successful trials [%]")
+    axes[0].set_ylim(0, 110)
+    axes[0].set_title("success (grasp, upright, pour, no contact)", fontsize=10)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[1].axhline(0, color="#d62728", lw=1)
+    axes[1].set_ylabel("minimum clearance of a trial [m]")
+    axes[1].set_title("clearance between the arm (with the can) and the obstacles; below 0 = contact", fontsize=10)
+    axes[1].legend(loc="best", fontsize=8)
+    if not obstacle:
+        for ax in axes:
+            ax.text(0.5, 0.5, "no crossing or crowd trials in this run", ha="center", va="center", transform=ax.transAxes)
+    fig.suptitle("Success and clearance against obstacle speed (crossing and crowd scenarios, %d trials per controller)" %
+                 (len(obstacle) // max(1, len(controllers))), fontsize=12)
+    return save(fig, os.path.join(out, "success_vs_speed.png"), dpi, compact)
+
+
+# --------------------------------------------------------------------------------------------- animation
+
+
+def capsule_mesh(a, b, r, n=12, rings=3):
+    """Surface of a capsule (segment a-b swept by r) as X, Y, Z grids."""
+    u = b - a
+    L = float(np.linalg.norm(u))
+    u = u / L if L > 0 else np.array([0, 0, 1.0])
+    e1 = np.cross(u, [1.0, 0, 0] if abs(u[0]) < 0.9 else [0, 1.0, 0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(u, e1)
+    phi = np.concatenate([np.linspace(-math.pi / 2, 0, rings + 1), np.linspace(0, math.pi / 2, rings + 1)])
+    s = r * np.sin(phi) + np.concatenate([np.zeros(rings + 1), np.full(rings + 1, L)])
+    rho = r * np.cos(phi)
+    th = np.linspace(0, 2 * math.pi, n + 1)
+    P = a[None, None, :] + s[:, None, None] * u + rho[:, None, None] * (np.cos(th)[None, :, None] * e1 + np.sin(th)[None, :, None] * e2)
+    return P[..., 0], P[..., 1], P[..., 2]
+
+
+def sphere_mesh(c, r, n=12):
+    u = np.linspace(0, 2 * math.pi, n + 1)
+    v = np.linspace(0, math.pi, n // 2 + 1)
+    return (c[0] + r * np.outer(np.sin(v), np.cos(u)), c[1] + r * np.outer(np.sin(v), np.sin(u)),
+            c[2] + r * np.outer(np.cos(v), np.ones_like(u)))
+
+
+def cylinder_mesh(bottom, axis, radius, height, n=16):
+    axis = axis / np.linalg.norm(axis)
+    e1 = np.cross(axis, [1.0, 0, 0] if abs(axis[0]) < 0.9 else [0, 1.0, 0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    th = np.linspace(0, 2 * math.pi, n + 1)
+    s = np.array([0.0, height])
+    P = bottom[None, None, :] + s[:, None, None] * axis + radius * (np.cos(th)[None, :, None] * e1 + np.sin(th)[None, :, None] * e2)
+    return P[..., 0], P[..., 1], P[..., 2]
+
+
+def animate(run, out, choice, seconds, fps, size, dpi, max_frames):
+    scen, trial, row = choice
+    path = run.path("cycles.csv")
+    rows = run.cycles([(scen, "paper", trial)])[(scen, "paper", trial)]
+    check_fk(rows, path)
+    t = rows["t"]
+    q = np.column_stack([rows["q%d" % i] for i in range(1, 8)])
+    x = tcp_of(rows)
+    quat = np.column_stack([rows[c] for c in ("qw", "qx", "qy", "qz")])
+    centres, radii = obstacles_of(rows)
+    can = np.column_stack([rows["can_x"], rows["can_y"], rows["can_z"]])
+    bucket = np.column_stack([rows["bucket_x"], rows["bucket_y"], rows["bucket_z"]])
+    esf, k, mode = rows["esf_min"], rows["k"], rows["mode"].astype(int)
+    clearance = rows["clearance"]
+
+    # The window: `seconds` around the cycle of the smallest ESF_min (the whole trial if shorter).
+    finite = np.isfinite(esf)
+    centre_t = t[int(np.nanargmin(np.where(finite, esf, np.nan)))] if finite.any() else 0.5 * (t[0] + t[-1])
+    t0 = max(t[0], min(centre_t - seconds / 2, t[-1] - seconds))
+    t1 = min(t[-1], t0 + seconds)
+    n_frames = max(2, min(max_frames, int(round((t1 - t0) * fps)) + 1))
+    idx = np.unique(np.searchsorted(t, np.linspace(t0, t1, n_frames)).clip(0, len(t) - 1))
+    T = yumi_frames(q[idx])
+
+    # The capsules against the program's clearance (before the grasp, when the can is not part of it).
+    moved = np.linalg.norm(can - can[0], axis=1) > 1e-3
+    for j, i in enumerate(idx):
+        if moved[i] or not np.isfinite(clearance[i]) or centres.shape[1] == 0:
+            continue
+        d = min(segment_point_distance(a, b, centres[i, m]) - r - radii[i, m]
+                for a, b, r in yumi_capsules(T[j]) for m in range(centres.shape[1]) if np.isfinite(radii[i, m]))
+        if abs(d - clearance[i]) > 1e-3 * max(1.0, abs(clearance[i])):
+            raise InputError("%s: the capsules of include/rlfd/robot/yumi.hpp give clearance %.4g m at t = %g s, "
+                             "the file says %.4g m" % (path, d, t[i], clearance[i]))
+
+    pts = [x, can]
+    pts += [centres[:, m] for m in range(centres.shape[1])]
+    allp = np.vstack([p[np.isfinite(p).all(axis=1)] for p in pts] + [T[:, 1:, :3, 3].reshape(-1, 3)])
+    lo = np.minimum(allp.min(axis=0), [-0.05, -0.2, run.table_z]) - 0.05
+    hi = allp.max(axis=0) + 0.05
+    span = float(np.max(hi - lo))
+    mid = 0.5 * (lo + hi)
+    lim = [(mid[i] - span / 2, mid[i] + span / 2) for i in range(3)]
+    lim[2] = (run.table_z - 0.02, run.table_z - 0.02 + span)
+
+    fig = plt.figure(figsize=size)
+    ax = fig.add_subplot(111, projection="3d")
+    fig.subplots_adjust(0, 0, 1, 1)
+    link_colour = "#b0b7c3"
+    tr = run.trials
+
+    def draw(j):
+        i = idx[j]
+        ax.cla()
+        ax.set_xlim(*lim[0])
+        ax.set_ylim(*lim[1])
+        ax.set_zlim(*lim[2])
+        try:
+            ax.set_box_aspect((1, 1, 1))
+        except AttributeError:
+            pass
+        ax.view_init(elev=24, azim=-135)
+        ax.set_xlabel("x [m]", fontsize=7, labelpad=-6)
+        ax.set_ylabel("y [m]", fontsize=7, labelpad=-6)
+        ax.set_zlabel("z [m]", fontsize=7, labelpad=-6)
+        ax.tick_params(labelsize=6, pad=-3)
+        gx, gy = np.meshgrid(np.linspace(*lim[0], 2), np.linspace(*lim[1], 2))
+        ax.plot_surface(gx, gy, np.full_like(gx, run.table_z), color="#efe6d6", alpha=0.5, shade=False)
+        for a, b, r in yumi_capsules(T[j]):
+            ax.plot_surface(*capsule_mesh(a, b, r), color=link_colour, shade=True, linewidth=0, alpha=0.95)
+        R = quat_to_rot(quat[i])
+        if moved[i]:
+            axis = R[:, 1]
+        else:
+            axis = np.array([0, 0, 1.0])
+        ax.plot_surface(*cylinder_mesh(can[i] - axis * CAN_HEIGHT / 2, axis, CAN_RADIUS, CAN_HEIGHT), color="#2ca02c", shade=True,
+                        linewidth=0)
+        ax.plot_wireframe(*cylinder_mesh(bucket[i], np.array([0, 0, 1.0]), BUCKET_RADIUS, BUCKET_HEIGHT, n=24), color="#8c564b",
+                          linewidth=0.8)
+        for m in range(centres.shape[1]):
+            if np.isfinite(radii[i, m]):
+                ax.plot_surface(*sphere_mesh(centres[i, m], radii[i, m]), color="#d62728", shade=True, linewidth=0)
+                past = np.isfinite(centres[:i + 1, m, 0])
+                ax.plot(*centres[:i + 1][past, m].T, color="#d62728", lw=0.6, alpha=0.6)
+        ax.plot(*x[:i + 1].T, color="k", lw=1.0)
+        e = esf[i]
+        ax.text2D(0.02, 0.97, "%s trial %d, paper's controller\nt = %5.2f s\nESF_min = %s\nk = %.2f   (%s)" %
+                  (scen, trial, t[i], ("%.3f m" % e) if np.isfinite(e) else "∞ (no obstacle)", k[i],
+                   MODE_SHORT[min(max(mode[i], 0), 3)]), transform=ax.transAxes, fontsize=8, va="top", family="monospace",
+                  bbox=dict(facecolor="white", alpha=0.8, edgecolor="0.7"))
+        return []
+
+    anim = animation.FuncAnimation(fig, draw, frames=len(idx), interval=1000.0 / fps, blit=False)
+    target = os.path.join(out, "avoidance.gif")
+    anim.save(target, writer=animation.PillowWriter(fps=fps), dpi=dpi)
+    plt.close(fig)
+    _ = tr
+    return target
+
+
+# ------------------------------------------------------------------------------------------------- main
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(prog="plot_figures.py", description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run", help="the --out folder of rlfd_pick_and_pour")
+    ap.add_argument("--out", help="output folder (default RUN/figures)")
+    ap.add_argument("--dpi", type=float, default=110, help="PNG resolution (default 110)")
+    ap.add_argument("--compact", action="store_true", help="write palette PNGs (smaller files, for docs)")
+    ap.add_argument("--scenario", default="crossing", choices=["crossing", "null-space", "crowd"],
+                    help="scenario of Fig. 9 and the animation (default crossing)")
+    ap.add_argument("--trial", type=int, help="trial of that scenario (default: a successful one that the "
+                                              "no-avoidance baseline came closest to hitting)")
+    ap.add_argument("--gif-seconds", type=float, default=4.0, help="animated span around the smallest ESF_min [s] (default 4)")
+    ap.add_argument("--gif-fps", type=float, default=10.0, help="GIF frames per second (default 10)")
+    ap.add_argument("--gif-frames", type=int, default=60, help="at most this many GIF frames (default 60)")
+    ap.add_argument("--gif-size", default="5.2x4.4", help="GIF size in inches, WxH (default 5.2x4.4)")
+    ap.add_argument("--gif-dpi", type=float, default=90, help="GIF resolution (default 90)")
+    ap.add_argument("--rho0", type=float, default=0.3, help="ρ0 of the k table [m] (default 0.3, the paper's)")
+    ap.add_argument("--rho1", type=float, default=0.2, help="ρ1 of the k table [m] (default 0.2)")
+    ap.add_argument("--lambda", dest="lam", type=float, default=1.0, help="λ of the tube (default 1)")
+    a = ap.parse_args(argv)
+    try:
+        w, h = (float(v) for v in a.gif_size.lower().split("x"))
+        a.gif_size = (w, h)
+    except ValueError:
+        ap.error("--gif-size: expected WxH in inches, e.g. 5.2x4.4")
+    return a
+
+
+def main(argv=None):
+    a = parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        run = Run(a.run)
+        out = a.out or os.path.join(a.run, "figures")
+        os.makedirs(out, exist_ok=True)
+        written = [fig5(run, out, a.dpi, a.compact), fig6(run, out, a.dpi, a.compact)]
+        path7, _ = fig7(run, out, a.dpi, a.compact, a.lam)
+        written.append(path7)
+        if a.trial is None:
+            choice = avoidance_trial(run, a.scenario)
+        else:
+            r = row_of(run, a.scenario, "paper", a.trial)
+            if r is None:
+                raise InputError("%s: no trial %d of %s with the paper's controller" % (run.path("trials.csv"), a.trial, a.scenario))
+            choice = (a.scenario, a.trial, r)
+        written.append(fig9(run, out, a.dpi, a.compact, a.lam, a.rho0, a.rho1, choice))
+        written.append(fig_speed(run, out, a.dpi, a.compact))
+        written.append(animate(run, out, choice, a.gif_seconds, a.gif_fps, a.gif_size, a.gif_dpi, a.gif_frames))
+    except InputError as e:
+        sys.stderr.write("%s: %s\n" % (PROG, e))
+        return 1
+    for p in written:
+        print(p)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

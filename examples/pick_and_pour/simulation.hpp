@@ -1,0 +1,193 @@
+#pragma once
+// The kinematic closed-loop simulation of one trial: q ← q + q̇·dt at a fixed control period. The can
+// is grasped at the grasp time when the TCP is within the grasp tolerance (criterion 1); from then on
+// it moves with the gripper and is part of the arm's collision model (the policy is told to attach it).
+// The bucket and the obstacles follow the trial's scripts; the task frames follow the bucket.
+//
+// The loop is generic over a Policy, which gives the joint velocity:
+//     void reset();
+//     void set_frames(const std::array<Frame, kNumFrames>& frames);
+//     void attach_can();
+//     const PolicyCommand& step(double t, const JointVector& q, const rlfd::Obstacle<double>* obstacles, int count, double dt);
+// The reactive controller is one (controller_policy.hpp); a joint-path replay is another (tests).
+
+#include "criteria.hpp"
+#include "scenarios.hpp"
+#include "task.hpp"
+
+#include "rlfd/safety/esf.hpp"
+
+#include <Eigen/Core>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+namespace pick_and_pour {
+
+/// What a policy returns each cycle.
+struct PolicyCommand {
+  JointVector qdot = JointVector::Zero();
+  int mode = 0;                     ///< row of the k table: 0 task, 1 null space, 2 variant, 3 stop
+  double k = 1;                     ///< k of Eq. (15)
+  double esf_min = std::numeric_limits<double>::infinity();
+  bool outside_tube = false;
+  Vector3 target = Vector3::Zero();  ///< x_n, the task's target position
+  bool failure = false;             ///< the policy commanded q̇ = 0 because of a failure
+};
+
+/// Settings of a simulated trial.
+struct SimSettings {
+  double dt = 0.001;        ///< control period [s] (--dt; the paper's is 0.03)
+  Tolerances tolerances;
+};
+
+/// One control cycle, as cycles.csv stores it.
+struct CycleRecord {
+  double t = 0;
+  JointVector q = JointVector::Zero();
+  Vector3 p_tool = Vector3::Zero();
+  Quat q_tool = Quat(1, 0, 0, 0);
+  Vector3 target = Vector3::Zero();
+  Vector3 can = Vector3::Zero();      ///< the can's centre (on the table, or in the gripper)
+  Vector3 bucket = Vector3::Zero();   ///< the bucket's bottom centre
+  const std::vector<rlfd::Obstacle<double>>* obstacles = nullptr;
+  int mode = 0;
+  double k = 1;
+  double esf_min = 0;
+  double clearance = 0;
+};
+
+/// The result of a trial.
+struct TrialResult {
+  TrialOutcome outcome;
+  double min_esf = std::numeric_limits<double>::infinity();
+  int failures = 0;                 ///< cycles with a policy failure
+  double final_position_error = 0;  ///< TCP to the task's target at the end [m]
+  std::vector<float> step_us;       ///< policy step times [µs], one per cycle
+};
+
+/// The model's task events that the simulation needs (its clock).
+struct TaskTiming {
+  double grasp = 0;  ///< the grasp time
+};
+
+/// Runs one trial. `on_cycle(const CycleRecord&)` is called every cycle (for cycles.csv); `nominal`,
+/// when given, receives q every `nominal->dt`.
+template <typename Policy, typename OnCycle>
+TrialResult run_trial(const TrialSetup& trial, Policy& policy, const Chain& chain, const Scene& scene, const JointVector& q0,
+                      const TaskTiming& timing, const SimSettings& settings, OnCycle&& on_cycle, NominalRun* nominal = nullptr) {
+  TrialResult result;
+  CriteriaMonitor monitor(scene, settings.tolerances);
+  const double dt = settings.dt;
+  const auto cycles = static_cast<long>(std::floor(trial.duration / dt + 1e-9));
+  result.step_us.reserve(static_cast<std::size_t>(cycles));
+  Chain::Data data;
+  JointVector q = q0;
+  policy.reset();
+  Vector2 bucket_xy = trial.bucket.position(0.0);
+  policy.set_frames(task_frames(scene, trial.placement.can, bucket_xy));
+  bool carried = false, grasp_checked = false;
+  std::vector<rlfd::Obstacle<double>> obstacles;
+  obstacles.reserve(static_cast<std::size_t>(trial.num_spheres()));
+  CycleRecord rec;
+  rec.obstacles = &obstacles;
+  long nominal_every = 0;
+  if (nominal) {
+    nominal->q.clear();
+    nominal_every = std::max(1L, std::lround(nominal->dt / dt));
+  }
+  for (long c = 0; c < cycles; ++c) {
+    const double t = static_cast<double>(c) * dt;
+    const Vector2 b = trial.bucket.position(t);
+    if (b != bucket_xy) {
+      bucket_xy = b;
+      policy.set_frames(task_frames(scene, trial.placement.can, bucket_xy));
+    }
+    trial.spheres(t, obstacles);
+    chain.forward_kinematics(q, data);
+    const Quat q_tool = rlfd::rotation_to_quat(data.R_tool);
+    if (!grasp_checked && t >= timing.grasp) {
+      grasp_checked = true;
+      const GraspCheck g = check_grasp(scene, settings.tolerances, data.p_tool, q_tool, trial.placement.can);
+      monitor.on_grasp(g);
+      if (g.ok) {
+        carried = true;
+        policy.attach_can();
+      }
+    }
+    const CanPose can = carried ? grasped_can(scene, data.p_tool, data.R_tool) : standing_can(scene, trial.placement.can);
+    const double clearance = arm_clearance(chain, data, scene, carried ? &can : nullptr, obstacles.data(),
+                                           static_cast<int>(obstacles.size()));
+    const auto t0 = std::chrono::steady_clock::now();
+    const PolicyCommand& cmd = policy.step(t, q, obstacles.data(), static_cast<int>(obstacles.size()), dt);
+    const auto t1 = std::chrono::steady_clock::now();
+    result.step_us.push_back(static_cast<float>(std::chrono::duration<double, std::micro>(t1 - t0).count()));
+
+    CycleState state;
+    state.t = t;
+    state.dt = dt;
+    state.p_tool = data.p_tool;
+    state.R_tool = data.R_tool;
+    state.carried = carried;
+    state.bucket = bucket_xy;
+    state.clearance = clearance;
+    state.mode = cmd.mode;
+    state.outside_tube = cmd.outside_tube;
+    monitor.observe(state);
+    result.min_esf = std::min(result.min_esf, cmd.esf_min);
+    if (cmd.failure) ++result.failures;
+    result.final_position_error = (cmd.target - data.p_tool).norm();
+
+    rec.t = t;
+    rec.q = q;
+    rec.p_tool = data.p_tool;
+    rec.q_tool = q_tool;
+    rec.target = cmd.target;
+    rec.can = 0.5 * (can.bottom + can.mouth);
+    rec.bucket = Vector3(bucket_xy.x(), bucket_xy.y(), scene.table_z);
+    rec.mode = cmd.mode;
+    rec.k = cmd.k;
+    rec.esf_min = cmd.esf_min;
+    rec.clearance = clearance;
+    on_cycle(static_cast<const CycleRecord&>(rec));
+    if (nominal && c % nominal_every == 0) nominal->q.push_back(q);
+
+    q += cmd.qdot * dt;
+  }
+  result.outcome = monitor.finish();
+  return result;
+}
+
+/// A policy that replays a joint path (q at t = k·period, linearly interpolated) by q̇ = (q_path(t + dt) − q)/dt.
+/// Used to check the simulation and the criteria on known motions.
+class ReplayPolicy {
+ public:
+  ReplayPolicy(std::vector<JointVector> path, double period) : path_(std::move(path)), period_(period) {}
+  void reset() {}
+  void set_frames(const std::array<Frame, kNumFrames>&) {}
+  void attach_can() { attached_ = true; }
+  bool attached() const { return attached_; }
+  const PolicyCommand& step(double t, const JointVector& q, const rlfd::Obstacle<double>*, int, double dt) {
+    cmd_.qdot = (at(t + dt) - q) / dt;
+    cmd_.mode = 0;
+    cmd_.k = 1;
+    return cmd_;
+  }
+  JointVector at(double t) const {
+    const double x = std::max(0.0, t / period_);
+    const auto i = static_cast<std::size_t>(x);
+    if (i + 1 >= path_.size()) return path_.back();
+    const double s = x - static_cast<double>(i);
+    return (1.0 - s) * path_[i] + s * path_[i + 1];
+  }
+
+ private:
+  std::vector<JointVector> path_;
+  double period_;
+  PolicyCommand cmd_;
+  bool attached_ = false;
+};
+
+}  // namespace pick_and_pour
