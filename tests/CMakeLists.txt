@@ -73,3 +73,9 @@ add_test(NAME consumer.add_subdirectory
   COMMAND ${CMAKE_COMMAND} -DRLFD_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DMODE=subdirectory
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-subdirectory -DCXX=${CMAKE_CXX_COMPILER}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+
+# The pick-and-pour example's success criteria: its headers are in examples/pick_and_pour/.
+add_executable(rlfd_test_pick_and_pour_criteria pick_and_pour/criteria.test.cpp)
+target_link_libraries(rlfd_test_pick_and_pour_criteria PRIVATE rlfd_testing)
+target_include_directories(rlfd_test_pick_and_pour_criteria PRIVATE ${PROJECT_SOURCE_DIR}/examples/pick_and_pour)
+catch_discover_tests(rlfd_test_pick_and_pour_criteria TEST_PREFIX "pick_and_pour/criteria: ")

@@ -34,7 +34,9 @@ namespace pick_and_pour {
 struct Tolerances {
   double grasp_position = 0.01;    ///< [m] --grasp-tol
   double grasp_angle = 10 * kDeg;  ///< [rad] --grasp-angle-tol (flag in degrees)
-  double tilt = 20 * kDeg;         ///< [rad] --tilt-tol: the largest tilt away from the bucket (flag in degrees)
+  /// [rad] --tilt-tol: the largest tilt away from the bucket (flag in degrees). A 12 cm can (radius
+  /// 3.3 cm) filled to 10 cm spills beyond atan(2 / 3.3) ≈ 31°.
+  double tilt = 30 * kDeg;
   double pour_tilt = 60 * kDeg;    ///< [rad] --pour-tilt: a tilt this large pours (flag in degrees)
   double pour_radius = 0.07;       ///< [m] --pour-radius: "over the bucket"
   double clearance = 0.0;          ///< [m] --clearance-tol: the clearance must stay above this
