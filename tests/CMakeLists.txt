@@ -79,3 +79,23 @@ add_executable(rlfd_test_pick_and_pour_criteria pick_and_pour/criteria.test.cpp)
 target_link_libraries(rlfd_test_pick_and_pour_criteria PRIVATE rlfd_testing)
 target_include_directories(rlfd_test_pick_and_pour_criteria PRIVATE ${PROJECT_SOURCE_DIR}/examples/pick_and_pour)
 catch_discover_tests(rlfd_test_pick_and_pour_criteria TEST_PREFIX "pick_and_pour/criteria: ")
+
+# The pick-and-pour figures: the example with tiny settings, then its plot script (Debian's Python with
+# NumPy, Matplotlib and Pillow). Skipped without them, failed instead where RLFD_REQUIRE_PLOTS=1 (CI).
+if(RLFD_BUILD_EXAMPLES)
+  if(EXISTS /usr/bin/python3)
+    set(rlfd_plot_python_default /usr/bin/python3)
+  else()
+    find_program(rlfd_plot_python_default NAMES python3)
+  endif()
+  set(RLFD_PLOT_PYTHON "${rlfd_plot_python_default}" CACHE FILEPATH "Python 3 with NumPy, Matplotlib and Pillow for the figures' test")
+  if(RLFD_PLOT_PYTHON)
+    add_test(NAME pick_and_pour/plots
+      COMMAND ${RLFD_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/pick_and_pour/plots.test.py
+              $<TARGET_FILE:rlfd_pick_and_pour> ${PROJECT_SOURCE_DIR}/examples/pick_and_pour/plot_figures.py
+              ${CMAKE_CURRENT_BINARY_DIR}/pick_and_pour_plots)
+  else()
+    add_test(NAME pick_and_pour/plots COMMAND ${CMAKE_COMMAND} -P ${CMAKE_CURRENT_SOURCE_DIR}/pick_and_pour/plots_without_python.cmake)
+  endif()
+  set_tests_properties(pick_and_pour/plots PROPERTIES SKIP_REGULAR_EXPRESSION "RLFD_PLOTS_SKIPPED" TIMEOUT 900)
+endif()

@@ -745,10 +745,10 @@ def fig5(run, out, dpi, compact):
             axes.append(ax)
             values = [fn(m) for m in demos]
             for i, (m, v) in enumerate(zip(demos, values)):
-                ax.plot(m[:, 0], v, color=colours[i], lw=1.6 if i == ref else 0.9,
-                        label=("demonstration %d" % (i + 1)) if r == 0 and c == 0 and i < 99 else None, zorder=3 if i == ref else 2)
+                ax.plot(m[:, 0], v, color="k" if i == ref else colours[i], lw=1.8 if i == ref else 0.9,
+                        label=("demonstration %d" % (i + 1)) if r == 1 and c == 0 else None, zorder=3 if i == ref else 2)
             if ref is not None:
-                ax.plot([], [], color="k", lw=1.6, label="reference (demo %d, thick)" % (ref + 1))
+                ax.plot([], [], color="k", lw=1.8, label="reference: demonstration %d" % (ref + 1))
             s = spread(values) * scale
             ax.set_title("%s\nspread %.1f %s" % (title, s, unit) if r == 0 else "spread %.1f %s" % (s, unit), fontsize=10)
             ax.set_xlabel("time [s]" if c == 0 else "time on the reference's clock [s]")
@@ -757,7 +757,7 @@ def fig5(run, out, dpi, compact):
             ax.grid(alpha=0.3)
             if c > 0 and ref is not None:
                 ax.legend(loc="upper left", fontsize=8)
-    axes[0].legend(loc="upper left", fontsize=7, ncol=2)
+    axes[3].legend(loc="center left", fontsize=7, ncol=2)
     ax = fig.add_subplot(gs[2, :])
     ax.plot(w["t"], w["alpha"], color="#1f77b4", lw=1.8, label="α(t), position weight")
     ax.plot(w["t"], w["beta"], color="#d62728", lw=1.8, label="β(t), orientation weight")
@@ -804,7 +804,7 @@ def fig6(run, out, dpi, compact):
     tmax = max(float(np.max(m[:, 0])) for m in learned)
     norm = matplotlib.colors.Normalize(0, tmax)
     cmap = plt.get_cmap("plasma")
-    fig, axes = plt.subplots(2, 5, figsize=(20, 8), constrained_layout=True)
+    fig, axes = plt.subplots(2, 5, figsize=(19, 7.6), constrained_layout=True)
     frame_names = ["base frame", "can frame", "bucket frame"]
     projections = [((1, 2), "x [m]", "y [m]"), ((1, 3), "x [m]", "z [m]")]
     order = np.argsort(model.means[:, 0, 0])
@@ -822,13 +822,14 @@ def fig6(run, out, dpi, compact):
                 i, j = dims
                 ellipse(ax, mu[[i, j]], S[np.ix_([i, j], [i, j])], cmap(norm(mu[0])))
             ax.plot([], [], color="0.6", lw=0.6, label="aligned demonstrations")
-            ax.plot(0, 0, "k+", ms=10, mew=1.5, label="frame origin")
+            if p > 0:
+                ax.plot(0, 0, "k+", ms=10, mew=1.5, label="frame origin")
             ax.set_aspect("equal", adjustable="datalim")
             ax.set_xlabel(xl + " (%s)" % frame_names[p].split()[0])
             ax.set_ylabel(yl)
             ax.set_title("%s, %s–%s" % (frame_names[p], xl[0], yl[0]), fontsize=10)
             ax.grid(alpha=0.3)
-            if p == 0 and r == 0:
+            if p == 1 and r == 0:
                 ax.legend(loc="best", fontsize=8)
     for c, name in enumerate(["new_1", "new_2"]):
         g = read_csv(run.path("gmr", name + ".csv"), POSE_COLUMNS)
@@ -917,8 +918,8 @@ def fig7(run, out, dpi, compact, lam):
     ax.grid(alpha=0.3)
     axes[2, 0].set_xlabel("time [s]")
     inside = float(np.mean(ratio <= 1)) * 100
-    fig.suptitle("Fig. 7 — GMR of the learned task for the frames of %s trial %d, its ±λσ tube, and the paper's "
-                 "controller executing it (inside the tube %.1f %% of the time)" % (scen, trial, inside), fontsize=12)
+    fig.suptitle("Fig. 7 — GMR of the learned task for the frames of %s trial %d and its ±λσ tube;\n"
+                 "the paper's controller executing it is inside the tube %.1f %% of the time" % (scen, trial, inside), fontsize=12)
     return save(fig, os.path.join(out, "fig7_tube.png"), dpi, compact), (scen, trial, inside)
 
 
@@ -1047,7 +1048,8 @@ def fig_speed(run, out, dpi, compact):
         xs = np.arange(len(SPEED_BINS)) + (ci - (len(controllers) - 1) / 2) * width
         bars = axes[0].bar(xs, np.nan_to_num(succ), width, color=CONTROLLER_COLOURS[c], label=c)
         for xb, n, s in zip(xs, ns, succ):
-            axes[0].text(xb, (0 if np.isnan(s) else s) + 1, "n=%d" % n, ha="center", va="bottom", fontsize=7)
+            axes[0].text(xb, (0 if np.isnan(s) else s) + 1, "n=%d" % n, ha="center", va="bottom", fontsize=7,
+                         rotation=90 if len(controllers) > 2 else 0)
         axes[1].bar(xs, np.nan_to_num(med), width, color=CONTROLLER_COLOURS[c], label="%s, median" % c)
         axes[1].plot(xs, mins, "v", color="k", ms=5, label="smallest" if ci == 0 else None)
         del bars
@@ -1060,7 +1062,9 @@ def fig_speed(run, out, dpi, compact):
     axes[0].set_ylim(0, 110)
     axes[0].set_title("success (grasp, upright, pour, no contact)", fontsize=10)
     axes[0].legend(loc="upper right", fontsize=8)
-    axes[1].axhline(0, color="#d62728", lw=1)
+    axes[1].axhline(0, color="#d62728", lw=1, label="contact")
+    lo, hi = axes[1].get_ylim()
+    axes[1].set_ylim(min(lo, -0.01), max(hi, 0.05))
     axes[1].set_ylabel("minimum clearance of a trial [m]")
     axes[1].set_title("clearance between the arm (with the can) and the obstacles; below 0 = contact", fontsize=10)
     axes[1].legend(loc="best", fontsize=8)
@@ -1109,7 +1113,7 @@ def cylinder_mesh(bottom, axis, radius, height, n=16):
     return P[..., 0], P[..., 1], P[..., 2]
 
 
-def animate(run, out, choice, seconds, fps, size, dpi, max_frames):
+def animate(run, out, choice, seconds, fps, size, dpi, max_frames, view):
     scen, trial, row = choice
     path = run.path("cycles.csv")
     rows = run.cycles([(scen, "paper", trial)])[(scen, "paper", trial)]
@@ -1144,20 +1148,43 @@ def animate(run, out, choice, seconds, fps, size, dpi, max_frames):
             raise InputError("%s: the capsules of include/rlfd/robot/yumi.hpp give clearance %.4g m at t = %g s, "
                              "the file says %.4g m" % (path, d, t[i], clearance[i]))
 
-    pts = [x, can]
-    pts += [centres[:, m] for m in range(centres.shape[1])]
-    allp = np.vstack([p[np.isfinite(p).all(axis=1)] for p in pts] + [T[:, 1:, :3, 3].reshape(-1, 3)])
-    lo = np.minimum(allp.min(axis=0), [-0.05, -0.2, run.table_z]) - 0.05
-    hi = allp.max(axis=0) + 0.05
+    # The view: the arm, the can and the bucket over the window (obstacles waiting far away are left out).
+    joints = T[:, 1:, :3, 3]
+    boxes = [joints.reshape(-1, 3), x[idx], can[idx], bucket[idx] + [0, 0, BUCKET_HEIGHT]]
+    near = []  # obstacle spheres within 0.3 m of a joint of the arm
+    for j, i in enumerate(idx):
+        for m in range(centres.shape[1]):
+            c = centres[i, m]
+            if np.all(np.isfinite(c)) and np.min(np.linalg.norm(joints[j] - c, axis=1)) - radii[i, m] < 0.3:
+                near.append(c + radii[i, m])
+                near.append(c - radii[i, m])
+    allp = np.vstack(boxes + ([np.array(near)] if near else []))
+    lo = np.minimum(allp.min(axis=0), [np.inf, np.inf, run.table_z]) - 0.12
+    hi = allp.max(axis=0) + 0.12
     span = float(np.max(hi - lo))
     mid = 0.5 * (lo + hi)
     lim = [(mid[i] - span / 2, mid[i] + span / 2) for i in range(3)]
-    lim[2] = (run.table_z - 0.02, run.table_z - 0.02 + span)
+    lim[2] = (run.table_z, run.table_z + span)
+    box_lo = np.array([l[0] for l in lim])
+    box_hi = np.array([l[1] for l in lim])
 
+    def inside(p, r=0.0):
+        return bool(np.all(p - r >= box_lo) and np.all(p + r <= box_hi))
+
+    if view is None:
+        # The camera looks across the line from the arm to the obstacle at the smallest ESF_min, so the gap shows.
+        j = int(np.argmin(np.abs(t[idx] - centre_t)))
+        arm_c = joints[j].mean(axis=0)
+        obs = [centres[idx[j], m] for m in range(centres.shape[1]) if np.all(np.isfinite(centres[idx[j], m]))]
+        if obs:
+            o = min(obs, key=lambda c: np.min(np.linalg.norm(joints[j] - c, axis=1)))
+            view = (15.0, math.degrees(math.atan2(o[1] - arm_c[1], o[0] - arm_c[0])) - 90.0)
+        else:
+            view = (22.0, 30.0)
     fig = plt.figure(figsize=size)
     ax = fig.add_subplot(111, projection="3d")
     fig.subplots_adjust(0, 0, 1, 1)
-    link_colour = "#b0b7c3"
+    link_colour = "#dde2ea"
     tr = run.trials
 
     def draw(j):
@@ -1170,7 +1197,7 @@ def animate(run, out, choice, seconds, fps, size, dpi, max_frames):
             ax.set_box_aspect((1, 1, 1))
         except AttributeError:
             pass
-        ax.view_init(elev=24, azim=-135)
+        ax.view_init(elev=view[0], azim=view[1])
         ax.set_xlabel("x [m]", fontsize=7, labelpad=-6)
         ax.set_ylabel("y [m]", fontsize=7, labelpad=-6)
         ax.set_zlabel("z [m]", fontsize=7, labelpad=-6)
@@ -1189,10 +1216,12 @@ def animate(run, out, choice, seconds, fps, size, dpi, max_frames):
         ax.plot_wireframe(*cylinder_mesh(bucket[i], np.array([0, 0, 1.0]), BUCKET_RADIUS, BUCKET_HEIGHT, n=24), color="#8c564b",
                           linewidth=0.8)
         for m in range(centres.shape[1]):
-            if np.isfinite(radii[i, m]):
+            if np.isfinite(radii[i, m]) and inside(centres[i, m], radii[i, m]):
                 ax.plot_surface(*sphere_mesh(centres[i, m], radii[i, m]), color="#d62728", shade=True, linewidth=0)
-                past = np.isfinite(centres[:i + 1, m, 0])
-                ax.plot(*centres[:i + 1][past, m].T, color="#d62728", lw=0.6, alpha=0.6)
+            trail = centres[idx[0]:i + 1, m]
+            trail = trail[[np.isfinite(p[0]) and inside(p) for p in trail]]
+            if len(trail) > 1:
+                ax.plot(*trail.T, color="#d62728", lw=0.8, alpha=0.7)
         ax.plot(*x[:i + 1].T, color="k", lw=1.0)
         e = esf[i]
         ax.text2D(0.02, 0.97, "%s trial %d, paper's controller\nt = %5.2f s\nESF_min = %s\nk = %.2f   (%s)" %
@@ -1228,6 +1257,8 @@ def parse_args(argv):
     ap.add_argument("--gif-frames", type=int, default=60, help="at most this many GIF frames (default 60)")
     ap.add_argument("--gif-size", default="5.2x4.4", help="GIF size in inches, WxH (default 5.2x4.4)")
     ap.add_argument("--gif-dpi", type=float, default=90, help="GIF resolution (default 90)")
+    ap.add_argument("--gif-view", default="auto", help="GIF camera elevation and azimuth [deg], e.g. 22,30 "
+                                                       "(default auto: from the obstacle's side of the arm)")
     ap.add_argument("--rho0", type=float, default=0.3, help="ρ0 of the k table [m] (default 0.3, the paper's)")
     ap.add_argument("--rho1", type=float, default=0.2, help="ρ1 of the k table [m] (default 0.2)")
     ap.add_argument("--lambda", dest="lam", type=float, default=1.0, help="λ of the tube (default 1)")
@@ -1237,6 +1268,12 @@ def parse_args(argv):
         a.gif_size = (w, h)
     except ValueError:
         ap.error("--gif-size: expected WxH in inches, e.g. 5.2x4.4")
+    try:
+        a.gif_view = None if a.gif_view == "auto" else tuple(float(v) for v in a.gif_view.split(","))
+        if a.gif_view is not None and len(a.gif_view) != 2:
+            raise ValueError
+    except ValueError:
+        ap.error("--gif-view: expected ELEVATION,AZIMUTH in degrees, e.g. 22,30")
     return a
 
 
@@ -1258,7 +1295,7 @@ def main(argv=None):
             choice = (a.scenario, a.trial, r)
         written.append(fig9(run, out, a.dpi, a.compact, a.lam, a.rho0, a.rho1, choice))
         written.append(fig_speed(run, out, a.dpi, a.compact))
-        written.append(animate(run, out, choice, a.gif_seconds, a.gif_fps, a.gif_size, a.gif_dpi, a.gif_frames))
+        written.append(animate(run, out, choice, a.gif_seconds, a.gif_fps, a.gif_size, a.gif_dpi, a.gif_frames, a.gif_view))
     except InputError as e:
         sys.stderr.write("%s: %s\n" % (PROG, e))
         return 1
