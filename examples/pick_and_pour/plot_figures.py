@@ -108,6 +108,10 @@ CONTROLLER_COLOURS = {"paper": "#1f77b4", "clik-only": "#ff7f0e", "no-avoidance"
 SPEED_BINS = [(0.0, 0.25, "0.05–0.25"), (0.25, 0.5, "0.25–0.50"), (0.5, 0.75, "0.50–0.75"), (0.75, 1.0 + 1e-9, "0.75–1.00")]
 
 
+# The figures, by their --only names.
+FIGURE_NAMES = ["fig5", "fig6", "fig7", "fig9", "speed", "gif"]
+
+
 class InputError(Exception):
     """A missing or malformed input file; the message names it."""
 
@@ -154,16 +158,18 @@ class Table:
                                                for k, v in self._data.items()}, [l for l, m in zip(self.lines, mask) if m])
 
 
-def read_csv(path, required, text=(), keep=None, allow_empty=False):
+def read_csv(path, required, text=(), prefixes=None, allow_empty=False):
     """Reads a CSV file in the library's layout (io/csv.hpp: '#' comments, a header line, comma-separated
-    fields). `required`: columns that must be present; `text`: columns kept as strings; `keep(fields)`:
-    an optional filter on a row's raw fields (for the large cycles.csv)."""
+    fields). `required`: columns that must be present; `text`: columns kept as strings; `prefixes`: when
+    given, only data lines starting with one of these strings are read (for the large cycles.csv)."""
     with _open(path) as f:
         header = None
         names = []
         cols = {}
         lines = []
         for lineno, raw in enumerate(f, 1):
+            if header is not None and prefixes is not None and not raw.startswith(prefixes):
+                continue
             s = raw.rstrip("\r\n")
             if not s.strip() or s.lstrip().startswith("#"):
                 continue
@@ -180,8 +186,6 @@ def read_csv(path, required, text=(), keep=None, allow_empty=False):
                 continue
             if len(fields) != len(names):
                 raise InputError("%s:%d: %d fields, the header has %d" % (path, lineno, len(fields), len(names)))
-            if keep is not None and not keep(fields):
-                continue
             for c, v in zip(names, fields):
                 cols[c].append(v.strip() if c in text else _number(v, path, lineno, c))
             lines.append(lineno)
@@ -434,32 +438,39 @@ def segment_point_distance(a, b, c):
     return float(np.linalg.norm(a + s * ab - c))
 
 
-def fit_shoulder(frames, path):
-    """The point every object frame's x axis points away from (task.hpp: an object's frame has x along
-    the approach direction from the arm's joint-1 axis), fitted to the demonstrations' can and bucket
-    frames; with it the frames of any placement follow from its x, y."""
-    rows, rhs, lines = [], [], []
-    for fs in frames.values():
-        for p, q in fs[1:]:
-            R = quat_to_rot(q)
-            d = R[:2, 0]
-            n = np.array([-d[1], d[0]])
-            rows.append(n)
-            rhs.append(n @ p[:2])
-            lines.append((p, d))
-    if len(rows) < 2:
-        raise InputError("%s: too few object frames to place new frames" % path)
+def placement_rule(frames, path):
+    """How the program orients an object's frame (can, bucket) for a placement, read off the
+    demonstrations' frames: each object frame with one fixed orientation, or every object frame's x axis
+    pointing away from one common point (both are conventions task.hpp has used). Returns
+    f(frame_index, xy) -> unit quaternion."""
+    objects = [(p, q) for fs in frames.values() for p, q in fs[1:]]
+    if not objects:
+        raise InputError("%s: no object frames (expected base, can, bucket)" % path)
+    P = len(next(iter(frames.values())))
+    fixed = {}
+    for k in range(1, P):
+        qs = [fs[k][1] for fs in frames.values()]
+        if all(abs(abs(float(q @ qs[0])) - 1) < 1e-9 for q in qs):
+            fixed[k] = qs[0]
+    if len(fixed) == P - 1:
+        return lambda k, xy: fixed[k]
+    rows, rhs = [], []
+    for p, q in objects:
+        d = quat_to_rot(q)[:2, 0]
+        n = np.array([-d[1], d[0]])
+        rows.append(n)
+        rhs.append(n @ p[:2])
     S, *_ = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)
-    worst = max(abs(math.atan2(d[1], d[0]) - math.atan2(p[1] - S[1], p[0] - S[0])) for p, d in lines)
-    worst = min(worst, abs(worst - 2 * math.pi))
-    if worst > 1e-6:
-        raise InputError("%s: the object frames do not face one common point (%.2g rad off)" % (path, worst))
-    return S
 
+    def facing(xy):
+        yaw = math.atan2(xy[1] - S[1], xy[0] - S[0])
+        return np.array([math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)])
 
-def object_pose(xy, z, shoulder):
-    yaw = math.atan2(xy[1] - shoulder[1], xy[0] - shoulder[0])
-    return np.array([xy[0], xy[1], z]), np.array([math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)])
+    worst = max(1 - abs(float(facing(p[:2]) @ q)) for p, q in objects)
+    if worst > 1e-9:
+        raise InputError("%s: the object frames neither share one orientation nor face one common point; "
+                         "cannot place the frames of a trial" % path)
+    return lambda k, xy: facing(xy)
 
 
 # ------------------------------------------------------------------------------------------ TP-GMM and GMR
@@ -549,8 +560,8 @@ class Run:
         return self._get("frames", lambda: read_frames(self.path("demos", "frames.csv")))
 
     @property
-    def shoulder(self):
-        return self._get("shoulder", lambda: fit_shoulder(self.demo_frames, self.path("demos", "frames.csv")))
+    def placement_rule(self):
+        return self._get("rule", lambda: placement_rule(self.demo_frames, self.path("demos", "frames.csv")))
 
     @property
     def table_z(self):
@@ -563,36 +574,40 @@ class Run:
         return self._get("trials", lambda: read_csv(self.path("trials.csv"), cols, text=("scenario", "controller")))
 
     def frames_for(self, can_xy, bucket_xy):
+        """The task frames (base, can, bucket) of a placement, as (A, b) pairs."""
         z = self.table_z
-        base = (np.zeros(3), np.array([1.0, 0, 0, 0]))
-        return [frame_matrix(*pose) for pose in (base, object_pose(can_xy, z, self.shoulder), object_pose(bucket_xy, z, self.shoulder))]
+        rule = self.placement_rule
+        poses = [(np.zeros(3), np.array([1.0, 0, 0, 0]))]
+        for k, xy in ((1, can_xy), (2, bucket_xy)):
+            poses.append((np.array([xy[0], xy[1], z]), rule(k, xy)))
+        return [frame_matrix(*pose) for pose in poses]
 
     def cycles(self, wanted):
-        """Rows of cycles.csv for the (scenario, controller, trial) keys in `wanted` -> {key: Table}."""
-        key = ("cycles",) + tuple(sorted(wanted))
-        if key in self._cache:
-            return self._cache[key]
-        wanted_keys = {(s, c, str(int(t))) for s, c, t in wanted}
+        """Rows of cycles.csv for the (scenario, controller, trial) keys in `wanted` -> {key: Table}; one pass
+        over the file reads every key not read before."""
+        cache = self._cache.setdefault("cycles", {})
+        todo = sorted({k for k in wanted if k not in cache})
         path = self.path("cycles.csv")
         required = ["scenario", "controller", "trial", "t"] + ["q%d" % i for i in range(1, 8)] + \
                    ["x", "y", "z", "qw", "qx", "qy", "qz", "xn", "yn", "zn", "can_x", "can_y", "can_z",
                     "bucket_x", "bucket_y", "bucket_z", "mode", "k", "esf_min", "clearance"]
-        table = read_csv(path, required, text=("scenario", "controller", "trial"),
-                         keep=lambda f: (f[0], f[1], f[2]) in wanted_keys, allow_empty=True)
-        out = {}
-        for s, c, t in wanted:
-            mask = np.array([(a, b, d) == (s, c, str(int(t))) for a, b, d in zip(table["scenario"], table["controller"], table["trial"])], bool)
-            if not mask.any():
-                raise InputError("%s: no cycles of trial %s/%s/%d (was the run made with --cycles none?)" % (path, s, c, t))
-            rows = table.rows(mask)
-            if np.any(np.diff(rows["t"]) <= 0):
-                raise InputError("%s: trial %s/%s/%d: time is not increasing" % (path, s, c, t))
-            for name in required[3:]:
-                if name != "esf_min" and name != "clearance" and not np.all(np.isfinite(rows[name])):
-                    raise InputError("%s:%d: column '%s' is not finite" % (path, rows.lines[int(np.argmin(np.isfinite(rows[name])))], name))
-            out[(s, c, t)] = rows
-        self._cache[key] = out
-        return out
+        if todo:
+            prefixes = tuple("%s,%s,%d," % k for k in todo)
+            table = read_csv(path, required, text=("scenario", "controller", "trial"), prefixes=prefixes, allow_empty=True)
+            keys = [(a, b, d) for a, b, d in zip(table["scenario"], table["controller"], table["trial"])]
+            for s, c, t in todo:
+                mask = np.array([k == (s, c, str(t)) for k in keys], bool)
+                if not mask.any():
+                    raise InputError("%s: no cycles of trial %s/%s/%d (was the run made with --cycles none?)" % (path, s, c, t))
+                rows = table.rows(mask)
+                if np.any(np.diff(rows["t"]) <= 0):
+                    raise InputError("%s: trial %s/%s/%d: time is not increasing" % (path, s, c, t))
+                for name in required[3:]:
+                    if name not in ("esf_min", "clearance") and not np.all(np.isfinite(rows[name])):
+                        bad = rows.lines[int(np.argmin(np.isfinite(rows[name])))]
+                        raise InputError("%s:%d: column '%s' is not finite" % (path, bad, name))
+                cache[(s, c, t)] = rows
+        return {k: cache[k] for k in wanted}
 
 
 def obstacles_of(rows):
@@ -866,8 +881,13 @@ def fig6(run, out, dpi, compact):
     return save(fig, os.path.join(out, "fig6_components.png"), dpi, compact)
 
 
-def fig7(run, out, dpi, compact, lam):
-    scen, trial, row = pick_trial(run, ["generalisation", "moving-bucket", "null-space", "crossing", "crowd"], False)
+def reproduction_trial(run):
+    """The trial of Fig. 7: a successful generalisation trial if the run has one."""
+    return pick_trial(run, ["generalisation", "moving-bucket", "null-space", "crossing", "crowd"], False)
+
+
+def fig7(run, out, dpi, compact, lam, choice):
+    scen, trial, row = choice
     rows = run.cycles([(scen, "paper", trial)])[(scen, "paper", trial)]
     mean, cov = trial_tube(run, rows, row)
     t = rows["t"]
@@ -920,7 +940,7 @@ def fig7(run, out, dpi, compact, lam):
     inside = float(np.mean(ratio <= 1)) * 100
     fig.suptitle("Fig. 7 — GMR of the learned task for the frames of %s trial %d and its ±λσ tube;\n"
                  "the paper's controller executing it is inside the tube %.1f %% of the time" % (scen, trial, inside), fontsize=12)
-    return save(fig, os.path.join(out, "fig7_tube.png"), dpi, compact), (scen, trial, inside)
+    return save(fig, os.path.join(out, "fig7_tube.png"), dpi, compact)
 
 
 def shade_modes(ax, t, mode):
@@ -992,6 +1012,18 @@ def fig9(run, out, dpi, compact, lam, rho0, rho1, choice):
     hi = np.nanmax(np.vstack([x[:, :2], mean[:, :2]]), axis=0) + 0.12
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
+    # Where both were at the same instants: the whole seconds around the smallest ESF_min.
+    if i_min is not None:
+        ticks = [s for s in range(int(math.ceil(t[0])), int(t[-1]) + 1) if abs(s - t[i_min]) <= 2.5]
+        for n, sec in enumerate(ticks):
+            i = min(int(np.searchsorted(t, sec)), len(t) - 1)
+            ax.plot(*x[i, :2], "o", color="k", ms=3, label="same instants (whole seconds)" if n == 0 else None)
+            ax.annotate("%d s" % sec, x[i, :2], xytext=(4, 4), textcoords="offset points", fontsize=7)
+            for j in range(centres.shape[1]):
+                c = centres[i, j]
+                if np.all(np.isfinite(c[:2])) and lo[0] <= c[0] <= hi[0] and lo[1] <= c[1] <= hi[1]:
+                    ax.plot(*c[:2], "o", color="#d62728", ms=3)
+                    ax.annotate("%d s" % sec, c[:2], xytext=(4, -9), textcoords="offset points", fontsize=7, color="#d62728")
     ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -1046,13 +1078,12 @@ def fig_speed(run, out, dpi, compact):
             med.append(float(np.median(cl)) if sel else np.nan)
             mins.append(float(np.min(cl)) if sel else np.nan)
         xs = np.arange(len(SPEED_BINS)) + (ci - (len(controllers) - 1) / 2) * width
-        bars = axes[0].bar(xs, np.nan_to_num(succ), width, color=CONTROLLER_COLOURS[c], label=c)
+        axes[0].bar(xs, np.nan_to_num(succ), width, color=CONTROLLER_COLOURS[c], label=c)
         for xb, n, s in zip(xs, ns, succ):
             axes[0].text(xb, (0 if np.isnan(s) else s) + 1, "n=%d" % n, ha="center", va="bottom", fontsize=7,
                          rotation=90 if len(controllers) > 2 else 0)
         axes[1].bar(xs, np.nan_to_num(med), width, color=CONTROLLER_COLOURS[c], label="%s, median" % c)
         axes[1].plot(xs, mins, "v", color="k", ms=5, label="smallest" if ci == 0 else None)
-        del bars
     for ax in axes:
         ax.set_xticks(np.arange(len(SPEED_BINS)))
         ax.set_xticklabels([b[2] for b in SPEED_BINS])
@@ -1111,6 +1142,39 @@ def cylinder_mesh(bottom, axis, radius, height, n=16):
     s = np.array([0.0, height])
     P = bottom[None, None, :] + s[:, None, None] * axis + radius * (np.cos(th)[None, :, None] * e1 + np.sin(th)[None, :, None] * e2)
     return P[..., 0], P[..., 1], P[..., 2]
+
+
+def closest_points(a, b, c):
+    """The point of segment a-b nearest to c."""
+    ab = b - a
+    L2 = float(ab @ ab)
+    s = 0.0 if L2 == 0 else min(1.0, max(0.0, float((c - a) @ ab) / L2))
+    return a + s * ab
+
+
+def gap_view(T, centres, radii, default=(25.0, 20.0)):
+    """A camera (elevation, azimuth in degrees) that sees the gap between the arm and its nearest obstacle
+    broadside: the default front view turned until its line of sight is perpendicular to the gap."""
+    best = None
+    for a, b, r in yumi_capsules(T):
+        for c, rc in zip(centres, radii):
+            if np.all(np.isfinite(c)) and np.isfinite(rc):
+                p = closest_points(a, b, c)
+                d = np.linalg.norm(c - p) - r - rc
+                if best is None or d < best[0]:
+                    best = (d, c - p)
+    if best is None or np.linalg.norm(best[1]) == 0:
+        return default
+    g = best[1] / np.linalg.norm(best[1])
+    el, az = np.radians(default)
+    v0 = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+    v = v0 - (v0 @ g) * g
+    if np.linalg.norm(v) < 1e-6:
+        return default
+    v /= np.linalg.norm(v)
+    elev = math.degrees(math.asin(max(-1.0, min(1.0, v[2]))))
+    elev = max(5.0, min(60.0, elev))  # keep the table in view
+    return elev, math.degrees(math.atan2(v[1], v[0]))
 
 
 def animate(run, out, choice, seconds, fps, size, dpi, max_frames, view):
@@ -1172,20 +1236,12 @@ def animate(run, out, choice, seconds, fps, size, dpi, max_frames, view):
         return bool(np.all(p - r >= box_lo) and np.all(p + r <= box_hi))
 
     if view is None:
-        # The camera looks across the line from the arm to the obstacle at the smallest ESF_min, so the gap shows.
-        j = int(np.argmin(np.abs(t[idx] - centre_t)))
-        arm_c = joints[j].mean(axis=0)
-        obs = [centres[idx[j], m] for m in range(centres.shape[1]) if np.all(np.isfinite(centres[idx[j], m]))]
-        if obs:
-            o = min(obs, key=lambda c: np.min(np.linalg.norm(joints[j] - c, axis=1)))
-            view = (15.0, math.degrees(math.atan2(o[1] - arm_c[1], o[0] - arm_c[0])) - 90.0)
-        else:
-            view = (22.0, 30.0)
+        view = gap_view(T[int(np.argmin(np.abs(t[idx] - centre_t)))], centres[np.searchsorted(t, centre_t).clip(0, len(t) - 1)],
+                        radii[np.searchsorted(t, centre_t).clip(0, len(t) - 1)])
     fig = plt.figure(figsize=size)
     ax = fig.add_subplot(111, projection="3d")
     fig.subplots_adjust(0, 0, 1, 1)
     link_colour = "#dde2ea"
-    tr = run.trials
 
     def draw(j):
         i = idx[j]
@@ -1234,7 +1290,6 @@ def animate(run, out, choice, seconds, fps, size, dpi, max_frames, view):
     target = os.path.join(out, "avoidance.gif")
     anim.save(target, writer=animation.PillowWriter(fps=fps), dpi=dpi)
     plt.close(fig)
-    _ = tr
     return target
 
 
@@ -1246,6 +1301,9 @@ def parse_args(argv):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run", help="the --out folder of rlfd_pick_and_pour")
     ap.add_argument("--out", help="output folder (default RUN/figures)")
+    ap.add_argument("--only", default=",".join(FIGURE_NAMES),
+                    help="a comma list of the figures to make: %s (default all; fig7, fig9 and gif need "
+                         "cycles.csv)" % ", ".join(FIGURE_NAMES))
     ap.add_argument("--dpi", type=float, default=110, help="PNG resolution (default 110)")
     ap.add_argument("--compact", action="store_true", help="write palette PNGs (smaller files, for docs)")
     ap.add_argument("--scenario", default="crossing", choices=["crossing", "null-space", "crowd"],
@@ -1263,6 +1321,10 @@ def parse_args(argv):
     ap.add_argument("--rho1", type=float, default=0.2, help="ρ1 of the k table [m] (default 0.2)")
     ap.add_argument("--lambda", dest="lam", type=float, default=1.0, help="λ of the tube (default 1)")
     a = ap.parse_args(argv)
+    a.only = [n.strip() for n in a.only.split(",") if n.strip()]
+    unknown = [n for n in a.only if n not in FIGURE_NAMES]
+    if unknown or not a.only:
+        ap.error("--only: unknown figure '%s' (%s)" % (unknown[0] if unknown else "", ", ".join(FIGURE_NAMES)))
     try:
         w, h = (float(v) for v in a.gif_size.lower().split("x"))
         a.gif_size = (w, h)
@@ -1283,19 +1345,37 @@ def main(argv=None):
         run = Run(a.run)
         out = a.out or os.path.join(a.run, "figures")
         os.makedirs(out, exist_ok=True)
-        written = [fig5(run, out, a.dpi, a.compact), fig6(run, out, a.dpi, a.compact)]
-        path7, _ = fig7(run, out, a.dpi, a.compact, a.lam)
-        written.append(path7)
-        if a.trial is None:
-            choice = avoidance_trial(run, a.scenario)
-        else:
-            r = row_of(run, a.scenario, "paper", a.trial)
-            if r is None:
-                raise InputError("%s: no trial %d of %s with the paper's controller" % (run.path("trials.csv"), a.trial, a.scenario))
-            choice = (a.scenario, a.trial, r)
-        written.append(fig9(run, out, a.dpi, a.compact, a.lam, a.rho0, a.rho1, choice))
-        written.append(fig_speed(run, out, a.dpi, a.compact))
-        written.append(animate(run, out, choice, a.gif_seconds, a.gif_fps, a.gif_size, a.gif_dpi, a.gif_frames, a.gif_view))
+        only = a.only
+        written = []
+        if "fig5" in only:
+            written.append(fig5(run, out, a.dpi, a.compact))
+        if "fig6" in only:
+            written.append(fig6(run, out, a.dpi, a.compact))
+        keys = []
+        if "fig7" in only:
+            reproduction = reproduction_trial(run)
+            keys.append((reproduction[0], "paper", reproduction[1]))
+        if "fig9" in only or "gif" in only:
+            if a.trial is None:
+                choice = avoidance_trial(run, a.scenario)
+            else:
+                r = row_of(run, a.scenario, "paper", a.trial)
+                if r is None:
+                    raise InputError("%s: no trial %d of %s with the paper's controller" % (run.path("trials.csv"), a.trial, a.scenario))
+                choice = (a.scenario, a.trial, r)
+            keys.append((choice[0], "paper", choice[1]))
+            if "fig9" in only and row_of(run, choice[0], "no-avoidance", choice[1]) is not None:
+                keys.append((choice[0], "no-avoidance", choice[1]))
+        if keys:
+            run.cycles(keys)  # one pass over cycles.csv
+        if "fig7" in only:
+            written.append(fig7(run, out, a.dpi, a.compact, a.lam, reproduction))
+        if "fig9" in only:
+            written.append(fig9(run, out, a.dpi, a.compact, a.lam, a.rho0, a.rho1, choice))
+        if "speed" in only:
+            written.append(fig_speed(run, out, a.dpi, a.compact))
+        if "gif" in only:
+            written.append(animate(run, out, choice, a.gif_seconds, a.gif_fps, a.gif_size, a.gif_dpi, a.gif_frames, a.gif_view))
     except InputError as e:
         sys.stderr.write("%s: %s\n" % (PROG, e))
         return 1
