@@ -194,8 +194,8 @@ def read_csv(path, required, text=(), prefixes=None, allow_empty=False):
         if not lines and not allow_empty:
             raise InputError("%s: no data rows" % path)
     data = {c: (v if c in text else np.asarray(v, float)) for c, v in cols.items()}
-    for c in required:
-        if c not in text and c in data and not np.all(np.isfinite(data[c]) | np.isinf(data[c])) and c not in ("first_contact_t",):
+    for c in required:  # a required number may be infinite (e.g. ESF_min without obstacles), not absent or NaN
+        if c not in text and np.any(np.isnan(data[c])):
             bad = lines[int(np.argmax(np.isnan(data[c])))]
             raise InputError("%s:%d: column '%s' is empty or NaN" % (path, bad, c))
     return Table(path, names, data, lines)
