@@ -23,8 +23,12 @@ inline const std::vector<rlfd::ControlPolicy>& all_controllers() {
 
 /// What the experiment sets beyond the paper's k table (flags of rlfd_pick_and_pour).
 struct ControllerOptions {
-  bool evade_on_contact = false;  ///< ESF_min ≤ 0: false = the paper's protective stop, true = k = 0 and evade
-  double recovery_time = 0.5;     ///< [s] k's ramp back to 1 (control/k_adaptation.hpp)
+  /// ESF_min ≤ 0: true = k = 0 and evade (q̇ = q̇0), false = the paper's protective stop (q̇ = 0).
+  /// Deviation: evading is the default, since the scripted obstacles never stop and a stopped arm is hit.
+  bool evade_on_contact = true;
+  /// [s] k's ramp back to 1 (control/k_adaptation.hpp). The paper sets k = 1 at once when the end
+  /// effector leaves the tube; 20 ms (20 cycles at 1 kHz) only takes the step out of it.
+  double recovery_time = 0.02;
   double alpha = 0.03;            ///< [s] the ESF's velocity gain, Eq. (7)
   double eta = 50;                ///< η of Eq. (12)
 };

@@ -49,8 +49,8 @@ success criteria (docs/pick-and-pour.md):
   --pour-radius M          the mouth is over the bucket within this horizontal distance of its axis (default 0.07)
   --clearance-tol M        the clearance must stay above this (default 0)
 controller (beyond the paper's k table rho0 = 0.3 m, rho1 = 0.2 m, lambda = 1):
-  --on-contact stop|evade  ESF_min <= 0: the paper's protective stop, or k = 0 and evade (default stop)
-  --recovery-time S        k's ramp back to 1 (default 0.5)
+  --on-contact evade|stop  ESF_min <= 0: k = 0 and evade (default), or the paper's protective stop
+  --recovery-time S        k's ramp back to 1 (default 0.02)
   --alpha S                the ESF's velocity gain, Eq. (7) (default 0.03)
   --eta X                  eta of Eq. (12) (default 50)
 )";

@@ -6,18 +6,21 @@
 //                  `outside_margin` wide around it; no obstacles.
 //  moving-bucket   during the carry the bucket is moved quickly (0.3–0.6 m/s) to a new random place
 //                  0.08–0.2 m away (the paper's Fig. 8 a–c).
-//  null-space      a ball moves (0.05–0.3 m/s) toward the elbow, from outside the arm, while the end
-//                  effector holds its pose (the grasp or the pour), stays there 0.6 s, clearance
-//                  0.03–0.15 m from the nominal arm, then leaves (Fig. 8 d–e).
+//  null-space      a ball (radius 0.03–0.05 m) moves (0.05–0.3 m/s) toward the elbow, from outside the
+//                  arm, while the end effector holds its pose (the grasp or the pour), and stops where
+//                  it would overlap the nominal arm by up to 3 cm or clear it by up to 2 cm; it stays
+//                  0.6 s and leaves (Fig. 8 d–e). An arm that does not move its elbow away is hit.
 //  crossing        a ball (radius 0.03–0.06 m) crosses the can's nominal path during the carry,
-//                  horizontally ±20°, at 0.05–1 m/s (Fig. 8 f).
-//  crowd           3–5 objects at once, balls or sticks (three spheres in a row), each aimed at a
-//                  random point of the nominal arm or the carried can at a random time, from a random
-//                  direction, at 0.05–1 m/s.
+//                  horizontally ±20°, at 0.05–1 m/s, through the can's centre (Fig. 8 f).
+//  crowd           3–5 objects at once, balls (radius 0.03–0.06 m) or sticks (three spheres of 0.025 m
+//                  in a row), each passing within 0.2 m of a random point of a random link 3–6 of the
+//                  nominal arm at a random time, from a random direction (±45° of horizontal), at
+//                  0.05–1 m/s.
 // Obstacles are spheres; an object of several spheres moves rigidly. Where the arm will be is taken
 // from the nominal run (the same placement without obstacles, given by the caller), so that the
 // scripts aim at the arm on purpose. Paths that would pass within 5 cm of the two shoulder links
-// (which cannot get out of the way) are redrawn.
+// (which cannot get out of the way) are redrawn, and an object waits before and after its pass at
+// least 0.35 m from the nominal arm (outside the controller's reaction range ρ0 = 0.3 m).
 
 #include "criteria.hpp"
 #include "demonstrator.hpp"
@@ -126,7 +129,10 @@ struct ScenarioSettings {
   double min_speed = 0.05;       ///< crossing and crowd obstacle speeds [m/s]
   double max_speed = 1.0;
   double settle = 1.0;           ///< a trial lasts the model's duration plus this [s]
-  double crowd_miss = 0.12;      ///< crowd: an object passes its aim point at up to this distance [m]
+  double crowd_miss = 0.2;       ///< crowd: an object passes its aim point at up to this distance [m]
+  /// null-space: where the ball stops, as a clearance from the nominal arm [m] (negative: inside it, so
+  /// that an arm that does not move its elbow away is hit).
+  double null_space_clearance_min = -0.03, null_space_clearance_max = 0.02;
 };
 
 namespace detail {
@@ -275,7 +281,7 @@ inline TrialSetup make_trial(ScenarioKind kind, int index, std::uint64_t seed, c
       n.normalize();
       n = Eigen::AngleAxisd(rng.uniform(-30.0, 30.0) * kDeg, u) * n;
       MovingObject obj = detail::ball(rng.uniform(0.03, 0.05));
-      const double target = rng.uniform(0.03, 0.15);
+      const double target = rng.uniform(s.null_space_clearance_min, s.null_space_clearance_max);
       // Bisection along the ray for the point at `target` clearance from the nominal arm.
       double lo = 0.0, hi = 0.6;
       for (int i = 0; i < 50; ++i) {
@@ -319,17 +325,11 @@ inline TrialSetup make_trial(ScenarioKind kind, int index, std::uint64_t seed, c
       for (int i = 0; i < count; ++i) {
         const double t_c = rng.uniform(0.5, duration - 0.5);
         chain.forward_kinematics(run.at(t_c), data);
-        Vector3 point;
-        const bool carried = t_c > events.grasp && t_c < events.end;
-        const int pick = static_cast<int>(rng.uniform(0.0, carried ? 7.0 : 6.0));  // capsules 2..7, or the can
-        if (pick == 6) {
-          const CanPose can = grasped_can(scene, data.p_tool, data.R_tool);
-          point = can.bottom + rng.uniform(0.0, 1.0) * (can.mouth - can.bottom);
-        } else {
-          Vector3 a, b;
-          chain.capsule_segment(data, 2 + pick, a, b);
-          point = a + rng.uniform(0.0, 1.0) * (b - a);
-        }
+        // Aimed at the links the arm can move out of the way in its null space (links 3 to 6: upper arm,
+        // elbow, forearm, wrist); the end effector and the can are the crossing scenario's.
+        Vector3 a, b;
+        chain.capsule_segment(data, 2 + static_cast<int>(rng.uniform(0.0, 4.0)), a, b);
+        Vector3 point = a + rng.uniform(0.0, 1.0) * (b - a);
         const Vector3 d = detail::random_horizontal_ish(rng, 45.0 * kDeg);
         // Not every object is on a collision course: it misses the aim point by up to crowd_miss.
         Vector3 miss = rng.unit_vector();
@@ -339,7 +339,7 @@ inline TrialSetup make_trial(ScenarioKind kind, int index, std::uint64_t seed, c
         MovingObject obj = rng.uniform() < 0.7 ? detail::ball(rng.uniform(0.03, 0.06)) : detail::stick(0.025, rng.unit_vector());
         trial.objects.push_back(detail::passing_object(obj, point, d, speed, t_c, chain, scene, run, trial.duration));
       }
-      trial.aim = std::to_string(count) + " objects at the arm and the can";
+      trial.aim = std::to_string(count) + " objects at the arm's links";
     }
     // Redraw scripts that would hit the shoulder links or start inside the arm.
     bool ok = true;

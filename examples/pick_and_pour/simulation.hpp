@@ -97,7 +97,13 @@ TrialResult run_trial(const TrialSetup& trial, Policy& policy, const Chain& chai
   if (nominal) {
     nominal->q.clear();
     nominal_every = std::max(1L, std::lround(nominal->dt / dt));
+    nominal->dt = static_cast<double>(nominal_every) * dt;
   }
+  // The clearance is checked at least every millisecond: a cycle longer than that (the paper's 30 ms)
+  // is checked at sub-steps along q + q̇·τ, with the obstacles where they are at t + τ.
+  const long substeps = std::max(1L, static_cast<long>(std::ceil(dt / 0.001 - 1e-9)));
+  std::vector<rlfd::Obstacle<double>> obstacles_sub;
+  obstacles_sub.reserve(static_cast<std::size_t>(trial.num_spheres()));
   for (long c = 0; c < cycles; ++c) {
     const double t = static_cast<double>(c) * dt;
     const Vector2 b = trial.bucket.position(t);
@@ -118,12 +124,23 @@ TrialResult run_trial(const TrialSetup& trial, Policy& policy, const Chain& chai
       }
     }
     const CanPose can = carried ? grasped_can(scene, data.p_tool, data.R_tool) : standing_can(scene, trial.placement.can);
-    const double clearance = arm_clearance(chain, data, scene, carried ? &can : nullptr, obstacles.data(),
-                                           static_cast<int>(obstacles.size()));
+    double clearance = arm_clearance(chain, data, scene, carried ? &can : nullptr, obstacles.data(),
+                                     static_cast<int>(obstacles.size()));
     const auto t0 = std::chrono::steady_clock::now();
     const PolicyCommand& cmd = policy.step(t, q, obstacles.data(), static_cast<int>(obstacles.size()), dt);
     const auto t1 = std::chrono::steady_clock::now();
     result.step_us.push_back(static_cast<float>(std::chrono::duration<double, std::micro>(t1 - t0).count()));
+    if (substeps > 1 && !obstacles.empty()) {
+      Chain::Data sub;
+      for (long j = 1; j < substeps; ++j) {
+        const double tau = dt * static_cast<double>(j) / static_cast<double>(substeps);
+        chain.forward_kinematics(JointVector(q + cmd.qdot * tau), sub);
+        trial.spheres(t + tau, obstacles_sub);
+        const CanPose can_sub = grasped_can(scene, sub.p_tool, sub.R_tool);
+        clearance = std::min(clearance, arm_clearance(chain, sub, scene, carried ? &can_sub : nullptr, obstacles_sub.data(),
+                                                      static_cast<int>(obstacles_sub.size())));
+      }
+    }
 
     CycleState state;
     state.t = t;
