@@ -131,7 +131,7 @@ struct SmoothNoise {
   std::array<Vector3, 3> amplitude{}, frequency{}, phase{};
   SmoothNoise() = default;
   SmoothNoise(Rng& rng, double size) {
-    for (int k = 0; k < 3; ++k)
+    for (std::size_t k = 0; k < 3; ++k)
       for (int a = 0; a < 3; ++a) {
         amplitude[k](a) = size / std::sqrt(3.0) * rng.uniform(0.5, 1.5);
         frequency[k](a) = rng.uniform(0.2, 1.2);
@@ -140,7 +140,7 @@ struct SmoothNoise {
   }
   Vector3 at(double t) const {
     Vector3 v = Vector3::Zero();
-    for (int k = 0; k < 3; ++k)
+    for (std::size_t k = 0; k < 3; ++k)
       for (int a = 0; a < 3; ++a) v(a) += amplitude[k](a) * std::sin(2.0 * kPi * frequency[k](a) * t + phase[k](a));
     return v;
   }

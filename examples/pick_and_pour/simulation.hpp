@@ -56,7 +56,7 @@ struct CycleRecord {
   int mode = 0;
   double k = 1;
   double esf_min = 0;
-  double clearance = 0;
+  double clearance = 0;               ///< at this instant (the criteria use the smallest over the cycle)
 };
 
 /// The result of a trial.
@@ -124,8 +124,9 @@ TrialResult run_trial(const TrialSetup& trial, Policy& policy, const Chain& chai
       }
     }
     const CanPose can = carried ? grasped_can(scene, data.p_tool, data.R_tool) : standing_can(scene, trial.placement.can);
-    double clearance = arm_clearance(chain, data, scene, carried ? &can : nullptr, obstacles.data(),
-                                     static_cast<int>(obstacles.size()));
+    const double clearance_now = arm_clearance(chain, data, scene, carried ? &can : nullptr, obstacles.data(),
+                                               static_cast<int>(obstacles.size()));
+    double clearance = clearance_now;  // the smallest over the cycle, for the criteria
     const auto t0 = std::chrono::steady_clock::now();
     const PolicyCommand& cmd = policy.step(t, q, obstacles.data(), static_cast<int>(obstacles.size()), dt);
     const auto t1 = std::chrono::steady_clock::now();
@@ -167,7 +168,7 @@ TrialResult run_trial(const TrialSetup& trial, Policy& policy, const Chain& chai
     rec.mode = cmd.mode;
     rec.k = cmd.k;
     rec.esf_min = cmd.esf_min;
-    rec.clearance = clearance;
+    rec.clearance = clearance_now;
     on_cycle(static_cast<const CycleRecord&>(rec));
     if (nominal && c % nominal_every == 0) nominal->q.push_back(q);
 
