@@ -39,7 +39,7 @@ try:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib import animation
-    from matplotlib.patches import Ellipse, Patch, Rectangle, Circle
+    from matplotlib.patches import Circle, Ellipse, Patch, Polygon, Rectangle
     from matplotlib.collections import PatchCollection
     from PIL import Image
 except ImportError as error:  # pragma: no cover - depends on the machine
@@ -54,6 +54,7 @@ PROG = "plot_figures"
 # The scene of examples/pick_and_pour/task.hpp (struct Scene) [m]; the program does not write it.
 CAN_RADIUS = 0.033
 CAN_HEIGHT = 0.12
+GRASP_HEIGHT = 0.07  # the TCP on the can's axis this far above its bottom
 BUCKET_RADIUS = 0.09
 BUCKET_HEIGHT = 0.10
 
@@ -218,7 +219,8 @@ def demo_files(run, folder):
     d = os.path.join(run, folder)
     if not os.path.isdir(d):
         raise InputError("%s: folder not found (written by rlfd_pick_and_pour)" % d)
-    names = sorted(n for n in os.listdir(d) if n.startswith("demo_") and n.endswith(".csv"))
+    names = [n for n in os.listdir(d) if n.startswith("demo_") and n.endswith(".csv") and n[5:-4].isdigit()]
+    names.sort(key=lambda n: int(n[5:-4]))  # by demonstration number
     if not names:
         raise InputError("%s: no demo_NN.csv files" % d)
     return [os.path.join(d, n) for n in names]
@@ -429,6 +431,47 @@ def yumi_capsules(T):
         R, o = T[frame, :3, :3], T[frame, :3, 3]
         out.append((o + R @ p0, o + R @ p1, r))
     return out
+
+
+def cylinder_point_distance(bottom, axis, height, radius, p):
+    """Signed distance from p to a solid cylinder (criteria.hpp's cylinder_point_distance): > 0 outside."""
+    d = p - bottom
+    along = float(d @ axis)
+    radial = float(np.linalg.norm(d - along * axis))
+    dz = max(-along, along - height)
+    dr = radial - radius
+    if dz <= 0 and dr <= 0:
+        return max(dz, dr)
+    return math.hypot(max(dz, 0.0), max(dr, 0.0))
+
+
+def outline_xy(ends, radius, disc_axis=None, n=24):
+    """The outline, seen from above (x-y), of the balls of `radius` at both ends of a segment (a capsule:
+    its projection exactly), or with `disc_axis` of the discs normal to it there (a cylinder's end faces):
+    the convex hull of the projected points, counter-clockwise."""
+    th = np.linspace(0, 2 * math.pi, n, endpoint=False)
+    pts = []
+    for c in ends:
+        if disc_axis is None:
+            pts += [c[:2] + radius * np.array([math.cos(a), math.sin(a)]) for a in th]
+        else:
+            u = np.asarray(disc_axis, float)
+            e1 = np.cross(u, [1.0, 0, 0] if abs(u[0]) < 0.9 else [0, 1.0, 0])
+            e1 /= np.linalg.norm(e1)
+            e2 = np.cross(u, e1)
+            pts += [(c + radius * (math.cos(a) * e1 + math.sin(a) * e2))[:2] for a in th]
+    pts = sorted(map(tuple, pts))
+
+    def half(points):
+        h = []
+        for p in points:
+            while len(h) >= 2 and ((h[-1][0] - h[-2][0]) * (p[1] - h[-2][1]) - (h[-1][1] - h[-2][1]) * (p[0] - h[-2][0])) <= 0:
+                h.pop()
+            h.append(p)
+        return h
+
+    lower, upper = half(pts), half(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1])
 
 
 def segment_point_distance(a, b, c):
@@ -990,6 +1033,7 @@ def fig9(run, out, dpi, compact, lam, rho0, rho1, choice):
     ax.plot(x[:, 0], x[:, 1], color="k", lw=1.6, label="end effector, paper's controller")
     finite = np.isfinite(esf)
     i_min = int(np.nanargmin(np.where(finite, esf, np.nan))) if finite.any() else None
+    can0 = (rows["can_x"][0], rows["can_y"][0])
     for j in range(centres.shape[1]):
         c = centres[:, j]
         ok = np.isfinite(c[:, 0])
@@ -1004,7 +1048,17 @@ def fig9(run, out, dpi, compact, lam, rho0, rho1, choice):
                                 label="obstacle at ESF_min (t = %.2f s)" % t[i_min] if j == 0 else None))
     if i_min is not None:
         ax.plot(*x[i_min, :2], "o", color="k", ms=6, label="end effector at ESF_min")
-    can0 = (rows["can_x"][0], rows["can_y"][0])
+        # The arm (capsules) and the carried can at that instant, seen from above.
+        q_min = np.array([[rows["q%d" % k][i_min] for k in range(1, 8)]])
+        for n, (a, b, r) in enumerate(yumi_capsules(yumi_frames(q_min)[0])):
+            ax.add_patch(Polygon(outline_xy([a, b], r), closed=True, facecolor="0.6", alpha=0.15, edgecolor="0.5", lw=0.5,
+                                 zorder=0.5, label="arm at ESF_min, from above" if n == 0 else None))
+        can_i = np.array([rows["can_x"][i_min], rows["can_y"][i_min], rows["can_z"][i_min]])
+        if np.linalg.norm(can_i - [can0[0], can0[1], can_i[2]]) > 1e-3:
+            axis = quat_to_rot(np.array([rows[c][i_min] for c in ("qw", "qx", "qy", "qz")]))[:, 1]
+            ax.add_patch(Polygon(outline_xy([can_i - axis * CAN_HEIGHT / 2, can_i + axis * CAN_HEIGHT / 2], CAN_RADIUS, axis),
+                                 closed=True, facecolor="#2ca02c", alpha=0.3, edgecolor="#2ca02c", lw=0.8, zorder=1,
+                                 label="carried can at ESF_min"))
     ax.add_patch(Circle(can0, CAN_RADIUS, facecolor="none", edgecolor="#2ca02c", lw=1.3, label="can (start)"))
     ax.add_patch(Circle((rows["bucket_x"][0], rows["bucket_y"][0]), BUCKET_RADIUS, facecolor="none", edgecolor="#8c564b",
                         lw=1.3, label="bucket"))
@@ -1029,7 +1083,7 @@ def fig9(run, out, dpi, compact, lam, rho0, rho1, choice):
     ax.set_ylabel("y [m]")
     ax.set_title("paths in the x–y plane", fontsize=10)
     handles, _ = ax.get_legend_handles_labels()
-    ax.legend(handles=[band] + handles, loc="best", fontsize=8)
+    ax.legend(handles=[band] + handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=8)
     ax.grid(alpha=0.3)
 
     ax1 = fig.add_subplot(gs[0, 1])
@@ -1063,42 +1117,46 @@ def fig9(run, out, dpi, compact, lam, rho0, rho1, choice):
 
 
 def fig_speed(run, out, dpi, compact):
+    """The program's success-against-speed table (table.md) as bars: crossing and crowd trials by their
+    fastest obstacle's speed, per controller."""
     tr = run.trials
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5), constrained_layout=True)
+    fig, axes = plt.subplots(1, 3, figsize=(16, 5.2), constrained_layout=True)
     obstacle = [i for i in range(len(tr)) if tr["scenario"][i] in ("crossing", "crowd")]
     controllers = [c for c in CONTROLLERS if any(tr["controller"][i] == c for i in obstacle)]
     width = 0.8 / max(1, len(controllers))
     for ci, c in enumerate(controllers):
-        succ, med, mins, ns = [], [], [], []
+        succ, contact, med, mins, ns = [], [], [], [], []
         for lo, hi, _ in SPEED_BINS:
             sel = [i for i in obstacle if tr["controller"][i] == c and lo < tr["max_speed"][i] <= hi]
             ns.append(len(sel))
             succ.append(100 * np.mean([tr["success"][i] for i in sel]) if sel else np.nan)
+            contact.append(100 * np.mean([1 - tr["clearance_ok"][i] for i in sel]) if sel else np.nan)
             cl = np.array([tr["min_clearance"][i] for i in sel])
             med.append(float(np.median(cl)) if sel else np.nan)
             mins.append(float(np.min(cl)) if sel else np.nan)
         xs = np.arange(len(SPEED_BINS)) + (ci - (len(controllers) - 1) / 2) * width
-        axes[0].bar(xs, np.nan_to_num(succ), width, color=CONTROLLER_COLOURS[c], label=c)
-        for xb, n, s in zip(xs, ns, succ):
-            axes[0].text(xb, (0 if np.isnan(s) else s) + 1, "n=%d" % n, ha="center", va="bottom", fontsize=7,
-                         rotation=90 if len(controllers) > 2 else 0)
-        axes[1].bar(xs, np.nan_to_num(med), width, color=CONTROLLER_COLOURS[c], label="%s, median" % c)
-        axes[1].plot(xs, mins, "v", color="k", ms=5, label="smallest" if ci == 0 else None)
+        counts = ns  # the same trials for every controller
+        for ax, values in ((axes[0], succ), (axes[1], contact)):
+            ax.bar(xs, np.nan_to_num(values), width, color=CONTROLLER_COLOURS[c], label=c)
+        axes[2].bar(xs, np.nan_to_num(med), width, color=CONTROLLER_COLOURS[c], label="%s: median" % c)
+        axes[2].plot(xs, mins, "v", color="k", ms=5, label="smallest of a bin" if ci == 0 else None)
     for ax in axes:
         ax.set_xticks(np.arange(len(SPEED_BINS)))
-        ax.set_xticklabels([b[2] for b in SPEED_BINS])
+        ax.set_xticklabels(["%s\n%d trials" % (b[2], n) for b, n in zip(SPEED_BINS, counts if controllers else [0] * 4)])
         ax.set_xlabel("fastest obstacle speed [m/s]")
         ax.grid(alpha=0.3, axis="y")
-    axes[0].set_ylabel("successful trials [%]")
-    axes[0].set_ylim(0, 110)
-    axes[0].set_title("success (grasp, upright, pour, no contact)", fontsize=10)
-    axes[0].legend(loc="upper right", fontsize=8)
-    axes[1].axhline(0, color="#d62728", lw=1, label="contact")
-    lo, hi = axes[1].get_ylim()
-    axes[1].set_ylim(min(lo, -0.01), max(hi, 0.05))
-    axes[1].set_ylabel("minimum clearance of a trial [m]")
-    axes[1].set_title("clearance between the arm (with the can) and the obstacles; below 0 = contact", fontsize=10)
-    axes[1].legend(loc="best", fontsize=8)
+    for ax, label, title in ((axes[0], "successful trials [%]", "success (grasp, upright, pour, no contact)"),
+                             (axes[1], "trials with a contact [%]", "collisions (clearance ever ≤ 0)")):
+        ax.set_ylabel(label)
+        ax.set_ylim(0, 115)
+        ax.set_title(title, fontsize=10)
+        ax.legend(loc="upper center", fontsize=8, ncol=3)
+    axes[2].axhline(0, color="#d62728", lw=1, label="contact")
+    lo, hi = axes[2].get_ylim()
+    axes[2].set_ylim(min(lo, -0.01), max(hi, 0.05))
+    axes[2].set_ylabel("minimum clearance of a trial [m]")
+    axes[2].set_title("clearance of the arm and the can to the obstacles", fontsize=10)
+    axes[2].legend(loc="upper center", bbox_to_anchor=(0.5, -0.24), ncol=3, fontsize=8)
     if not obstacle:
         for ax in axes:
             ax.text(0.5, 0.5, "no crossing or crowd trials in this run", ha="center", va="center", transform=ax.transAxes)
@@ -1173,11 +1231,11 @@ def gap_view(T, centres, radii, default=(25.0, 20.0)):
         return default
     v /= np.linalg.norm(v)
     elev = math.degrees(math.asin(max(-1.0, min(1.0, v[2]))))
-    elev = max(5.0, min(60.0, elev))  # keep the table in view
+    elev = max(15.0, min(60.0, elev))  # keep the table in view
     return elev, math.degrees(math.atan2(v[1], v[0]))
 
 
-def animate(run, out, choice, seconds, fps, size, dpi, max_frames, view):
+def animate(run, out, choice, seconds, fps, size, dpi, max_frames, view, rho0):
     scen, trial, row = choice
     path = run.path("cycles.csv")
     rows = run.cycles([(scen, "paper", trial)])[(scen, "paper", trial)]
@@ -1192,34 +1250,60 @@ def animate(run, out, choice, seconds, fps, size, dpi, max_frames, view):
     esf, k, mode = rows["esf_min"], rows["k"], rows["mode"].astype(int)
     clearance = rows["clearance"]
 
-    # The window: `seconds` around the cycle of the smallest ESF_min (the whole trial if shorter).
+    # The window: the avoidance around the smallest ESF_min (the cycles with ESF_min <= rho0 there, 0.4 s
+    # either side), at most `seconds` long; `max_frames` frames spread over it (slow motion when it is short).
     finite = np.isfinite(esf)
-    centre_t = t[int(np.nanargmin(np.where(finite, esf, np.nan)))] if finite.any() else 0.5 * (t[0] + t[-1])
-    t0 = max(t[0], min(centre_t - seconds / 2, t[-1] - seconds))
-    t1 = min(t[-1], t0 + seconds)
-    n_frames = max(2, min(max_frames, int(round((t1 - t0) * fps)) + 1))
-    idx = np.unique(np.searchsorted(t, np.linspace(t0, t1, n_frames)).clip(0, len(t) - 1))
+    if finite.any():
+        c = int(np.nanargmin(np.where(finite, esf, np.nan)))
+        a = b = c
+        while a > 0 and esf[a - 1] <= rho0:
+            a -= 1
+        while b + 1 < len(t) and esf[b + 1] <= rho0:
+            b += 1
+        t0, t1 = t[a] - 0.4, t[b] + 0.4
+        if t1 - t0 > seconds:
+            t0, t1 = t[c] - seconds / 2, t[c] + seconds / 2
+        centre_t = t[c]
+    else:
+        centre_t = 0.5 * (t[0] + t[-1])
+        t0, t1 = centre_t - seconds / 2, centre_t + seconds / 2
+    t0, t1 = max(t[0], t0), min(t[-1], t1)
+    idx = np.unique(np.searchsorted(t, np.linspace(t0, t1, max(2, max_frames))).clip(0, len(t) - 1))
+    playback = (t[idx[-1]] - t[idx[0]]) / max(1, len(idx) - 1) * fps  # simulated seconds per GIF second
     T = yumi_frames(q[idx])
 
-    # The capsules against the program's clearance (before the grasp, when the can is not part of it).
+    # The can is in the gripper once it has moved, or where the gripper holds it (its centre on the tool's
+    # y axis, CAN_HEIGHT/2 - GRASP_HEIGHT from the TCP): at the grasp instant it has not moved yet.
+    R_tool = quat_to_rot(quat)
+    held_at = x + (CAN_HEIGHT / 2 - GRASP_HEIGHT) * R_tool[:, :, 1]
     moved = np.linalg.norm(can - can[0], axis=1) > 1e-3
+    held = moved | (np.linalg.norm(can - held_at, axis=1) < 2e-3)
+
+    # The arm's capsules (and the carried can's cylinder) against the program's own clearance.
     for j, i in enumerate(idx):
-        if moved[i] or not np.isfinite(clearance[i]) or centres.shape[1] == 0:
+        if not np.isfinite(clearance[i]) or centres.shape[1] == 0:
             continue
-        d = min(segment_point_distance(a, b, centres[i, m]) - r - radii[i, m]
-                for a, b, r in yumi_capsules(T[j]) for m in range(centres.shape[1]) if np.isfinite(radii[i, m]))
-        if abs(d - clearance[i]) > 1e-3 * max(1.0, abs(clearance[i])):
+        spheres = [(centres[i, m], radii[i, m]) for m in range(centres.shape[1]) if np.isfinite(radii[i, m])]
+        d_arm = min(segment_point_distance(a, b, c) - r - rc for a, b, r in yumi_capsules(T[j]) for c, rc in spheres)
+        options = [d_arm]
+        if held[i]:
+            axis = R_tool[i, :, 1]
+            d_can = min(cylinder_point_distance(can[i] - axis * CAN_HEIGHT / 2, axis, CAN_HEIGHT, CAN_RADIUS, c) - rc
+                        for c, rc in spheres)
+            options = [min(d_arm, d_can)] if moved[i] else [d_arm, min(d_arm, d_can)]
+        if min(abs(d - clearance[i]) for d in options) > 1e-4:
             raise InputError("%s: the capsules of include/rlfd/robot/yumi.hpp give clearance %.4g m at t = %g s, "
-                             "the file says %.4g m" % (path, d, t[i], clearance[i]))
+                             "the file says %.4g m" % (path, options[-1], t[i], clearance[i]))
 
     # The view: the arm, the can and the bucket over the window (obstacles waiting far away are left out).
     joints = T[:, 1:, :3, 3]
     boxes = [joints.reshape(-1, 3), x[idx], can[idx], bucket[idx] + [0, 0, BUCKET_HEIGHT]]
-    near = []  # obstacle spheres within 0.3 m of a joint of the arm
+    near = []  # obstacle spheres within 0.1 m of the arm's capsules
     for j, i in enumerate(idx):
+        caps = yumi_capsules(T[j])
         for m in range(centres.shape[1]):
             c = centres[i, m]
-            if np.all(np.isfinite(c)) and np.min(np.linalg.norm(joints[j] - c, axis=1)) - radii[i, m] < 0.3:
+            if np.all(np.isfinite(c)) and min(segment_point_distance(a, b, c) - r for a, b, r in caps) - radii[i, m] < 0.1:
                 near.append(c + radii[i, m])
                 near.append(c - radii[i, m])
     allp = np.vstack(boxes + ([np.array(near)] if near else []))
@@ -1263,7 +1347,7 @@ def animate(run, out, choice, seconds, fps, size, dpi, max_frames, view):
         for a, b, r in yumi_capsules(T[j]):
             ax.plot_surface(*capsule_mesh(a, b, r), color=link_colour, shade=True, linewidth=0, alpha=0.95)
         R = quat_to_rot(quat[i])
-        if moved[i]:
+        if held[i]:
             axis = R[:, 1]
         else:
             axis = np.array([0, 0, 1.0])
@@ -1280,8 +1364,11 @@ def animate(run, out, choice, seconds, fps, size, dpi, max_frames, view):
                 ax.plot(*trail.T, color="#d62728", lw=0.8, alpha=0.7)
         ax.plot(*x[:i + 1].T, color="k", lw=1.0)
         e = esf[i]
-        ax.text2D(0.02, 0.97, "%s trial %d, paper's controller\nt = %5.2f s\nESF_min = %s\nk = %.2f   (%s)" %
-                  (scen, trial, t[i], ("%.3f m" % e) if np.isfinite(e) else "∞ (no obstacle)", k[i],
+        cl = clearance[i]
+        ax.text2D(0.02, 0.97, "%s trial %d, paper's controller\nt = %5.2f s  (×%.2g speed)\nESF_min = %s, clearance %s\n"
+                  "k = %.2f   (%s)" %
+                  (scen, trial, t[i], playback, ("%.3f m" % e) if np.isfinite(e) else "∞", ("%.3f m" % cl) if np.isfinite(cl) else "∞",
+                   k[i],
                    MODE_SHORT[min(max(mode[i], 0), 3)]), transform=ax.transAxes, fontsize=8, va="top", family="monospace",
                   bbox=dict(facecolor="white", alpha=0.8, edgecolor="0.7"))
         return []
@@ -1310,9 +1397,10 @@ def parse_args(argv):
                     help="scenario of Fig. 9 and the animation (default crossing)")
     ap.add_argument("--trial", type=int, help="trial of that scenario (default: a successful one that the "
                                               "no-avoidance baseline came closest to hitting)")
-    ap.add_argument("--gif-seconds", type=float, default=4.0, help="animated span around the smallest ESF_min [s] (default 4)")
+    ap.add_argument("--gif-seconds", type=float, default=4.0,
+                    help="the animated span: the avoidance around the smallest ESF_min, at most this long [s] (default 4)")
     ap.add_argument("--gif-fps", type=float, default=10.0, help="GIF frames per second (default 10)")
-    ap.add_argument("--gif-frames", type=int, default=60, help="at most this many GIF frames (default 60)")
+    ap.add_argument("--gif-frames", type=int, default=40, help="GIF frames, spread over the span (default 40)")
     ap.add_argument("--gif-size", default="5.2x4.4", help="GIF size in inches, WxH (default 5.2x4.4)")
     ap.add_argument("--gif-dpi", type=float, default=90, help="GIF resolution (default 90)")
     ap.add_argument("--gif-view", default="auto", help="GIF camera elevation and azimuth [deg], e.g. 22,30 "
@@ -1375,7 +1463,7 @@ def main(argv=None):
         if "speed" in only:
             written.append(fig_speed(run, out, a.dpi, a.compact))
         if "gif" in only:
-            written.append(animate(run, out, choice, a.gif_seconds, a.gif_fps, a.gif_size, a.gif_dpi, a.gif_frames, a.gif_view))
+            written.append(animate(run, out, choice, a.gif_seconds, a.gif_fps, a.gif_size, a.gif_dpi, a.gif_frames, a.gif_view, a.rho0))
     except InputError as e:
         sys.stderr.write("%s: %s\n" % (PROG, e))
         return 1
