@@ -29,6 +29,8 @@ struct ControllerOptions {
   /// [s] k's ramp back to 1 (control/k_adaptation.hpp). The paper sets k = 1 at once when the end
   /// effector leaves the tube; 20 ms (20 cycles at 1 kHz) only takes the step out of it.
   double recovery_time = 0.02;
+  /// The variant CLIK keeps the orientation rows at k = 1 (ReactiveControllerSettings::keep_orientation).
+  bool keep_orientation = false;
   double alpha = 0.03;            ///< [s] the ESF's velocity gain, Eq. (7)
   double eta = 50;                ///< η of Eq. (12)
 };
@@ -43,6 +45,7 @@ inline rlfd::ReactiveControllerSettings<double> controller_settings(rlfd::Contro
   s.adaptation.lambda = 1.0;
   s.adaptation.recovery_time = o.recovery_time;
   s.adaptation.on_contact = o.evade_on_contact ? rlfd::ContactPolicy::kEvadeOnly : rlfd::ContactPolicy::kProtectiveStop;
+  s.keep_orientation = o.keep_orientation;
   s.avoidance.alpha = o.alpha;
   s.avoidance.eta = o.eta;
   s.obstacle_capacity = 32;

@@ -51,6 +51,8 @@ success criteria (docs/pick-and-pour.md):
 controller (beyond the paper's k table rho0 = 0.3 m, rho1 = 0.2 m, lambda = 1):
   --on-contact evade|stop  ESF_min <= 0: k = 0 and evade (default), or the paper's protective stop
   --recovery-time S        k's ramp back to 1 (default 0.02)
+  --orientation relax|keep the variant CLIK relaxes every task row by k (the paper, default), or keeps the
+                           orientation rows at 1 so the carried can stays upright while the arm evades
   --alpha S                the ESF's velocity gain, Eq. (7) (default 0.03)
   --eta X                  eta of Eq. (12) (default 50)
 )";
@@ -164,6 +166,9 @@ Options parse(int argc, char** argv) {
       o.controller.evade_on_contact = v == "evade";
     } else if (flag == "--recovery-time") {
       o.controller.recovery_time = parse_number(flag, v);
+    } else if (flag == "--orientation") {
+      if (v != "relax" && v != "keep") throw UsageError("--orientation: relax or keep, got '" + v + "'");
+      o.controller.keep_orientation = v == "keep";
     } else if (flag == "--alpha") {
       o.controller.alpha = parse_number(flag, v);
     } else if (flag == "--eta") {

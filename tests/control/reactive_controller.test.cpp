@@ -222,6 +222,38 @@ TEST_CASE("Controller, variant row: ESF_min ≤ ρ1, k of Eq. (17), q̇ = k q̇_
   CHECK((cmd.qdot - expect).norm() < 1e-9 * (1 + expect.norm()));
 }
 
+TEST_CASE("Controller with keep_orientation: the variant relaxes the position rows only", "[control][controller]") {
+  // The same variant scene as above; with K = diag(k, k, k, 1, 1, 1) the tool's angular velocity is the
+  // orientation task's own (J J† = I away from singularities), whatever q̇0 and k.
+  Vec7 q_near = kHome;
+  q_near(0) += 0.2 * kDeg;
+  const auto model = rlfd::test::still_task<Arm, double>(q_near, 2, 2);
+  auto s = settings_snap();
+  s.clik.feed_forward = false;
+  s.clik.gain_position = 0.2;
+  s.clik.gain_orientation = 0.2;
+  s.keep_orientation = true;
+  rlfd::ReactiveController<Arm> c(model, s);
+  double e1 = 0, e2 = 0;
+  const Eigen::Vector3d dir(0.2, 1.0, 0.3);
+  const rlfd::Obstacle<double> o1 = obstacle_where(kHome, dir, 0.03, [](double e) { return e <= 0.19; }, &e1);
+  const rlfd::Obstacle<double> o2 = obstacle_where(kHome, dir, 0.03, [](double e) { return e <= 0.08; }, &e2);
+  c.step(0.5, kHome, Vec7::Zero(), &o1, 1, 0.001);
+  const auto& cmd = c.step(0.5, kHome, Vec7::Zero(), &o2, 1, 0.001);
+  REQUIRE(cmd.mode == rlfd::ControlMode::kVariant);
+  REQUIRE(cmd.k < 0.9);
+  REQUIRE(cmd.damping == 0.0);
+  rlfd::SerialChain<Arm>::Jacobian J;
+  c.chain().tool_jacobian(c.kinematics(), J);
+  const Eigen::Matrix<double, 6, 1> v = task_v(cmd, s.clik);
+  const Eigen::Matrix<double, 6, 1> xdot = J * cmd.qdot;
+  CHECK((xdot.tail<3>() - v.tail<3>()).norm() <= 1e-9 * (1 + v.norm()));
+  // The position rows: k v_p + (1 − k) J_p q̇0, the paper's Eq. (15) row by row.
+  const Vec7 qdot0 = c.avoidance().result().qdot0;
+  const Eigen::Vector3d expect_p = cmd.k * v.head<3>() + (1 - cmd.k) * (J.topRows<3>() * qdot0);
+  CHECK((xdot.head<3>() - expect_p).norm() <= 1e-9 * (1 + expect_p.norm()));
+}
+
 TEST_CASE("Controller: ESF_min ≤ 0 stops; evade-only commands q̇0 alone", "[control][controller]") {
   const auto model = rlfd::test::still_task<Arm, double>(kOther, 2, 2);
   rlfd::SerialChain<Arm> chain;

@@ -137,6 +137,12 @@ class DlsSolver {
     return qdot0 + k * solve(v - j_ * qdot0);
   }
 
+  /// Eq. (15) with one k per task row, K = diag(k_1..k_6): q̇ = J† K v + (I − J† K J) q̇0 = q̇0 + J† K (v − J q̇0)
+  /// (e.g. K = diag(k, k, k, 1, 1, 1) relaxes the position and keeps the orientation task).
+  JointVector command(const Vector6& v, const JointVector& qdot0, const Vector6& k_rows) const noexcept {
+    return qdot0 + solve(k_rows.cwiseProduct(v - j_ * qdot0));
+  }
+
   /// The null-space projector I − J†J of the factored J (for analysis; the command never forms it).
   Eigen::Matrix<Scalar, DoF, DoF> null_space_projector() const noexcept {
     Eigen::Matrix<Scalar, 6, DoF> z = j_;

@@ -119,6 +119,10 @@ struct ReactiveControllerSettings {
   /// agree well relative to the components' spread in time; otherwise it forms all of them one at a time,
   /// which is slower than the full product's vectorised kernel (docs/benchmarks.md): off by default.
   bool skip_negligible_components = false;
+  /// Beyond the paper: the variant CLIK relaxes only the position rows of the task by k and keeps the
+  /// orientation rows at 1 (Eq. (15) with K = diag(k, k, k, 1, 1, 1)), so that a carried object stays upright
+  /// while the arm evades. Off: the paper's Eq. (15), every row relaxed by k.
+  bool keep_orientation = false;
   /// The frames are rigid (every A orthogonal, as TaskFrame::from_pose gives): A⁻ᵀ = A, no inversion per
   /// frame change. update_frames() then refuses a frame whose A is not orthogonal to √ε (kInvalidFrame).
   bool rigid_frames = true;
@@ -473,6 +477,10 @@ class ReactiveController {
     JointVector qdot;
     if (kd.mode == ControlMode::kStop) {
       qdot.setZero();
+    } else if (kd.use_avoidance && settings_.keep_orientation) {
+      Vector6 k_rows;
+      k_rows << kd.k, kd.k, kd.k, Scalar(1), Scalar(1), Scalar(1);
+      qdot = dls_.command(v, qdot0_, k_rows);
     } else if (kd.use_avoidance) {
       qdot = dls_.command(v, qdot0_, kd.k);
     } else {
