@@ -629,16 +629,16 @@ class Run:
         """Rows of cycles.csv for the (scenario, controller, trial) keys in `wanted` -> {key: Table}; one pass
         over the file reads every key not read before."""
         cache = self._cache.setdefault("cycles", {})
-        todo = sorted({k for k in wanted if k not in cache})
+        missing = sorted({k for k in wanted if k not in cache})
         path = self.path("cycles.csv")
         required = ["scenario", "controller", "trial", "t"] + ["q%d" % i for i in range(1, 8)] + \
                    ["x", "y", "z", "qw", "qx", "qy", "qz", "xn", "yn", "zn", "can_x", "can_y", "can_z",
                     "bucket_x", "bucket_y", "bucket_z", "mode", "k", "esf_min", "clearance"]
-        if todo:
-            prefixes = tuple("%s,%s,%d," % k for k in todo)
+        if missing:
+            prefixes = tuple("%s,%s,%d," % k for k in missing)
             table = read_csv(path, required, text=("scenario", "controller", "trial"), prefixes=prefixes, allow_empty=True)
             keys = [(a, b, d) for a, b, d in zip(table["scenario"], table["controller"], table["trial"])]
-            for s, c, t in todo:
+            for s, c, t in missing:
                 mask = np.array([k == (s, c, str(t)) for k in keys], bool)
                 if not mask.any():
                     raise InputError("%s: no cycles of trial %s/%s/%d (was the run made with --cycles none?)" % (path, s, c, t))

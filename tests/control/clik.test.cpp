@@ -15,6 +15,7 @@
 namespace {
 
 using rlfd::test::default_tolerance;
+using rlfd::test::svd_damped_pinv;
 
 template <typename Scalar>
 using Quat = Eigen::Matrix<Scalar, 4, 1>;
@@ -24,18 +25,6 @@ Quat<Scalar> random_quaternion(std::mt19937& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
   Eigen::Vector4d q(n(rng), n(rng), n(rng), n(rng));
   return (q / q.norm()).cast<Scalar>();
-}
-
-/// The damped pseudo-inverse from the SVD: V diag(σ / (σ² + λ²)) Uᵀ.
-template <int DoF>
-Eigen::Matrix<double, DoF, 6> svd_damped_pinv(const Eigen::Matrix<double, 6, DoF>& J, double lambda) {
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Eigen::MatrixXd(J), Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(DoF, 6);
-  for (Eigen::Index i = 0; i < svd.singularValues().size(); ++i) {
-    const double s = svd.singularValues()(i);
-    S(i, i) = s / (s * s + lambda * lambda);
-  }
-  return svd.matrixV() * S * svd.matrixU().transpose();
 }
 
 template <typename Arm>

@@ -9,6 +9,7 @@
 #include "rlfd/robot/link_geometry.hpp"
 
 #include <Eigen/Core>
+#include <Eigen/SVD>
 
 #include <array>
 #include <cmath>
@@ -40,6 +41,18 @@ struct SixDofArm {
       {6, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.05}, 0.04},
   }};
 };
+
+/// The oracle for the DLS pseudo-inverse: V diag(σ / (σ² + λ²)) Uᵀ from Eigen's JacobiSVD of J.
+template <int DoF>
+Eigen::Matrix<double, DoF, 6> svd_damped_pinv(const Eigen::Matrix<double, 6, DoF>& J, double lambda) {
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Eigen::MatrixXd(J), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(DoF, 6);
+  for (Eigen::Index i = 0; i < svd.singularValues().size(); ++i) {
+    const double s = svd.singularValues()(i);
+    S(i, i) = s / (s * s + lambda * lambda);
+  }
+  return svd.matrixV() * S * svd.matrixU().transpose();
+}
 
 /// The tool pose of q as an 8-D sample [t, x, y, z, qw, qx, qy, qz].
 template <typename Model, typename Scalar>

@@ -19,6 +19,7 @@
 namespace {
 
 using Arm = rlfd::YumiLeftArm;
+using rlfd::test::svd_damped_pinv;
 using Vec7 = Eigen::Matrix<double, 7, 1>;
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
@@ -27,17 +28,6 @@ Vec7 degrees(double a, double b, double c, double d, double e, double f, double 
 }
 const Vec7 kHome = degrees(0, -130, 135, 30, 0, 40, 0);
 const Vec7 kOther = degrees(-25, -95, 110, 5, 35, 55, 20);
-
-template <int DoF>
-Eigen::Matrix<double, DoF, 6> svd_damped_pinv(const Eigen::Matrix<double, 6, DoF>& J, double lambda) {
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Eigen::MatrixXd(J), Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(DoF, 6);
-  for (Eigen::Index i = 0; i < svd.singularValues().size(); ++i) {
-    const double s = svd.singularValues()(i);
-    S(i, i) = s / (s * s + lambda * lambda);
-  }
-  return svd.matrixV() * S * svd.matrixU().transpose();
-}
 
 rlfd::ReactiveControllerSettings<double> settings_snap() {
   rlfd::ReactiveControllerSettings<double> s;
