@@ -31,6 +31,11 @@ struct ControllerOptions {
   double recovery_time = 0.02;
   /// The variant CLIK keeps the orientation rows at k = 1 (ReactiveControllerSettings::keep_orientation).
   bool keep_orientation = false;
+  /// The task clock (control/task_clock.hpp): the model time the controller's GMR is evaluated at
+  /// advances at the rate f(k), so that the task waits while the arm evades. false: the paper's clock
+  /// (the model time is the time since the start of the trial).
+  bool task_clock = true;
+  double clock_resume_time = 0.3;  ///< [s] the task clock's resume ramp, from stopped to full rate
   double alpha = 0.03;            ///< [s] the ESF's velocity gain, Eq. (7)
   double eta = 50;                ///< η of Eq. (12)
 };

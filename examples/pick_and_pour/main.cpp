@@ -34,11 +34,13 @@ TP-GMM with K by BIC, then closed-loop trials of the reactive controller among m
 
   --scenario NAME|all      generalisation, moving-bucket, null-space, crossing, crowd, a comma list, or all (default all)
   --trials N               trials per scenario (default 20)
+  --first-trial I          number the trials from I (default 0): --first-trial 57 --trials 1 reruns trial 57 alone
   --seed S                 seed of the demonstrations and of every trial (default 1)
   --controller NAME|all    paper, clik-only, no-avoidance, a comma list, or all (default all)
   --out DIR                output folder (default pick_and_pour_out)
   --cycles all|none|N      cycles.csv: every cycle, none, or every N-th cycle (default all)
   --dt SECONDS             control period (default 0.001; the paper's is 0.03)
+  --max-delay SECONDS      a trial may run this much longer while the task clock waits (default 5)
   --jobs N                 trials run in parallel (default: one per core)
   --demos N                demonstrations (default 12)
 success criteria (docs/pick-and-pour.md):
@@ -53,6 +55,9 @@ controller (beyond the paper's k table rho0 = 0.3 m, rho1 = 0.2 m, lambda = 1):
   --recovery-time S        k's ramp back to 1 (default 0.02)
   --orientation relax|keep the variant CLIK relaxes every task row by k (the paper, default), or keeps the
                            orientation rows at 1 so the carried can stays upright while the arm evades
+  --clock task|trial       the model time: the task clock, which slows and stops while k falls and resumes
+                           smoothly (default), or the trial's time as in the paper
+  --clock-resume-time S    the task clock's ramp from stopped to full rate (default 0.3)
   --alpha S                the ESF's velocity gain, Eq. (7) (default 0.03)
   --eta X                  eta of Eq. (12) (default 50)
 )";
@@ -127,6 +132,9 @@ Options parse(int argc, char** argv) {
     } else if (flag == "--trials") {
       o.trials = static_cast<int>(parse_integer(flag, v));
       if (o.trials < 1) throw UsageError("--trials must be >= 1");
+    } else if (flag == "--first-trial") {
+      o.first_trial = static_cast<int>(parse_integer(flag, v));
+      if (o.first_trial < 0) throw UsageError("--first-trial must be >= 0");
     } else if (flag == "--seed") {
       const long s = parse_integer(flag, v);
       if (s < 0) throw UsageError("--seed must be >= 0");
@@ -169,6 +177,15 @@ Options parse(int argc, char** argv) {
     } else if (flag == "--orientation") {
       if (v != "relax" && v != "keep") throw UsageError("--orientation: relax or keep, got '" + v + "'");
       o.controller.keep_orientation = v == "keep";
+    } else if (flag == "--clock") {
+      if (v != "task" && v != "trial") throw UsageError("--clock: task or trial, got '" + v + "'");
+      o.controller.task_clock = v == "task";
+    } else if (flag == "--clock-resume-time") {
+      o.controller.clock_resume_time = parse_number(flag, v);
+      if (!(o.controller.clock_resume_time >= 0)) throw UsageError("--clock-resume-time must be >= 0");
+    } else if (flag == "--max-delay") {
+      o.max_delay = parse_number(flag, v);
+      if (!(o.max_delay >= 0)) throw UsageError("--max-delay must be >= 0");
     } else if (flag == "--alpha") {
       o.controller.alpha = parse_number(flag, v);
     } else if (flag == "--eta") {

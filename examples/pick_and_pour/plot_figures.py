@@ -686,11 +686,14 @@ def check_fk(rows, path):
 
 
 def trial_tube(run, rows, trial_row):
-    """GMR of the model for a trial's frames at its cycle times (the bucket frame follows the bucket):
-    mean (N, 7), covariance (N, 7, 7). Checked against the controller's target xn, yn, zn."""
+    """GMR of the model for a trial's frames at the model times its controller used (column t_model: the
+    task clock's; t where a run has no such column), the bucket frame following the bucket: mean (N, 7),
+    covariance (N, 7, 7). Checked against the controller's target xn, yn, zn."""
     trials = run.trials
     can_xy = (trials["can_x"][trial_row], trials["can_y"][trial_row])
-    t = rows["t"]
+    t = rows["t_model"] if "t_model" in rows else rows["t"]
+    if not np.all(np.isfinite(t)):
+        raise InputError("%s:%d: column 't_model' is not finite" % (run.path("cycles.csv"), rows.lines[int(np.argmin(np.isfinite(t)))]))
     bxy = np.column_stack([rows["bucket_x"], rows["bucket_y"]])
     mean = np.zeros((len(t), 7))
     cov = np.zeros((len(t), 7, 7))

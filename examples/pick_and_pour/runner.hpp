@@ -30,10 +30,12 @@ struct Options {
   std::vector<pp::ScenarioKind> scenarios = pp::all_scenarios();
   std::vector<rlfd::ControlPolicy> controllers = pp::all_controllers();
   int trials = 20;
+  int first_trial = 0;  // trials are numbered first_trial, first_trial + 1, ...
   std::uint64_t seed = 1;
   std::string out = "pick_and_pour_out";
   long cycles_every = 1;  // 0: none
   double dt = 0.001;
+  double max_delay = 5.0;
   int jobs = 0;
   int demos = 12;
   pp::Tolerances tol;

@@ -1,11 +1,15 @@
 #pragma once
 // The kinematic closed-loop simulation of one trial: q ← q + q̇·dt at a fixed control period. The can
-// is grasped at the grasp time when the TCP is within the grasp tolerance (criterion 1); from then on
+// is grasped when the policy's model time reaches the grasp time, if the TCP is then within the grasp
+// tolerance (criterion 1); from then on
 // it moves with the gripper and is part of the arm's collision model (the policy is told to attach it).
-// The bucket and the obstacles follow the trial's scripts; the task frames follow the bucket.
+// The bucket and the obstacles follow the trial's scripts (on the trial's clock); the task frames
+// follow the bucket. A trial ends when the model time reaches the trial's duration, or max_delay after
+// it on the trial's clock (a task that waited that long is not finished).
 //
 // The loop is generic over a Policy, which gives the joint velocity:
 //     void reset();
+//     double model_time(double t) const;   // the model time of the next step() at trial time t
 //     void set_frames(const std::array<Frame, kNumFrames>& frames);
 //     void attach_can();
 //     const PolicyCommand& step(double t, const JointVector& q, const rlfd::Obstacle<double>* obstacles, int count, double dt);
@@ -35,17 +39,20 @@ struct PolicyCommand {
   bool outside_tube = false;
   Vector3 target = Vector3::Zero();  ///< x_n, the task's target position
   bool failure = false;             ///< the policy commanded q̇ = 0 because of a failure
+  double t_model = 0;               ///< the time the policy evaluated its model at
 };
 
 /// Settings of a simulated trial.
 struct SimSettings {
   double dt = 0.001;        ///< control period [s] (--dt; the paper's is 0.03)
+  double max_delay = 5.0;   ///< [s] a trial may run this much longer than its duration while its model time lags (--max-delay)
   Tolerances tolerances;
 };
 
 /// One control cycle, as cycles.csv stores it.
 struct CycleRecord {
   double t = 0;
+  double t_model = 0;                 ///< the time the controller evaluated its model at
   JointVector q = JointVector::Zero();
   Vector3 p_tool = Vector3::Zero();
   Quat q_tool = Quat(1, 0, 0, 0);
@@ -65,6 +72,7 @@ struct TrialResult {
   double min_esf = std::numeric_limits<double>::infinity();
   int failures = 0;                 ///< cycles with a policy failure
   double final_position_error = 0;  ///< TCP to the task's target at the end [m]
+  double task_delay = 0;            ///< [s] the trial's time minus the model time at the end
   std::vector<float> step_us;       ///< policy step times [µs], one per cycle
 };
 
@@ -82,6 +90,8 @@ TrialResult run_trial(const TrialSetup& trial, Policy& policy, const Chain& chai
   CriteriaMonitor monitor(scene, settings.tolerances);
   const double dt = settings.dt;
   const auto cycles = static_cast<long>(std::floor(trial.duration / dt + 1e-9));
+  const long max_cycles = cycles + std::max(0L, static_cast<long>(std::floor(settings.max_delay / dt + 1e-9)));
+  const double model_end = static_cast<double>(cycles) * dt - 0.5 * dt;  // the model time that ends the trial
   result.step_us.reserve(static_cast<std::size_t>(cycles));
   Chain::Data data;
   JointVector q = q0;
@@ -104,8 +114,13 @@ TrialResult run_trial(const TrialSetup& trial, Policy& policy, const Chain& chai
   const long substeps = std::max(1L, static_cast<long>(std::ceil(dt / 0.001 - 1e-9)));
   std::vector<rlfd::Obstacle<double>> obstacles_sub;
   obstacles_sub.reserve(static_cast<std::size_t>(trial.num_spheres()));
-  for (long c = 0; c < cycles; ++c) {
+  for (long c = 0;; ++c) {
     const double t = static_cast<double>(c) * dt;
+    const double t_task = policy.model_time(t);
+    if (c >= max_cycles || (c >= cycles && t_task >= model_end)) {
+      result.task_delay = t - t_task;
+      break;
+    }
     const Vector2 b = trial.bucket.position(t);
     if (b != bucket_xy) {
       bucket_xy = b;
@@ -114,7 +129,7 @@ TrialResult run_trial(const TrialSetup& trial, Policy& policy, const Chain& chai
     trial.spheres(t, obstacles);
     chain.forward_kinematics(q, data);
     const Quat q_tool = rlfd::rotation_to_quat(data.R_tool);
-    if (!grasp_checked && t >= timing.grasp) {
+    if (!grasp_checked && t_task >= timing.grasp) {
       grasp_checked = true;
       const GraspCheck g = check_grasp(scene, settings.tolerances, data.p_tool, q_tool, trial.placement.can);
       monitor.on_grasp(g);
@@ -159,6 +174,7 @@ TrialResult run_trial(const TrialSetup& trial, Policy& policy, const Chain& chai
     result.final_position_error = (cmd.target - data.p_tool).norm();
 
     rec.t = t;
+    rec.t_model = cmd.t_model;
     rec.q = q;
     rec.p_tool = data.p_tool;
     rec.q_tool = q_tool;
@@ -184,11 +200,13 @@ class ReplayPolicy {
  public:
   ReplayPolicy(std::vector<JointVector> path, double period) : path_(std::move(path)), period_(period) {}
   void reset() {}
+  double model_time(double t) const { return t; }
   void set_frames(const std::array<Frame, kNumFrames>&) {}
   void attach_can() { attached_ = true; }
   bool attached() const { return attached_; }
   const PolicyCommand& step(double t, const JointVector& q, const rlfd::Obstacle<double>*, int, double dt) {
     cmd_.qdot = (at(t + dt) - q) / dt;
+    cmd_.t_model = t;
     cmd_.mode = 0;
     cmd_.k = 1;
     return cmd_;

@@ -31,6 +31,7 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
     const pp::TaskTiming timing{task.events.grasp};
     pp::SimSettings sim;
     sim.dt = opt.dt;
+    sim.max_delay = opt.max_delay;
     sim.tolerances = opt.tol;
     pp::ScenarioSettings scenario_settings;
     scenario_settings.range = range;
@@ -46,7 +47,7 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
     std::vector<pp::TrialSetup> setups(opt.scenarios.size() * static_cast<std::size_t>(opt.trials));
     parallel_for(static_cast<int>(setups.size()), opt.jobs, [&](int i) {
       const auto s = static_cast<std::size_t>(i) / static_cast<std::size_t>(opt.trials);
-      setups[static_cast<std::size_t>(i)] = pp::make_trial(opt.scenarios[s], i % opt.trials, opt.seed, chain, scene, task.events,
+      setups[static_cast<std::size_t>(i)] = pp::make_trial(opt.scenarios[s], opt.first_trial + i % opt.trials, opt.seed, chain, scene, task.events,
                                                            task.duration, scenario_settings, nominal);
     });
     const double setup_seconds = std::chrono::duration<double>(clock::now() - t_setup).count();
@@ -107,7 +108,7 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
         "bucket_end_y", "objects", "spheres", "max_speed", "success", "grasp_ok", "upright_ok", "pour_ok", "clearance_ok",
         "grasp_error", "grasp_angle_error_deg", "max_tilt_deg", "max_spill_tilt_deg", "max_pour_tilt_deg", "pour_distance",
         "min_clearance", "first_contact_t", "min_esf", "time_outside_tube", "time_task", "time_null_space", "time_variant",
-        "time_stop", "failures", "final_error"};
+        "time_stop", "failures", "final_error", "task_delay"};
     pp::TextFile trials_file(out + "/trials.csv");
     trials_file.write(pp::csv_header(trial_columns));
     pp::TextFile timing_file(out + "/timing.csv");
@@ -119,7 +120,7 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
                                        "bucket_z"};
       for (int i = 1; i <= max_spheres; ++i)
         for (const char* c : {"_x", "_y", "_z", "_r"}) cols.push_back("o" + std::to_string(i) + c);
-      for (const char* c : {"mode", "k", "esf_min", "clearance"}) cols.push_back(c);
+      for (const char* c : {"mode", "k", "esf_min", "clearance", "t_model"}) cols.push_back(c);
       cycles_file = std::make_unique<pp::TextFile>(out + "/cycles.csv");
       cycles_file->write(pp::csv_header(cols));
     }
@@ -133,6 +134,7 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
       std::vector<pp::TrialOutcome> outcomes;
       std::vector<double> speeds;
       std::vector<double> min_esf;
+      std::vector<double> delays;
       std::vector<float> step_us;
       long failures = 0;
     };
@@ -169,6 +171,7 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
             }
           }
           row.integer(r.mode).num(r.k, 7).num(r.esf_min > 1e300 ? std::numeric_limits<double>::infinity() : r.esf_min, 7).num(r.clearance, 7);
+          row.num(r.t_model, 9);
           row.append_to(d.cycles);
         });
       });
@@ -187,7 +190,7 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
         row.num(o.max_spill_tilt / pp::kDeg).num(o.max_pour_tilt / pp::kDeg).num(o.pour_distance).num(o.min_clearance);
         row.num(o.first_contact_time).num(r.min_esf > 1e300 ? std::numeric_limits<double>::infinity() : r.min_esf);
         row.num(o.time_outside_tube).num(o.mode_time[0]).num(o.mode_time[1]).num(o.mode_time[2]).num(o.mode_time[3]);
-        row.integer(r.failures).num(r.final_position_error);
+        row.integer(r.failures).num(r.final_position_error).num(r.task_delay);
         trials_file.write(row.take());
         pp::CsvRow trow;
         trow.str(pp::to_string(s.scenario)).str(rlfd::to_string(tk.controller)).integer(s.index).integer(static_cast<long>(r.step_us.size()));
@@ -198,6 +201,7 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
         g.outcomes.push_back(o);
         g.speeds.push_back(s.max_speed);
         g.min_esf.push_back(r.min_esf);
+        g.delays.push_back(r.task_delay);
         g.step_us.insert(g.step_us.end(), r.step_us.begin(), r.step_us.end());
         g.failures += r.failures;
       }
@@ -209,8 +213,8 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
 
     // ---------------------------------------------------------------- summary
     std::string table = "| scenario | controller | trials | success | grasp | upright | pour | collisions | min clearance [m] | "
-                        "median min clearance [m] | outside tube [s] | variant [s] | stop [s] | step median [µs] | step p99 [µs] | step max [µs] |\n"
-                        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+                        "median min clearance [m] | outside tube [s] | variant [s] | stop [s] | task delay mean / max [s] | step median [µs] | step p99 [µs] | step max [µs] |\n"
+                        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (auto kind : opt.scenarios)
       for (auto c : opt.controllers) {
         Group& g = groups[{static_cast<int>(kind), static_cast<int>(c)}];
@@ -233,6 +237,11 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
           stop += o.mode_time[3] / n;
         }
         const double median_clear = median_of(clearances);
+        double delay_mean = 0, delay_max = 0;
+        for (double d : g.delays) {
+          delay_mean += d / n;
+          delay_max = std::max(delay_max, d);
+        }
         const double st_med = median_of(g.step_us), st_p99 = quantile_of(g.step_us, 0.99);
         const double st_max = g.step_us.empty() ? 0.0 : *std::max_element(g.step_us.begin(), g.step_us.end());
         results.add(p + "trials", static_cast<long>(g.outcomes.size()));
@@ -248,16 +257,18 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
         results.add(p + "time_variant_mean_s", variant);
         results.add(p + "time_stop_mean_s", stop);
         results.add(p + "controller_failures", g.failures);
+        results.add(p + "task_delay_mean_s", delay_mean);
+        results.add(p + "task_delay_max_s", delay_max);
         results.add(p + "step_time_median_us", st_med);
         results.add(p + "step_time_p99_us", st_p99);
         results.add(p + "step_time_max_us", st_max);
         char line[512];
-        std::snprintf(line, sizeof line, "| %s | %s | %d | %.1f %% | %.1f %% | %.1f %% | %.1f %% | %ld | %s | %s | %.2f | %.2f | %.2f | %.2f | %.2f | %.0f |\n",
+        std::snprintf(line, sizeof line, "| %s | %s | %d | %.1f %% | %.1f %% | %.1f %% | %.1f %% | %ld | %s | %s | %.2f | %.2f | %.2f | %.2f / %.2f | %.2f | %.2f | %.0f |\n",
                       pp::to_string(kind), rlfd::to_string(c), static_cast<int>(n), 100.0 * static_cast<double>(ok) / n,
                       100.0 * static_cast<double>(grasp) / n, 100.0 * static_cast<double>(upright) / n, 100.0 * static_cast<double>(pour) / n,
                       collisions, std::isfinite(min_clear) ? rlfd::format_number(std::round(min_clear * 1e4) / 1e4).c_str() : "—",
                       std::isfinite(median_clear) ? rlfd::format_number(std::round(median_clear * 1e4) / 1e4).c_str() : "—", tube, variant,
-                      stop, st_med, st_p99, st_max);
+                      stop, delay_mean, delay_max, st_med, st_p99, st_max);
         table += line;
       }
 
