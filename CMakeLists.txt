@@ -149,6 +149,33 @@ endif()
 if(RLFD_COMPILE_CHECKS)
   add_subdirectory(tests/compile_checks)
 endif()
+
+# Python bindings (python/, module `rlfd`, pybind11) for Debian's /usr/bin/python3 (the first python3 on PATH
+# may be another install without Debian's modules); on by default where pybind11 and Python's headers are
+# found. Their pytest tests (tests/python/) say they are skipped without them, and fail where
+# RLFD_REQUIRE_PYTHON=1 (CI).
+if(NOT DEFINED PYTHON_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python 3 of the bindings and their tests")
+endif()
+set(rlfd_pybind11_default OFF)
+if(PYTHON_EXECUTABLE)
+  execute_process(COMMAND ${PYTHON_EXECUTABLE} -c "import sysconfig; print(sysconfig.get_path('include'))"
+                  OUTPUT_VARIABLE rlfd_python_include OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  if(rlfd_python_include AND EXISTS "${rlfd_python_include}/Python.h")
+    find_package(pybind11 2.6 CONFIG QUIET)
+    set(rlfd_pybind11_default ${pybind11_FOUND})
+  endif()
+endif()
+option(RLFD_BUILD_PYTHON "Build the Python bindings (python/; Debian: pybind11-dev python3-dev python3-numpy)" ${rlfd_pybind11_default})
+if(RLFD_BUILD_PYTHON)
+  if(NOT pybind11_FOUND)
+    message(FATAL_ERROR "RLFD_BUILD_PYTHON=ON but pybind11 (with Python's headers) was not found for ${PYTHON_EXECUTABLE}")
+  endif()
+  add_subdirectory(python)
+endif()
+if(RLFD_BUILD_TESTS)
+  add_subdirectory(tests/python)
+endif()
 if(RLFD_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "RLFD_BUILD_FUZZERS needs Clang (libFuzzer); configure with -DCMAKE_CXX_COMPILER=clang++")
