@@ -90,3 +90,13 @@ def peer_data():
     if not d or not os.path.isdir(d):
         pytest.skip("no peer reference data (RLFD_PEER_DATA_DIR)")
     return d
+
+
+def assert_rounding_close(actual, expected, ulps=8):
+    """Equal up to rounding: |actual - expected| <= ulps * eps * max|expected|. For values the module and a C++
+    program compute with the same library code where the compiler fused multiply-adds differently in the two
+    translation units (-ffp-contract=fast, GCC's default for GNU C++), which moves the last bits."""
+    actual, expected = np.asarray(actual), np.asarray(expected)
+    assert actual.shape == expected.shape
+    bound = ulps * np.finfo(float).eps * np.max(np.abs(expected))
+    assert np.max(np.abs(actual - expected)) <= bound, (actual, expected)
