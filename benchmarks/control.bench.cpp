@@ -141,6 +141,32 @@ struct Scene {
     out.A = turned.A.cast<S>();
     out.b = turned.b.cast<S>();
   }
+  /// The tracked poses of the can and the bucket for kPoseRing consecutive cycles, as a camera
+  /// pipeline delivers them (position and unit quaternion), precomputed so that the timed cycle holds
+  /// only what a controller does with them: TaskFrame::from_pose for each, update_frames, step.
+  static constexpr int kPoseRing = 4096;
+  std::vector<Eigen::Matrix<S, 3, 1>> ring_position;
+  std::vector<Eigen::Matrix<S, 4, 1>> ring_orientation;
+  std::size_t ring_index = 0;
+  void record_pose_ring(double dt) {
+    ring_position.clear();
+    ring_orientation.clear();
+    for (int i = 0; i < kPoseRing; ++i) {
+      set_frames(i * dt);
+      for (int p = 1; p < 3; ++p) {
+        const auto& f = frames[static_cast<std::size_t>(p)];
+        ring_position.push_back(f.b.template segment<3>(1));
+        ring_orientation.push_back(f.A.template block<4, 1>(4, 4));  // L(q) e_0 = q
+      }
+    }
+    set_frames(0.0);
+  }
+  /// The frames of the next cycle from the pose ring.
+  void next_frames_from_poses() {
+    const std::size_t i = ring_index++ % kPoseRing;
+    for (std::size_t p = 1; p < 3; ++p)
+      frames[p] = rlfd::TaskFrame<S, 8>::from_pose(ring_position[2 * i + p - 1], ring_orientation[2 * i + p - 1]);
+  }
   void advance(double dt) {
     clock += dt;
     t += dir * dt / 4.0;  // the task takes 4 s
@@ -176,10 +202,11 @@ void BM_controller_step(benchmark::State& state) {
   Scene<S> scene(n);
   controller.update_frames(scene.frames);
   const double dt = 0.001;
+  scene.record_pose_ring(dt);
   long stops = 0, variant = 0, formed = 0;
   for (auto _ : state) {
     if (moving) {
-      scene.set_frames(scene.clock);
+      scene.next_frames_from_poses();
       controller.update_frames(scene.frames);
     }
     const auto& cmd = controller.step(S(scene.t), scene.q, scene.obs.data(), n, S(dt));
@@ -215,9 +242,10 @@ void BM_controller_jitter(benchmark::State& state) {
   for (auto _ : state) {
     auto controller = make_controller<S>();
     Scene<S> scene(8);
+    scene.record_pose_ring(0.001);
     for (int i = 0; i < kCycles; ++i) {
       const auto t0 = std::chrono::steady_clock::now();
-      scene.set_frames(scene.clock);
+      scene.next_frames_from_poses();
       controller.update_frames(scene.frames);
       const auto& cmd = controller.step(S(scene.t), scene.q, scene.obs.data(), 8, S(0.001));
       benchmark::DoNotOptimize(cmd.qdot.data());
@@ -236,6 +264,42 @@ void BM_controller_jitter(benchmark::State& state) {
 }
 BENCHMARK_TEMPLATE(BM_controller_jitter, double)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_controller_jitter, float)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+/// The machine's own jitter, the floor for BM_controller_jitter: 10^5 cycles timed the same way, each
+/// doing exactly the same work (the controller reset, the frames switched between two fixed sets so that
+/// the product is formed every cycle, the same q and obstacles). Whatever spreads these timings is not the
+/// controller's work: timer interrupts, the hypervisor, cache and frequency effects.
+template <typename S>
+void BM_reference_jitter_constant_work(benchmark::State& state) {
+  constexpr int kCycles = 100000;
+  std::vector<double> us(kCycles);
+  for (auto _ : state) {
+    auto controller = make_controller<S>();
+    Scene<S> scene(8);
+    scene.record_pose_ring(0.001);
+    std::vector<typename Scene<S>::Controller::Frame> frames[2];
+    for (auto& f : frames) {
+      scene.next_frames_from_poses();
+      f = scene.frames;
+    }
+    for (int i = 0; i < kCycles; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      controller.reset();
+      controller.update_frames(frames[i % 2]);
+      const auto& cmd = controller.step(S(0.5), scene.q, scene.obs.data(), 8, S(0.001));
+      benchmark::DoNotOptimize(cmd.qdot.data());
+      const auto t1 = std::chrono::steady_clock::now();
+      us[static_cast<std::size_t>(i)] = std::chrono::duration<double, std::micro>(t1 - t0).count();
+    }
+  }
+  std::vector<double> sorted = us;
+  std::sort(sorted.begin(), sorted.end());
+  state.counters["median_us"] = sorted[kCycles / 2];
+  state.counters["p999_us"] = sorted[static_cast<std::size_t>(0.999 * kCycles)];
+  state.counters["max_us"] = sorted.back();
+  state.counters["p999_over_median"] = sorted[static_cast<std::size_t>(0.999 * kCycles)] / sorted[kCycles / 2];
+}
+BENCHMARK_TEMPLATE(BM_reference_jitter_constant_work, double)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 #ifdef RLFD_HAVE_KDL
 /// The yardstick: Orocos KDL's FK + tool Jacobian of the same YuMi arm.

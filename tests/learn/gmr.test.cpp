@@ -215,3 +215,41 @@ TEMPLATE_TEST_CASE("GMR with one component is Gaussian conditioning", "[learn][g
   RLFD_CHECK_APPROX(m, expected_mean, tol, tol);
   RLFD_CHECK_APPROX(c, expected_cov, tol, tol);
 }
+
+TEST_CASE("GMR component updates: time-first layout against the indexed gather, and non-finite entries", "[learn][gmr]") {
+  // Gmr<double, 1, 7> with input {0} and outputs {1..7} copies blocks; the dynamic-size Gmr gathers the same
+  // entries index by index. Both must predict the same (the arithmetic after the gather is the same).
+  const auto g = rlfd::test::random_mixture(6, 8, 2.0, 31);
+  const auto h = rlfd::test::random_mixture(6, 8, 2.0, 32);
+  rlfd::Gmr<double, 1, 7> fixed(g, {0}, {1, 2, 3, 4, 5, 6, 7});
+  rlfd::Gmr<double> indexed(g, {0}, {1, 2, 3, 4, 5, 6, 7});
+  for (int i = 0; i < 6; ++i) {
+    const auto s = static_cast<std::size_t>(i);
+    REQUIRE(fixed.set_component(i, h.priors(i), h.means[s], h.covariances[s]));
+    REQUIRE(indexed.set_component(i, h.priors(i), h.means[s], h.covariances[s]));
+  }
+  auto wf = fixed.make_workspace();
+  auto wi = indexed.make_workspace();
+  for (double t : {-1.0, 0.0, 0.4, 1.3}) {
+    Eigen::Matrix<double, 1, 1> x(t);
+    Eigen::Matrix<double, 7, 1> mf;
+    Eigen::Matrix<double, 7, 7> cf;
+    Eigen::VectorXd mi(7), xi = Eigen::VectorXd::Constant(1, t);
+    Eigen::MatrixXd ci(7, 7);
+    REQUIRE(fixed.predict(x, mf, cf, wf) == rlfd::GmrStatus::ok);
+    REQUIRE(indexed.predict(xi, mi, ci, wi) == rlfd::GmrStatus::ok);
+    RLFD_CHECK_APPROX(mf, mi, 1e-13, 1e-13);
+    RLFD_CHECK_APPROX(cf, ci, 1e-13, 1e-13);
+  }
+  // A NaN or an infinity in any entry read (input, output, or the cross block) leaves the component out.
+  const double bad[] = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()};
+  for (double b : bad)
+    for (int r = 0; r < 8; ++r) {
+      Eigen::Matrix<double, 8, 8> cov = h.covariances[0];
+      cov(r, (r + 3) % 8) = b;
+      CHECK_FALSE(fixed.set_component(0, 0.2, h.means[0], cov));
+      Eigen::Matrix<double, 8, 1> mean = h.means[0];
+      mean(r) = b;
+      CHECK_FALSE(fixed.set_component(0, 0.2, mean, h.covariances[0]));
+    }
+}

@@ -231,11 +231,11 @@ class ReactiveController {
     if (frames == nullptr || count != frames_) return ControlStatus::kInvalidFrame;
     ControlStatus s = ControlStatus::kOk;
     for (int p = 0; p < count; ++p) {
+      const auto& product = tp_gmr_.product();
+      if (frames[p].A == product.frame_A(p) && frames[p].b == product.frame_b(p)) continue;  // unchanged
       if (settings_.rigid_frames) {
         using std::sqrt;
-        const Eigen::Matrix<Scalar, 8, 8> gram = frames[p].A.transpose() * frames[p].A;
-        const Scalar off = (gram - Eigen::Matrix<Scalar, 8, 8>::Identity()).cwiseAbs().maxCoeff();
-        if (!(off <= sqrt(Eigen::NumTraits<Scalar>::epsilon()))) {  // also NaN
+        if (!(orthogonality_error(frames[p].A) <= sqrt(Eigen::NumTraits<Scalar>::epsilon()))) {  // also NaN
           s = ControlStatus::kInvalidFrame;
           continue;
         }
@@ -309,6 +309,25 @@ class ReactiveController {
                        s.policy == ControlPolicy::kNoAvoidance,
                    w, ": unknown policy");
     return s;
+  }
+  /// max |AᵀA − I| (NaN if A has one). A frame with the paper's layout blockdiag(1, R, L(q)) (exact zeros
+  /// outside the blocks {0}, {1..3}, {4..7}) has a block-diagonal AᵀA: its three blocks are checked alone.
+  static Scalar orthogonality_error(const Eigen::Matrix<Scalar, 8, 8>& a) noexcept {
+    using std::abs;
+    const auto block_of = [](int i) { return i == 0 ? 0 : (i < 4 ? 1 : 2); };
+    bool block_diagonal = true;
+    for (int c = 0; c < 8; ++c)
+      for (int r = 0; r < 8; ++r)
+        if (block_of(r) != block_of(c) && !(a(r, c) == Scalar(0))) block_diagonal = false;
+    if (!block_diagonal) return (a.transpose().lazyProduct(a) - Eigen::Matrix<Scalar, 8, 8>::Identity()).cwiseAbs().template maxCoeff<Eigen::PropagateNaN>();
+    Scalar err = abs(a(0, 0) * a(0, 0) - Scalar(1));
+    const Matrix3 r = a.template block<3, 3>(1, 1);
+    const Eigen::Matrix<Scalar, 4, 4> l = a.template block<4, 4>(4, 4);
+    const Scalar er = (r.transpose().lazyProduct(r) - Matrix3::Identity()).cwiseAbs().template maxCoeff<Eigen::PropagateNaN>();
+    const Scalar el = (l.transpose().lazyProduct(l) - Eigen::Matrix<Scalar, 4, 4>::Identity()).cwiseAbs().template maxCoeff<Eigen::PropagateNaN>();
+    if (!(er <= err)) err = er;  // NaN propagates
+    if (!(el <= err)) err = el;
+    return err;
   }
   static AvoidanceParams<Scalar> avoidance_params(const ReactiveControllerSettings<Scalar>& s) {
     AvoidanceParams<Scalar> a = s.avoidance;

@@ -83,6 +83,8 @@ class Gmr {
     if (model.num_components() < 1) throw std::invalid_argument("Gmr: the mixture has no components");
     const int d = model.dim();
     check_indices(d);
+    leading_input_ = in_idx_.size() == 1 && in_idx_[0] == 0 && static_cast<int>(out_idx_.size()) + 1 == d;
+    for (std::size_t j = 0; j < out_idx_.size() && leading_input_; ++j) leading_input_ = out_idx_[j] == static_cast<int>(j) + 1;
     allocate(model.num_components());
     for (int i = 0; i < model.num_components(); ++i) {
       if (!set_component(i, model.priors(i), model.means[static_cast<std::size_t>(i)],
@@ -124,18 +126,36 @@ class Gmr {
     using std::log;
     const std::size_t k = static_cast<std::size_t>(i);
     const Eigen::Index ni = input_dim(), no = output_dim();
-    for (Eigen::Index r = 0; r < ni; ++r) {
-      mu_in_[k](r) = mean(in_idx_[static_cast<std::size_t>(r)]);
-      for (Eigen::Index c = 0; c < ni; ++c) chol_in_[k](r, c) = cov(in_idx_[static_cast<std::size_t>(r)], in_idx_[static_cast<std::size_t>(c)]);
-      for (Eigen::Index c = 0; c < no; ++c) reg_t_[k](r, c) = cov(in_idx_[static_cast<std::size_t>(r)], out_idx_[static_cast<std::size_t>(c)]);
+    bool finite = true, gathered = false;
+    if constexpr (InDim == 1 && OutDim != Eigen::Dynamic) {
+      // Input 0, outputs 1..OutDim (time first, as in the paper's [t, x, y, z, q]): contiguous blocks, and one
+      // finiteness test over everything read (x − x is 0 for every finite x, NaN otherwise; sums stay 0).
+      if (leading_input_ && mean.size() == OutDim + 1 && cov.rows() == OutDim + 1 && cov.cols() == OutDim + 1) {
+        mu_in_[k](0) = mean(0);
+        chol_in_[k](0, 0) = cov(0, 0);
+        reg_t_[k] = cov.template block<1, OutDim>(0, 1);
+        mu_out_[k] = mean.template segment<OutDim>(1);
+        cov_out_[k] = cov.template block<OutDim, OutDim>(1, 1);
+        const Scalar zero = (mean.array() - mean.array()).sum() + (cov.array() - cov.array()).sum();
+        finite = zero == Scalar(0);
+        gathered = true;
+      }
     }
-    for (Eigen::Index r = 0; r < no; ++r) {
-      mu_out_[k](r) = mean(out_idx_[static_cast<std::size_t>(r)]);
-      for (Eigen::Index c = 0; c < no; ++c) cov_out_[k](r, c) = cov(out_idx_[static_cast<std::size_t>(r)], out_idx_[static_cast<std::size_t>(c)]);
+    if (!gathered) {
+      for (Eigen::Index r = 0; r < ni; ++r) {
+        mu_in_[k](r) = mean(in_idx_[static_cast<std::size_t>(r)]);
+        for (Eigen::Index c = 0; c < ni; ++c) chol_in_[k](r, c) = cov(in_idx_[static_cast<std::size_t>(r)], in_idx_[static_cast<std::size_t>(c)]);
+        for (Eigen::Index c = 0; c < no; ++c) reg_t_[k](r, c) = cov(in_idx_[static_cast<std::size_t>(r)], out_idx_[static_cast<std::size_t>(c)]);
+      }
+      for (Eigen::Index r = 0; r < no; ++r) {
+        mu_out_[k](r) = mean(out_idx_[static_cast<std::size_t>(r)]);
+        for (Eigen::Index c = 0; c < no; ++c) cov_out_[k](r, c) = cov(out_idx_[static_cast<std::size_t>(r)], out_idx_[static_cast<std::size_t>(c)]);
+      }
+      finite = detail::all_finite(mu_in_[k]) && detail::all_finite(mu_out_[k]) && detail::all_finite(chol_in_[k]) &&
+               detail::all_finite(reg_t_[k]) && detail::all_finite(cov_out_[k]);
     }
     valid_[k] = false;
-    if (!(prior >= Scalar(0)) || !detail::all_finite(mu_in_[k]) || !detail::all_finite(mu_out_[k]) ||
-        !detail::all_finite(chol_in_[k]) || !detail::all_finite(reg_t_[k]) || !detail::all_finite(cov_out_[k])) {
+    if (!(prior >= Scalar(0)) || !finite) {
       prior_[k] = Scalar(0);
       return false;
     }
@@ -469,6 +489,7 @@ class Gmr {
   }
 
   std::vector<int> in_idx_, out_idx_;
+  bool leading_input_ = false;  ///< input {0}, outputs {1, ..., D − 1}: set_component copies blocks
   GmrOptions<Scalar> options_;
   std::vector<InVector> mu_in_;
   std::vector<OutVector> mu_out_;
