@@ -28,5 +28,6 @@ if(NOT DEFINED RLFD_PYTHON_INSTALL_DIR)
   endif()
   set(RLFD_PYTHON_INSTALL_DIR "${rlfd_python_site}" CACHE PATH "Install folder of the Python package rlfd, relative to the prefix")
 endif()
-install(TARGETS rlfd_python LIBRARY DESTINATION ${RLFD_PYTHON_INSTALL_DIR}/rlfd)
+# OPTIONAL: an install without a build (the header-only library alone, as tests/consumer does) skips the module.
+install(TARGETS rlfd_python LIBRARY DESTINATION ${RLFD_PYTHON_INSTALL_DIR}/rlfd OPTIONAL)
 install(FILES ${rlfd_python_sources} DESTINATION ${RLFD_PYTHON_INSTALL_DIR}/rlfd)
