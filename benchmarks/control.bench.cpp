@@ -232,6 +232,14 @@ BENCHMARK_TEMPLATE(BM_controller_step, float)
     ->ArgsProduct({{1, 8, 64}, {1, 0}, {0}})
     ->Args({8, 1, 1});
 
+/// The tail beyond the median: the 99th percentile, and the share of cycles slower than 3× the median.
+void report_tail(benchmark::State& state, const std::vector<double>& sorted) {
+  const double median = sorted[sorted.size() / 2];
+  const auto slow = std::upper_bound(sorted.begin(), sorted.end(), 3 * median);
+  state.counters["p99_us"] = sorted[static_cast<std::size_t>(0.99 * static_cast<double>(sorted.size()))];
+  state.counters["share_over_3x_median"] = static_cast<double>(sorted.end() - slow) / static_cast<double>(sorted.size());
+}
+
 /// 10^5 consecutive cycles of the moving scene (frames moving, 8 obstacles), each timed with
 /// steady_clock: median, 99.9th percentile and maximum [µs] as counters (the benchmark's own time is
 /// the whole run).
@@ -261,6 +269,7 @@ void BM_controller_jitter(benchmark::State& state) {
   state.counters["p999_us"] = sorted[static_cast<std::size_t>(0.999 * kCycles)];
   state.counters["max_us"] = sorted.back();
   state.counters["p999_over_median"] = sorted[static_cast<std::size_t>(0.999 * kCycles)] / sorted[kCycles / 2];
+  report_tail(state, sorted);
 }
 BENCHMARK_TEMPLATE(BM_controller_jitter, double)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_controller_jitter, float)->Iterations(1)->Unit(benchmark::kMillisecond);
@@ -298,6 +307,7 @@ void BM_reference_jitter_constant_work(benchmark::State& state) {
   state.counters["p999_us"] = sorted[static_cast<std::size_t>(0.999 * kCycles)];
   state.counters["max_us"] = sorted.back();
   state.counters["p999_over_median"] = sorted[static_cast<std::size_t>(0.999 * kCycles)] / sorted[kCycles / 2];
+  report_tail(state, sorted);
 }
 BENCHMARK_TEMPLATE(BM_reference_jitter_constant_work, double)->Iterations(1)->Unit(benchmark::kMillisecond);
 
