@@ -1,5 +1,6 @@
 // Tests of the learned-weights loop (learn/dtw.hpp, learn_dtw_weights): the paper's Fig. 5 effect on
-// synthetic pose demonstrations, the loop's bookkeeping, invariance to quaternion signs, errors.
+// synthetic pose demonstrations, the loop's bookkeeping, a result whose reference, similarity, weights,
+// alignment and paths belong together, invariance to quaternion signs, errors.
 #include "rlfd/learn/dtw.hpp"
 
 #include "rlfd/core/quaternion.hpp"
@@ -7,6 +8,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -53,6 +55,37 @@ std::vector<Eigen::MatrixXd> synthetic_demos(std::uint64_t seed) {
   return demos;
 }
 
+// Eq. (3)'s score of reference r from a naive full-matrix DTW recursion with the pose cost of Eq. (1),
+// c(i, j) = alpha_i |p_i - p_j| + beta_i theta(q_i, q_j), theta by quat_angle (the oracle of the kernel).
+double naive_similarity(const std::vector<Eigen::MatrixXd>& demos, std::size_t r, const Eigen::VectorXd& alpha,
+                        const Eigen::VectorXd& beta) {
+  const Eigen::MatrixXd& a = demos[r];
+  double sum = 0.0;
+  for (std::size_t d = 0; d < demos.size(); ++d) {
+    if (d == r) continue;
+    const Eigen::MatrixXd& b = demos[d];
+    const Index n = a.cols(), m = b.cols();
+    Eigen::MatrixXd D(n, m);
+    for (Index i = 0; i < n; ++i) {
+      for (Index j = 0; j < m; ++j) {
+        const double c = alpha(i) * (a.block<3, 1>(1, i) - b.block<3, 1>(1, j)).norm() +
+                         beta(i) * rlfd::quat_angle(a.block<4, 1>(4, i), b.block<4, 1>(4, j));
+        double best = 0.0;
+        if (i > 0 && j > 0) {
+          best = std::min({D(i - 1, j - 1), D(i - 1, j), D(i, j - 1)});
+        } else if (i > 0) {
+          best = D(i - 1, j);
+        } else if (j > 0) {
+          best = D(i, j - 1);
+        }
+        D(i, j) = c + best;
+      }
+    }
+    sum += D(n - 1, m - 1);
+  }
+  return sum;
+}
+
 }  // namespace
 
 TEST_CASE("learned weights favour orientation where orientation is constrained (Fig. 5 effect)",
@@ -95,7 +128,7 @@ TEST_CASE("learned weights favour orientation where orientation is constrained (
   CHECK(beta_constrained > 0.2);
   CHECK(beta_constrained > 5.0 * beta_free);
 
-  // Round 0 starts from equal weights: its reference is Eq. (3) with alpha = beta = 1/2.
+  // The first round starts from equal weights: its reference is Eq. (3) with alpha = beta = 1/2.
   std::vector<Eigen::VectorXd> half;
   for (const auto& d : demos) half.push_back(Eigen::VectorXd::Constant(d.cols(), 0.5));
   rlfd::DtwBatchOptions serial;
@@ -112,8 +145,51 @@ TEST_CASE("learned weights favour orientation where orientation is constrained (
   } else {
     CHECK(r.iterations == options.max_iterations);
   }
-  CHECK(r.history.back().reference == r.reference);
+  CHECK(r.similarity(r.reference) == r.similarity.minCoeff());
+  if (r.history.back().reference == r.reference) CHECK(r.alpha == r.history.back().alpha);
   for (const auto& h : r.history) CHECK(h.gmr_fallbacks == 0);
+}
+
+TEST_CASE("learned weights: reference, similarity, weights, alignment and paths belong together when the loop "
+          "stops on max_iterations",
+          "[learn][dtw][weights]") {
+  const auto demos = synthetic_demos(17);
+  rlfd::DtwLearnedWeightsOptions<double> options;
+  options.num_components = 4;
+  options.batch.num_threads = 1;
+  for (int cap : {1, 2}) {
+    options.max_iterations = cap;
+    const auto r = rlfd::learn_dtw_weights<double>(demos, options);
+    INFO("max_iterations " << cap << ", reference " << r.reference);
+    REQUIRE(r.status == rlfd::DtwLearnedWeightsStatus::max_iterations);
+    REQUIRE(r.iterations == cap);
+    const auto rs = static_cast<std::size_t>(r.reference);
+    // The weights are the last round's Eq. (2), not the ones that round started from.
+    if (r.history.back().reference == r.reference) CHECK(r.alpha == r.history.back().alpha);
+    CHECK((r.alpha.array() - 0.5).abs().maxCoeff() > 0.05);
+
+    // The alignment and paths are align_pose with exactly those weights.
+    const auto again = rlfd::align_pose<double>(demos, r.reference, r.alpha, r.beta, options.batch);
+    REQUIRE(again.paths.size() == r.paths.size());
+    for (std::size_t d = 0; d < demos.size(); ++d) {
+      CHECK(again.paths[d] == r.paths[d]);
+      CHECK(again.aligned[d] == r.aligned[d]);
+    }
+    // ... which differ from the alignment with the weights the last round started from (equal weights for
+    // one round), so that the check above tells the two apart.
+    if (cap == 1) {
+      const Eigen::VectorXd half = Eigen::VectorXd::Constant(r.alpha.size(), 0.5);
+      const auto equal = rlfd::align_pose<double>(demos, r.reference, half, half, options.batch);
+      bool differs = false;
+      for (std::size_t d = 0; d < demos.size(); ++d) differs = differs || equal.paths[d] != r.paths[d];
+      CHECK(differs);
+    }
+
+    // The similarity is Eq. (3) with those weights (the reference's own row against a naive DTW), and the
+    // reference is its minimiser.
+    CHECK(r.similarity(r.reference) == Approx(naive_similarity(demos, rs, r.alpha, r.beta)).epsilon(1e-10));
+    CHECK(r.similarity(r.reference) == r.similarity.minCoeff());
+  }
 }
 
 TEST_CASE("learned weights do not depend on quaternion signs; the cap is honoured", "[learn][dtw][weights]") {

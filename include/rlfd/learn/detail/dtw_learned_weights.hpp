@@ -58,18 +58,20 @@ struct DtwLearnedWeightsIteration {
   int gmr_fallbacks = 0;  ///< samples where GMR failed and equal weights were used
 };
 
-/// Result of learn_dtw_weights.
+/// Result of learn_dtw_weights. Everything but `history` comes from the final weights (those of the last
+/// round's Eq. 2): the reference chosen with them (Eq. 3), its similarity scores, its weights, and the
+/// alignment and paths computed with those weights — one consistent set however the loop stopped.
 template <typename Scalar>
 struct DtwLearnedWeightsResult {
   DtwLearnedWeightsStatus status = DtwLearnedWeightsStatus::max_iterations;
-  int iterations = 0;
-  Eigen::Index reference = 0;                           ///< final reference demonstration
-  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> similarity;  ///< its Eq. (3) scores (last round)
-  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> alpha;       ///< learned weights per reference time step
+  int iterations = 0;                                   ///< rounds run (GMM fits)
+  Eigen::Index reference = 0;                           ///< the reference chosen with the final weights
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> similarity;  ///< Eq. (3) scores with the final weights
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> alpha;       ///< the final weights on the reference's samples
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> beta;        ///< (alpha + beta = 1)
-  /// Demonstrations aligned onto the reference's time base (8 × N_ref each) in the last round.
+  /// Demonstrations aligned onto the reference's time base (8 × N_ref each) with alpha and beta.
   std::vector<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>> aligned;
-  std::vector<std::vector<DtwPair>> paths;  ///< the last round's paths (i_ref, j_demo)
+  std::vector<std::vector<DtwPair>> paths;  ///< the paths of that alignment (i_ref, j_demo)
   std::vector<DtwLearnedWeightsIteration<Scalar>> history;
 };
 
@@ -129,6 +131,8 @@ bool dtw_weights_from_covariance(const Eigen::Matrix<Scalar, 6, 6>& sigma, Scala
 ///  5. New weights by Eq. (2) from Σ(s)⁻¹, evaluated at the phase of every sample of every demonstration.
 ///  6. Stop when the reference is unchanged and max |Δalpha| on the reference's samples < tolerance, or
 ///     after max_iterations rounds.
+///  7. Choose the reference and align once more with the final weights, so that the result's reference,
+///     similarity, weights, alignment and paths belong together (a further round would start the same way).
 /// Deviation: the paper fits the GMM on the quaternion itself; the unit-norm constraint makes a 4-D
 /// quaternion covariance (nearly) singular along q, so Σ⁻¹ would be dominated by regularisation. The
 /// orientation is expressed as a 3-D rotation vector in radians (the unit of θ in Eq. 1) instead.
@@ -162,12 +166,22 @@ DtwLearnedWeightsResult<Scalar> learn_dtw_weights(
 
   DtwLearnedWeightsResult<Scalar> result;
   Index previous_reference = -1;
-  for (int it = 0; it < options.max_iterations; ++it) {
-    DtwLearnedWeightsIteration<Scalar> round;
+  for (int it = 0;; ++it) {
+    // Steps 2-3 with the current weights; after the last round (step 6) they make the result (step 7).
     const DtwReferenceChoice<Scalar> choice = select_reference_pose<Scalar>(demos, alpha, beta, options.batch);
     const Index r = choice.reference;
     const auto rs = static_cast<std::size_t>(r);
     DtwAlignment<Scalar> alignment = align_pose<Scalar>(demos, r, alpha[rs], beta[rs], options.batch);
+    if (it == options.max_iterations || result.status == DtwLearnedWeightsStatus::converged) {
+      result.reference = r;
+      result.similarity = choice.similarity;
+      result.alpha = alpha[rs];
+      result.beta = beta[rs];
+      result.aligned = std::move(alignment.aligned);
+      result.paths = std::move(alignment.paths);
+      break;
+    }
+    DtwLearnedWeightsIteration<Scalar> round;
 
     // Aligned data set: [s, x, y, z, rotation vector relative to the reference], one column per sample.
     const MatrixX& ref = demos[rs];
@@ -221,21 +235,11 @@ DtwLearnedWeightsResult<Scalar> learn_dtw_weights(
     round.weight_change = (new_alpha[rs] - alpha[rs]).cwiseAbs().maxCoeff();
     const bool converged = r == previous_reference && round.weight_change < options.weight_tolerance;
     result.history.push_back(round);
-
     result.iterations = it + 1;
-    result.reference = r;
-    result.similarity = choice.similarity;
-    result.alpha = new_alpha[rs];
-    result.beta = new_beta[rs];
-    result.aligned = std::move(alignment.aligned);
-    result.paths = std::move(alignment.paths);
     alpha = std::move(new_alpha);
     beta = std::move(new_beta);
     previous_reference = r;
-    if (converged) {
-      result.status = DtwLearnedWeightsStatus::converged;
-      break;
-    }
+    if (converged) result.status = DtwLearnedWeightsStatus::converged;
   }
   return result;
 }
