@@ -127,6 +127,40 @@ TEST_CASE("Controller: the YuMi tracks a moving target with the GMR feed-forward
   CHECK(c.command().pose_error.head<3>().norm() < 1e-3);
 }
 
+TEST_CASE("Controller: a varying model-time rate scales the feed-forward (set_time_rate)", "[control][controller]") {
+  // The caller's clock runs the model time at r(t) = 0.6 + 0.4 sin(3t) (a task clock slowing and resuming):
+  // with set_time_rate(r) the feed-forward is r ∂μ/∂t and the arm tracks the target; with the rate left at 1
+  // it leads the target by (1 − r) ∂μ/∂t / K_e.
+  const auto model = rlfd::test::joint_path_task<Arm, double>(kHome, kOther, 6, 2, 0.01);
+  auto s = rlfd::ReactiveControllerSettings<double>();
+  const double T = 4.0;
+  s.model_time_rate = 1.0 / T;
+  rlfd::ReactiveController<Arm> with_rate(model, s), without(model, s);
+  CHECK_FALSE(with_rate.set_time_rate(-0.1));
+  CHECK_FALSE(with_rate.set_time_rate(std::numeric_limits<double>::quiet_NaN()));
+  CHECK(with_rate.time_rate() == 1.0);
+  Vec7 q = kHome, q2 = kHome;
+  const double dt = 0.001;
+  double tau = 0, worst = 0, worst_without = 0;
+  for (int i = 0; i <= 5000 && tau < 1.0; ++i) {
+    const double r = 0.6 + 0.4 * std::sin(3 * i * dt);
+    REQUIRE(with_rate.set_time_rate(r));
+    const auto& cmd = with_rate.step(tau, q, nullptr, 0, dt);
+    const auto& cmd2 = without.step(tau, q2, nullptr, 0, dt);
+    REQUIRE(cmd.status == rlfd::ControlStatus::kOk);
+    if (i > 200) {
+      worst = std::max(worst, cmd.pose_error.head<3>().norm());
+      worst_without = std::max(worst_without, cmd2.pose_error.head<3>().norm());
+    }
+    q += cmd.qdot * dt;
+    q2 += cmd2.qdot * dt;
+    tau += r * dt / T;
+  }
+  INFO("worst tracking error with the rate " << worst << " m, without " << worst_without << " m");
+  CHECK(worst < 2e-3);
+  CHECK(worst < 0.5 * worst_without);
+}
+
 TEST_CASE("Controller, task row: q̇ = J† K_e e against the SVD pseudo-inverse", "[control][controller]") {
   const auto model = rlfd::test::still_task<Arm, double>(kOther, 2, 3);
   auto s = settings_snap();

@@ -271,6 +271,17 @@ class ReactiveController {
     return step(t, q, obstacles.data(), static_cast<int>(obstacles.size()), dt);
   }
 
+  /// The rate at which the caller advances the model time from the next step() on, as a fraction of
+  /// settings().model_time_rate (1 by default): a task clock that slows the task while the arm evades
+  /// (control/task_clock.hpp) passes its rate r here, so the feed-forward of the task velocity is r ∂μ/∂t.
+  /// Returns false (the rate kept) unless r is finite and >= 0. noexcept.
+  bool set_time_rate(const Scalar& rate) noexcept {
+    if (!detail::is_finite_value(rate) || !(rate >= Scalar(0))) return false;
+    time_rate_ = rate;
+    return true;
+  }
+  Scalar time_rate() const noexcept { return time_rate_; }
+
   /// The last command.
   const Command& command() const noexcept { return cmd_; }
   const Chain& chain() const noexcept { return chain_; }
@@ -486,7 +497,7 @@ class ReactiveController {
     // 7. CLIK: v = K_e e + ẋ_n, q̇ = q̇0 + k J† (v − J q̇0) (Eq. 15; q̇0 = 0 without avoidance).
     Vector6 ff = Vector6::Zero();
     if (settings_.clik.feed_forward) {
-      const Scalar rate = settings_.model_time_rate;
+      const Scalar rate = settings_.model_time_rate * time_rate_;
       ff.template head<3>() = rate * dmean_.template head<3>();
       const Vector4 qdot_n = rate * dmean_.template tail<4>();
       ff.template tail<3>() = angular_velocity_from_quaternion_rate(q_n, qdot_n);
@@ -573,6 +584,7 @@ class ReactiveController {
   std::vector<AttachedCapsule<Scalar>> attached_;
   int num_attached_ = 0;
   int frames_ = 0;
+  Scalar time_rate_ = Scalar(1);  ///< set_time_rate(): the caller's model-time rate this cycle
   JointVector velocity_limit_ = JointVector::Zero();
   JointVector qdot_last_ = JointVector::Zero();
   JointVector qdot0_ = JointVector::Zero();
