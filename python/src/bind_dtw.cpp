@@ -12,8 +12,6 @@
 namespace rlfd_python {
 namespace {
 
-constexpr const char* kPoseLayout = "(n, 8) [t, x, y, z, qw, qx, qy, qz]";
-
 py::array_t<long long> path_out(const std::vector<rlfd::DtwPair>& path) {
   py::array_t<long long> a({static_cast<py::ssize_t>(path.size()), py::ssize_t{2}});
   long long* p = a.mutable_data();

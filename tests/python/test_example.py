@@ -26,6 +26,7 @@ def test_the_pick_and_pour_script(tmp_path):
     assert p.returncode == 0, p.stderr
     lines = {line.split()[0]: line for line in p.stdout.splitlines() if line}
     model_line = lines["the"]
+    assert "means within" in model_line, "the script learned another K than the C++ pipeline: " + model_line
     means = float(model_line.split("means within ")[1].split(",")[0])
     assert means < 1e-9, model_line
     assert "collisions 0," in lines["paper"]
