@@ -11,7 +11,9 @@
 #include "rlfd/learn/tpgmm.hpp"
 #include "rlfd/safety/esf.hpp"
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <string>
 
 namespace pick_and_pour {
@@ -24,6 +26,8 @@ class ControllerPolicy {
       : controller_(model, controller_settings(policy, options)),
         clock_(clock_params(options)),
         use_clock_(options.task_clock),
+        limit_margin_(options.joint_limit_margin),
+        limit_gain_(options.joint_limit_gain),
         can_(can_capsule(scene)) {}
 
   void reset() {
@@ -42,6 +46,7 @@ class ControllerPolicy {
     if (use_clock_) clock_.advance(c.k, dt);
     cmd_.t_model = t_model;
     cmd_.qdot = c.qdot;
+    if (limit_margin_ > 0 && !rlfd::is_failure(c.status) && c.mode != rlfd::ControlMode::kStop) add_limit_margin(q, dt);
     cmd_.mode = static_cast<int>(c.mode);
     cmd_.k = c.k;
     cmd_.esf_min = c.esf_min;
@@ -54,6 +59,35 @@ class ControllerPolicy {
   rlfd::ControlStatus frame_status() const { return frame_status_; }
 
  private:
+  /// The joint-limit margin: q̇ += (I − J†J) q̇_L, q̇_L,i = gain · (margin − d_i)/margin away from a limit
+  /// that joint i is within `margin` of (d_i its distance), then the controller's position and speed
+  /// limits again. In the null space of the whole tool task, it changes neither the task nor k.
+  void add_limit_margin(const JointVector& q, double dt) {
+    const Controller::Chain& chain = controller_.chain();
+    chain.tool_jacobian(controller_.kinematics(), J_);
+    if (!dls_.factor(J_, controller_.settings().clik)) return;
+    JointVector push = JointVector::Zero();
+    const JointVector& lo = chain.position_lower();
+    const JointVector& hi = chain.position_upper();
+    for (int i = 0; i < Controller::dof; ++i) {
+      const double d_lo = q(i) - lo(i), d_hi = hi(i) - q(i);
+      if (d_lo < limit_margin_) push(i) += limit_gain_ * (limit_margin_ - d_lo) / limit_margin_;
+      if (d_hi < limit_margin_) push(i) -= limit_gain_ * (limit_margin_ - d_hi) / limit_margin_;
+    }
+    if (push.isZero()) return;
+    JointVector qdot = cmd_.qdot + push - dls_.solve(J_ * push);  // (I − J†J) push
+    const JointVector limit = controller_.settings().velocity_limit_scale * chain.velocity_limit();
+    for (int i = 0; i < Controller::dof; ++i) {  // the controller's limits: none crossed within dt, then one speed scale
+      const double up = (hi(i) - q(i)) / dt, down = (lo(i) - q(i)) / dt;
+      if (qdot(i) > up) qdot(i) = std::max(up, 0.0);
+      if (qdot(i) < down) qdot(i) = std::min(down, 0.0);
+    }
+    double scale = 1;
+    for (int i = 0; i < Controller::dof; ++i)
+      if (std::abs(qdot(i)) * scale > limit(i)) scale = limit(i) / std::abs(qdot(i));
+    cmd_.qdot = scale * qdot;
+  }
+
   static rlfd::TaskClockParams<double> clock_params(const ControllerOptions& o) {
     rlfd::TaskClockParams<double> p;
     p.resume_time = o.clock_resume_time;
@@ -63,6 +97,9 @@ class ControllerPolicy {
   Controller controller_;
   rlfd::TaskClock<double> clock_;
   bool use_clock_ = true;
+  double limit_margin_ = 0, limit_gain_ = 0;
+  rlfd::DlsSolver<double, Controller::dof> dls_;
+  Controller::Chain::Jacobian J_;
   CanCapsule can_;
   PolicyCommand cmd_;
   rlfd::ControlStatus frame_status_ = rlfd::ControlStatus::kOk;

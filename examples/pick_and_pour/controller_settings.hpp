@@ -29,15 +29,25 @@ struct ControllerOptions {
   /// [s] k's ramp back to 1 (control/k_adaptation.hpp). The paper sets k = 1 at once when the end
   /// effector leaves the tube; 20 ms (20 cycles at 1 kHz) only takes the step out of it.
   double recovery_time = 0.02;
-  /// The variant CLIK keeps the orientation rows at k = 1 (ReactiveControllerSettings::keep_orientation).
-  bool keep_orientation = false;
+  /// The variant CLIK keeps the orientation rows at k = 1 (ReactiveControllerSettings::keep_orientation),
+  /// so that the carried can evades upright. false: the paper's Eq. (15), every row relaxed by k.
+  bool keep_orientation = true;
   /// The task clock (control/task_clock.hpp): the model time the controller's GMR is evaluated at
   /// advances at the rate f(k), so that the task waits while the arm evades. false: the paper's clock
   /// (the model time is the time since the start of the trial).
   bool task_clock = true;
-  double clock_resume_time = 0.3;  ///< [s] the task clock's resume ramp, from stopped to full rate
-  double alpha = 0.03;            ///< [s] the ESF's velocity gain, Eq. (7)
-  double eta = 50;                ///< η of Eq. (12)
+  /// [s] the task clock's resume ramp, from stopped to full rate: long enough for an arm pushed off the
+  /// path to return before the task goes on (0.3 s: crowd success 8 points lower over 100 trials).
+  double clock_resume_time = 1.0;
+  /// [rad] the joint-limit margin (ControllerPolicy): within it, a push away from the limit in the null
+  /// space of the tool task; 0: none (the controller alone only stops a joint at its limit, and a task
+  /// that needs that joint then drifts: the YuMi's shoulder joint 2 works 15° from its lower limit).
+  double joint_limit_margin = 20 * kDeg;
+  double joint_limit_gain = 20.0;  ///< [rad/s] that push at the limit
+  /// [s] the ESF's velocity gain, Eq. (7): the look-ahead on an approaching obstacle. The paper's α is
+  /// its 30 ms cycle; 60 ms sees an obstacle at 1 m/s 6 cm ahead.
+  double alpha = 0.06;
+  double eta = 100;  ///< η of Eq. (12) (the library's default is 50)
 };
 
 /// The controller's settings for this experiment: the paper's k table (ρ0 = 0.3 m, ρ1 = 0.2 m, λ = 1).

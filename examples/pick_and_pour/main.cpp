@@ -50,16 +50,21 @@ success criteria (docs/pick-and-pour.md):
   --pour-tilt DEG          a tilt this large pours (default 60)
   --pour-radius M          the mouth is over the bucket within this horizontal distance of its axis (default 0.07)
   --clearance-tol M        the clearance must stay above this (default 0)
-controller (beyond the paper's k table rho0 = 0.3 m, rho1 = 0.2 m, lambda = 1):
+controller (the paper's k table rho0 = 0.3 m, rho1 = 0.2 m, lambda = 1; the defaults below go beyond the paper:
+  --on-contact stop --recovery-time 0 --orientation relax --clock trial --limit-margin 0 is the paper's
+  controller as published, --alpha 0.03 --eta 50 are the library's defaults):
   --on-contact evade|stop  ESF_min <= 0: k = 0 and evade (default), or the paper's protective stop
   --recovery-time S        k's ramp back to 1 (default 0.02)
-  --orientation relax|keep the variant CLIK relaxes every task row by k (the paper, default), or keeps the
-                           orientation rows at 1 so the carried can stays upright while the arm evades
+  --orientation keep|relax the variant CLIK keeps the orientation rows at 1 so the carried can stays upright
+                           while the arm evades (default), or relaxes every task row by k (the paper)
   --clock task|trial       the model time: the task clock, which slows and stops while k falls and resumes
                            smoothly (default), or the trial's time as in the paper
-  --clock-resume-time S    the task clock's ramp from stopped to full rate (default 0.3)
-  --alpha S                the ESF's velocity gain, Eq. (7) (default 0.03)
-  --eta X                  eta of Eq. (12) (default 50)
+  --clock-resume-time S    the task clock's ramp from stopped to full rate (default 1)
+  --limit-margin DEG       within this of a joint limit, push the joint away in the null space of the task
+                           (default 20; 0: off)
+  --limit-gain X           that push at the limit [rad/s] (default 20)
+  --alpha S                the ESF's velocity gain, Eq. (7) (default 0.06; the paper's 0.03)
+  --eta X                  eta of Eq. (12) (default 100)
 )";
 
 struct UsageError : std::runtime_error {
@@ -174,6 +179,7 @@ Options parse(int argc, char** argv) {
       o.controller.evade_on_contact = v == "evade";
     } else if (flag == "--recovery-time") {
       o.controller.recovery_time = parse_number(flag, v);
+
     } else if (flag == "--orientation") {
       if (v != "relax" && v != "keep") throw UsageError("--orientation: relax or keep, got '" + v + "'");
       o.controller.keep_orientation = v == "keep";
@@ -183,9 +189,15 @@ Options parse(int argc, char** argv) {
     } else if (flag == "--clock-resume-time") {
       o.controller.clock_resume_time = parse_number(flag, v);
       if (!(o.controller.clock_resume_time >= 0)) throw UsageError("--clock-resume-time must be >= 0");
+
     } else if (flag == "--max-delay") {
       o.max_delay = parse_number(flag, v);
       if (!(o.max_delay >= 0)) throw UsageError("--max-delay must be >= 0");
+    } else if (flag == "--limit-margin") {
+      o.controller.joint_limit_margin = parse_number(flag, v) * pp::kDeg;
+      if (!(o.controller.joint_limit_margin >= 0)) throw UsageError("--limit-margin must be >= 0");
+    } else if (flag == "--limit-gain") {
+      o.controller.joint_limit_gain = parse_number(flag, v);
     } else if (flag == "--alpha") {
       o.controller.alpha = parse_number(flag, v);
     } else if (flag == "--eta") {

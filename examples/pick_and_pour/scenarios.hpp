@@ -19,7 +19,7 @@
 // Obstacles are spheres; an object of several spheres moves rigidly. Where the arm will be is taken
 // from the nominal run (the same placement without obstacles, given by the caller), so that the
 // scripts aim at the arm on purpose. Paths that would pass within 5 cm of the two shoulder links
-// (which cannot get out of the way) are redrawn, and an object waits before and after its pass at
+// (which cannot get out of the way) or within 1 cm of the can standing on the table are redrawn, and an object waits before and after its pass at
 // least 0.35 m from the nominal arm (outside the controller's reaction range ρ0 = 0.3 m).
 
 #include "criteria.hpp"
@@ -34,6 +34,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -268,6 +269,25 @@ inline TrialSetup make_trial(ScenarioKind kind, int index, std::uint64_t seed, c
 
   const NominalRun run = nominal(trial);
   Chain::Data data;
+  // A script may not come within 5 cm of the shoulder links, nor start within 10 cm of the arm, nor pass
+  // within 1 cm of the can standing on the table (the gripper would close on a can with an obstacle in it).
+  const CanPose standing = standing_can(scene, trial.placement.can);
+  auto valid = [&](const MovingObject& obj) {
+    if (detail::path_clearance(chain, run, obj, trial.duration, 0, 1) < 0.05) return false;
+    for (double t = 0; t <= trial.duration; t += 0.02)
+      for (int i = 0; i < obj.num_spheres(); ++i) {
+        const rlfd::Obstacle<double> sph = obj.sphere(i, t);
+        if (cylinder_point_distance(standing.bottom, standing.axis, scene.can_height, scene.can_radius, sph.center) - sph.radius < 0.01)
+          return false;
+      }
+    chain.forward_kinematics(run.at(0.0), data);
+    for (int i = 0; i < obj.num_spheres(); ++i) {
+      const rlfd::Obstacle<double> sph = obj.sphere(i, 0.0);
+      if (arm_clearance(chain, data, scene, nullptr, &sph, 1) < 0.1) return false;
+    }
+    return true;
+  };
+  constexpr int kMaxAttempts = 1000;
   for (int attempt = 0;; ++attempt) {
     trial.objects.clear();
     if (kind == ScenarioKind::null_space) {
@@ -322,7 +342,10 @@ inline TrialSetup make_trial(ScenarioKind kind, int index, std::uint64_t seed, c
       trial.aim = "the can's path";
     } else {  // crowd
       const int count = 3 + static_cast<int>(rng.uniform(0.0, 3.0));
-      for (int i = 0; i < count; ++i) {
+      for (int i = 0, tries = 0; i < count; ++tries) {  // each object drawn until its script is valid
+        if (tries > kMaxAttempts)
+          throw std::runtime_error("pick_and_pour: crowd trial " + std::to_string(index) + ": no valid script for object " +
+                                   std::to_string(i + 1) + " in " + std::to_string(kMaxAttempts) + " draws");
         const double t_c = rng.uniform(0.5, duration - 0.5);
         chain.forward_kinematics(run.at(t_c), data);
         // Aimed at the links the arm can move out of the way in its null space (links 3 to 6: upper arm,
@@ -337,21 +360,20 @@ inline TrialSetup make_trial(ScenarioKind kind, int index, std::uint64_t seed, c
         if (miss.norm() > 1e-9) point += rng.uniform(0.0, s.crowd_miss) * miss.normalized();
         const double speed = rng.uniform(s.min_speed, s.max_speed);
         MovingObject obj = rng.uniform() < 0.7 ? detail::ball(rng.uniform(0.03, 0.06)) : detail::stick(0.025, rng.unit_vector());
-        trial.objects.push_back(detail::passing_object(obj, point, d, speed, t_c, chain, scene, run, trial.duration));
+        obj = detail::passing_object(obj, point, d, speed, t_c, chain, scene, run, trial.duration);
+        if (!valid(obj)) continue;
+        trial.objects.push_back(obj);
+        ++i;
       }
       trial.aim = std::to_string(count) + " objects at the arm's links";
     }
     // Redraw scripts that would hit the shoulder links or start inside the arm.
     bool ok = true;
-    for (const auto& obj : trial.objects) {
-      if (detail::path_clearance(chain, run, obj, trial.duration, 0, 1) < 0.05) ok = false;
-      chain.forward_kinematics(run.at(0.0), data);
-      for (int i = 0; i < obj.num_spheres(); ++i) {
-        const rlfd::Obstacle<double> sph = obj.sphere(i, 0.0);
-        if (arm_clearance(chain, data, scene, nullptr, &sph, 1) < 0.1) ok = false;
-      }
-    }
-    if (ok || attempt > 100) break;
+    for (const auto& obj : trial.objects) ok = ok && valid(obj);
+    if (ok) break;
+    if (attempt > kMaxAttempts)
+      throw std::runtime_error(std::string("pick_and_pour: ") + to_string(kind) + " trial " + std::to_string(index) +
+                               ": no valid obstacle script in " + std::to_string(kMaxAttempts) + " draws");
   }
   for (const auto& obj : trial.objects) trial.max_speed = std::max(trial.max_speed, obj.path.max_speed());
   return trial;

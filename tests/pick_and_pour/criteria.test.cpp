@@ -9,6 +9,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -71,6 +72,28 @@ double smooth_window(double t, double a, double b, double ramp) {
   auto s = [](double x) { return x <= 0 ? 0.0 : x >= 1 ? 1.0 : x * x * (3 - 2 * x); };
   return std::min(s((t - a) / ramp), s((b - t) / ramp));
 }
+
+/// A replay on a model clock that stops for `pause` seconds at model time `at` (a task clock waiting
+/// while the arm evades): the joint path is followed in model time, the simulation sees the model time.
+class PausedReplay {
+ public:
+  PausedReplay(std::vector<pp::JointVector> path, double period, double at, double pause)
+      : path_(std::move(path), period), at_(at), pause_(pause) {}
+  void reset() {}
+  double model_time(double t) const { return t < at_ ? t : t < at_ + pause_ ? at_ : t - pause_; }
+  void set_frames(const std::array<pp::Frame, pp::kNumFrames>&) {}
+  void attach_can() {}
+  const pp::PolicyCommand& step(double t, const pp::JointVector& q, const rlfd::Obstacle<double>*, int, double dt) {
+    cmd_.qdot = (path_.at(model_time(t + dt)) - q) / dt;
+    cmd_.t_model = model_time(t);
+    return cmd_;
+  }
+
+ private:
+  pp::ReplayPolicy path_;
+  double at_, pause_;
+  pp::PolicyCommand cmd_;
+};
 
 }  // namespace
 
@@ -234,6 +257,28 @@ TEST_CASE("short trials built to pass or to fail one criterion are judged so", "
     CHECK(o.max_pour_tilt == Approx(demo.pour_angle).margin(1 * pp::kDeg));
     CHECK(o.clearance_ok);
     CHECK(o.success());
+  }
+  SECTION("on a model clock that pauses before the grasp, the grasp is checked at the model's grasp time") {
+    // The clock stops for 1 s, 0.8 s before the grasp: at the trial's grasp time the arm is still 0.8 s of
+    // approach away. The grasp is checked when the model time reaches it; the trial runs 1 s longer.
+    pp::SimSettings sim;
+    sim.dt = 0.004;
+    PausedReplay paused(demo.joints, 0.04, e.grasp - 0.8, 1.0);
+    const pp::TrialResult r = pp::run_trial(trial, paused, chain, scene, demo.joints.front(), pp::TaskTiming{e.grasp}, sim,
+                                            [](const pp::CycleRecord&) {});
+    CHECK(r.outcome.grasp_ok);
+    CHECK(r.outcome.grasp.position_error < 1e-3);
+    CHECK(r.outcome.success());
+    CHECK(r.task_delay == Approx(1.0).margin(sim.dt));
+    CHECK(r.outcome.duration == Approx(trial.duration + 1.0).margin(2 * sim.dt));
+    // Without the room to wait (max_delay below the pause) the trial ends before the pour: not poured.
+    sim.max_delay = 0.5;
+    PausedReplay cut(demo.joints, 0.04, e.pour_start - 0.5, 10.0);  // still paused at the end
+    const pp::TrialResult c = pp::run_trial(trial, cut, chain, scene, demo.joints.front(), pp::TaskTiming{e.grasp}, sim,
+                                            [](const pp::CycleRecord&) {});
+    CHECK(c.outcome.grasp_ok);
+    CHECK_FALSE(c.outcome.pour_ok);
+    CHECK(c.outcome.duration == Approx(trial.duration + 0.5).margin(2 * sim.dt));
   }
   SECTION("the can 3 cm away from where the arm grasps: the grasp fails, and with it upright and pour") {
     pp::TrialSetup moved = trial;
