@@ -1,7 +1,11 @@
 // Benchmarks of the core math: the product of P = 3 Gaussians in 8-D (Eq. 4, the per-component cost of
 // the online TP-GMM product), fixed-size and dynamic; quaternion angle, log and exp; mapping a frame-local
-// Gaussian into the world.
+// Gaussian into the world. The yardsticks (reference_eigen_*) do the same with plain Eigen: the precisions
+// summed and one LLT, Eigen::Quaterniond's product and angular distance.
 #include <benchmark/benchmark.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 
 #include <random>
 #include <vector>
@@ -144,5 +148,53 @@ void BM_QuatMultiply(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_QuatMultiply)->Name("quat_multiply/double");
+
+// Yardstick of the product: Eq. (4) written plainly with fixed-size Eigen from the same precisions,
+// Λ = Σ_p Λ_p, η = Σ_p Λ_p μ_p, one LLT of Λ, Σ = Λ⁻¹ and μ = Σ η.
+void BM_ReferenceEigenProduct(benchmark::State& state) {
+  std::mt19937 rng(1);
+  Eigen::Matrix<double, 8, 8> precision[3];
+  Eigen::Matrix<double, 8, 1> mean[3];
+  for (int p = 0; p < 3; ++p) {
+    mean[p] = random_vector<double, 8>(rng, 8);
+    precision[p] = random_spd<double, 8>(rng, 8).inverse();
+  }
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(precision);
+    Eigen::Matrix<double, 8, 8> lambda = precision[0] + precision[1] + precision[2];
+    Eigen::Matrix<double, 8, 1> eta = precision[0] * mean[0] + precision[1] * mean[1] + precision[2] * mean[2];
+    const Eigen::LLT<Eigen::Matrix<double, 8, 8>> llt(lambda);
+    Eigen::Matrix<double, 8, 8> sigma = llt.solve(Eigen::Matrix<double, 8, 8>::Identity());
+    Eigen::Matrix<double, 8, 1> mu = sigma * eta;
+    benchmark::DoNotOptimize(sigma.data());
+    benchmark::DoNotOptimize(mu.data());
+  }
+}
+BENCHMARK(BM_ReferenceEigenProduct)->Name("reference_eigen_product_P3_D8");
+
+void BM_ReferenceEigenQuatMultiply(benchmark::State& state) {
+  std::mt19937 rng(7);
+  const rlfd::Quaternion<double> qa = random_quaternion(rng), qb = random_quaternion(rng);
+  Eigen::Quaterniond a(qa(0), qa(1), qa(2), qa(3)), b(qb(0), qb(1), qb(2), qb(3));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(a);
+    benchmark::DoNotOptimize(b);
+    Eigen::Quaterniond c = a * b;
+    benchmark::DoNotOptimize(c.coeffs().data());
+  }
+}
+BENCHMARK(BM_ReferenceEigenQuatMultiply)->Name("reference_eigen_quat_multiply");
+
+void BM_ReferenceEigenQuatAngle(benchmark::State& state) {
+  std::mt19937 rng(5);
+  const rlfd::Quaternion<double> qa = random_quaternion(rng), qb = random_quaternion(rng);
+  Eigen::Quaterniond a(qa(0), qa(1), qa(2), qa(3)), b(qb(0), qb(1), qb(2), qb(3));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(a);
+    benchmark::DoNotOptimize(b);
+    benchmark::DoNotOptimize(a.angularDistance(b));
+  }
+}
+BENCHMARK(BM_ReferenceEigenQuatAngle)->Name("reference_eigen_quat_angle");
 
 }  // namespace
