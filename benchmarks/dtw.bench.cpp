@@ -1,8 +1,8 @@
 // DTW benchmarks (learn/dtw.hpp): 8-D pose DTW in cells per second, cost only and with the path, the
 // reference choice (Eq. 3) for 12 demonstrations × 200 samples, and the full learned-weights loop.
-// A plain row-by-row full-matrix loop with std::acos is measured alongside as the baseline, the
-// session-1 pose kernel (the "before" of session 2) alongside the current one, and roofline kernels that
-// bound what this core can do: square-root, division and multiply-add throughput over an array, and
+// A plain row-by-row full-matrix loop with std::acos is measured alongside as the baseline, an
+// alternative local-cost kernel (sign-selected chord, degree-18 Estrin polynomial) beside the library's,
+// and roofline kernels that bound what this core can do: square-root, division and multiply-add throughput over an array, and
 // "two square roots per cell" over the same strips as a DTW.
 #include "rlfd/learn/dtw.hpp"
 
@@ -87,9 +87,11 @@ void BM_PoseCostStripsOnly(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(n * n), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// The session-1 pose kernel, kept here verbatim in behaviour as the "before" of the session-2 kernel
-// (pass 1: positions and the sign-selected chord; pass 2: the degree-18 arcsine in Estrin order).
-namespace legacy {
+// An alternative pose local-cost kernel, for comparison with the library's (dtw_math.hpp): pass 1 takes
+// the positions and the chord with the quaternion sign selected by the dot product; pass 2 the degree-18
+// arcsine polynomial in Estrin order. The library takes min(|a - b|^2, |a + b|^2) and a degree-17 polynomial
+// instead.
+namespace sign_select {
 template <typename S>
 void chords(const S* RLFD_DTW_RESTRICT a, Index na, const S* RLFD_DTW_RESTRICT b, Index nb, S* RLFD_DTW_RESTRICT pos,
             S* RLFD_DTW_RESTRICT chord2, Index count) {
@@ -104,8 +106,8 @@ void chords(const S* RLFD_DTW_RESTRICT a, Index na, const S* RLFD_DTW_RESTRICT b
     chord2[t] = ew * ew + ex * ex + ey * ey + ez * ez;
   }
 }
-// The session-1 double polynomial (degree 18 in the squared chord, Estrin's scheme), kept here only for
-// the before/after kernel below; the library uses dtw_angle_poly17 since session 2.
+// The degree-18 double polynomial in the squared chord, Estrin's scheme (the library uses
+// dtw_angle_poly17).
 inline double angle_poly_estrin(double q) noexcept {
   const double q2 = q * q;
   const double q4 = q2 * q2;
@@ -179,18 +181,18 @@ struct PoseSoa {
     }
   }
 };
-}  // namespace legacy
+}  // namespace sign_select
 
-// The session-1 kernel over every anti-diagonal strip (compare BM_PoseCostStripsOnly).
+// The alternative kernel over every anti-diagonal strip (compare BM_PoseCostStripsOnly).
 template <typename S>
-void BM_PoseCostStripsLegacy(benchmark::State& state) {
+void BM_PoseCostStripsSignSelect(benchmark::State& state) {
   const Index n = state.range(0);
-  const legacy::PoseSoa<S> soa(n);
+  const sign_select::PoseSoa<S> soa(n);
   std::vector<S> strip(static_cast<std::size_t>(n));
   for (auto _ : state) {
     for (Index k = 0; k < 2 * n - 1; ++k) {
       const Index lo = std::max<Index>(0, k - n + 1), hi = std::min(n - 1, k);
-      legacy::strip(soa.a.data() + lo, n, soa.b.data() + (n - 1 - (k - lo)), n, strip.data(), hi - lo + 1);
+      sign_select::strip(soa.a.data() + lo, n, soa.b.data() + (n - 1 - (k - lo)), n, strip.data(), hi - lo + 1);
       benchmark::DoNotOptimize(strip.data());
     }
     benchmark::ClobberMemory();
@@ -264,7 +266,7 @@ void BM_RooflineFma(benchmark::State& state) {
 template <typename S>
 void BM_RooflineTwoSqrtPerCell(benchmark::State& state) {
   const Index n = state.range(0);
-  const legacy::PoseSoa<S> soa(n);
+  const sign_select::PoseSoa<S> soa(n);
   std::vector<S> strip(static_cast<std::size_t>(n));
   for (auto _ : state) {
     for (Index k = 0; k < 2 * n - 1; ++k) {
@@ -425,8 +427,8 @@ BENCHMARK_TEMPLATE(BM_PoseDtwCostOnly, float)->Arg(1000)->Unit(benchmark::kMilli
 BENCHMARK_TEMPLATE(BM_PoseDtwPath, float)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_PoseCostStripsOnly, double)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_PoseCostStripsOnly, float)->Arg(1000)->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(BM_PoseCostStripsLegacy, double)->Arg(1000)->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(BM_PoseCostStripsLegacy, float)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_PoseCostStripsSignSelect, double)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_PoseCostStripsSignSelect, float)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_RooflineTwoSqrtPerCell, double)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_RooflineTwoSqrtPerCell, float)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_RooflineSqrt, double);

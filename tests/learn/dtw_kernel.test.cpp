@@ -198,7 +198,7 @@ TEMPLATE_TEST_CASE("long pose DTW (strips across chunks) equals the naive recurs
   }
 }
 
-TEST_CASE("the session-2 angle polynomials match 4 asin(sqrt(q)/2) densely on (0, 2]", "[learn][dtw][kernel]") {
+TEST_CASE("the kernels' angle polynomials match 4 asin(sqrt(q)/2) densely on (0, 2]", "[learn][dtw][kernel]") {
   // θ = 2·√q·P(q) with q the squared chord, against long double asin: the double kernel's degree-17
   // polynomial to 1e-15 relative, the float kernel's degree-6 polynomial (evaluated in float) to a few
   // float epsilons.

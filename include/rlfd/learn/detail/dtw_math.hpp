@@ -74,7 +74,7 @@ inline Scalar dtw_asin_small(Scalar x, Scalar z) noexcept {
 }
 
 /// P(q) = asin(√q / 2) / (√q / 2) on the squared chord q ∈ [0, 2], so that θ = 4·asin(√q / 2) = 2·√q·P(q):
-/// the polynomial of the double kernel since session 2. Degree 17, a near-minimax Chebyshev fit of P itself
+/// the polynomial of the double kernel. Degree 17, a near-minimax Chebyshev fit of P itself
 /// in q (mpmath chebyfit, 50 digits; fit error 1.4e-16), one coefficient fewer than the degree-18
 /// arcsine polynomial of dtw_asin_small. Evaluated by Estrin's scheme (depth 5). Worst relative error of 2·√q·P(q) against
 /// 4·asin(√q / 2) over q ∈ (0, 2], dense check against long double: 7e-16 (tested).

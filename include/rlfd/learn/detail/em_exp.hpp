@@ -3,7 +3,7 @@
 /// A vectorised, division-free e^x for the log-sum-exp of the EM E-step, where every argument is
 /// x = L − max ≤ 0. Range reduction x = n·ln 2 + r (|r| ≤ ln 2 / 2, Cody–Waite split of ln 2), a
 /// degree-13 Taylor polynomial in r by Horner (truncation < 5e-18 relative), and 2^n built in the
-/// exponent bits. Accurate to a few ulp over [−708, 0] (tests/learn/em_exp.test.cpp samples it
+/// exponent bits. Accurate to a few ulp over [−708, 0] (tests/learn/em_kernels.test.cpp samples it
 /// densely against std::exp). AVX2+FMA, SSE2 and scalar variants share the algorithm.
 // Deviation: results below 2^−1022 (x < −708) are flushed to zero instead of going subnormal, and
 // em_exp_rows writes 0 for a whole packet whose arguments are all below −73.5 (e^x < 2^−106): in the
