@@ -156,7 +156,7 @@ rlfd::TaskParameterizedGmm<double> learned_tpgmm() {
 }
 
 // Product of Gaussians for new frames: 3 frames change every call (K = 10, D = 8); `fast_path` false forces
-// the generic kernel (the pre-SoA code path, kept for before/after in the same binary).
+// the generic kernel (the path every frame kind takes), the yardstick of the SoA fast path in the same binary.
 template <typename Product>
 void run_product_new_frames(benchmark::State& state, bool fast_path) {
   Product prod(learned_tpgmm(), state.range(0) != 0);
