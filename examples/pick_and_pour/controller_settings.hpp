@@ -37,7 +37,7 @@ struct ControllerOptions {
   /// (the model time is the time since the start of the trial).
   bool task_clock = true;
   /// [s] the task clock's resume ramp, from stopped to full rate: long enough for an arm pushed off the
-  /// path to return before the task goes on (0.3 s: crowd success 8 points lower over 100 trials).
+  /// path to return before the task goes on (0.3 s: crowd success 5–12 points lower over 100 trials, two seeds).
   double clock_resume_time = 1.0;
   /// [rad] the joint-limit margin (ControllerPolicy): within it, a push away from the limit in the null
   /// space of the tool task; 0: none (the controller alone only stops a joint at its limit, and a task
