@@ -19,8 +19,9 @@
 // Obstacles are spheres; an object of several spheres moves rigidly. Where the arm will be is taken
 // from the nominal run (the same placement without obstacles, given by the caller), so that the
 // scripts aim at the arm on purpose. Paths that would pass within 5 cm of the two shoulder links
-// (which cannot get out of the way) or within 1 cm of the can standing on the table are redrawn, and an object waits before and after its pass at
-// least 0.35 m from the nominal arm (outside the controller's reaction range ρ0 = 0.3 m).
+// (which cannot get out of the way) or within 1 cm of the can standing on the table are redrawn, and
+// an object waits before and after its pass at least 0.35 m from the nominal arm (outside the
+// controller's reaction range ρ0 = 0.3 m).
 
 #include "criteria.hpp"
 #include "demonstrator.hpp"
@@ -277,8 +278,8 @@ inline TrialSetup make_trial(ScenarioKind kind, int index, std::uint64_t seed, c
     for (double t = 0; t <= trial.duration; t += 0.02)
       for (int i = 0; i < obj.num_spheres(); ++i) {
         const rlfd::Obstacle<double> sph = obj.sphere(i, t);
-        if (cylinder_point_distance(standing.bottom, standing.axis, scene.can_height, scene.can_radius, sph.center) - sph.radius < 0.01)
-          return false;
+        const double d = cylinder_point_distance(standing.bottom, standing.axis, scene.can_height, scene.can_radius, sph.center);
+        if (d - sph.radius < 0.01) return false;
       }
     chain.forward_kinematics(run.at(0.0), data);
     for (int i = 0; i < obj.num_spheres(); ++i) {
