@@ -37,6 +37,8 @@ set(RLFD_COMPILE_CHECKS "" CACHE STRING
 translation unit per SIMD kernel header (tests/compile_checks); empty = none")
 set(RLFD_PEER_DATA_DIR "" CACHE PATH
     "Folder with peer reference data (pbdlib-oracle/, yumi/, lasa/); empty = look for ../shared/data")
+option(RLFD_REQUIRE_PEER_DATA
+       "Fail the oracle tests whose peer data is missing (CI) instead of skipping them with a message" OFF)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -72,6 +74,9 @@ if(NOT rlfd_is_top_level)
   return()
 endif()
 
+# compile_commands.json in the build directory, for editors and clang-based tools.
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -80,6 +85,15 @@ if(RLFD_PEER_DATA_DIR STREQUAL "" AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/../sha
   get_filename_component(rlfd_peer_data "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" ABSOLUTE)
 else()
   set(rlfd_peer_data "${RLFD_PEER_DATA_DIR}")
+endif()
+if(RLFD_BUILD_TESTS)
+  if(RLFD_REQUIRE_PEER_DATA AND NOT IS_DIRECTORY "${rlfd_peer_data}")
+    message(FATAL_ERROR "RLFD_REQUIRE_PEER_DATA=ON but the peer data folder '${rlfd_peer_data}' does not exist "
+                        "(set RLFD_PEER_DATA_DIR)")
+  elseif(NOT IS_DIRECTORY "${rlfd_peer_data}")
+    message(STATUS "rlfd: no peer data folder ('${rlfd_peer_data}'): the oracle tests against pbdlib and "
+                   "RobotStudio will be skipped (ctest lists them as skipped)")
+  endif()
 endif()
 
 # Warnings for everything the project compiles itself (never forced on consumers). They are errors

@@ -11,7 +11,11 @@ target_compile_options(rlfd_testing PUBLIC
   "SHELL:-include ${CMAKE_CURRENT_SOURCE_DIR}/support/eigen_config.hpp")
 target_compile_definitions(rlfd_testing PUBLIC
   RLFD_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-  RLFD_PEER_DATA_DIR="${rlfd_peer_data}")
+  RLFD_PEER_DATA_DIR="${rlfd_peer_data}"
+  RLFD_REQUIRE_PEER_DATA=$<BOOL:${RLFD_REQUIRE_PEER_DATA}>)
+# An oracle test without its peer data prints RLFD_PEER_DATA_SKIPPED (support/peer_data.hpp): ctest lists it
+# as skipped. Under RLFD_REQUIRE_PEER_DATA it fails instead.
+set(rlfd_peer_skip PROPERTIES SKIP_REGULAR_EXPRESSION "RLFD_PEER_DATA_SKIPPED")
 if(RLFD_SANITIZE)
   target_compile_options(rlfd_testing PUBLIC
     -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
@@ -30,7 +34,7 @@ foreach(module support core learn robot safety control io)
     set(target rlfd_test_${module}_${name})
     add_executable(${target} ${source})
     target_link_libraries(${target} PRIVATE rlfd_testing)
-    catch_discover_tests(${target} TEST_PREFIX "${module}/${name}: ")
+    catch_discover_tests(${target} TEST_PREFIX "${module}/${name}: " ${rlfd_peer_skip})
   endforeach()
 endforeach()
 
@@ -56,7 +60,7 @@ if(RLFD_BUILD_EXAMPLES)
   target_link_libraries(rlfd_test_cli_cli PRIVATE rlfd_testing)
   target_compile_definitions(rlfd_test_cli_cli PRIVATE RLFD_CLI_PATH="$<TARGET_FILE:rlfd_cli>")
   add_dependencies(rlfd_test_cli_cli rlfd_cli)
-  catch_discover_tests(rlfd_test_cli_cli TEST_PREFIX "cli/cli: ")
+  catch_discover_tests(rlfd_test_cli_cli TEST_PREFIX "cli/cli: " ${rlfd_peer_skip})
   add_executable(rlfd_test_cli_cli_online cli/cli_online.test.cpp)
   target_link_libraries(rlfd_test_cli_cli_online PRIVATE rlfd_testing)
   target_compile_definitions(rlfd_test_cli_cli_online PRIVATE RLFD_CLI_PATH="$<TARGET_FILE:rlfd_cli>")

@@ -4,6 +4,7 @@
 #include "rlfd/io/model_io.hpp"
 
 #include "cli_run.hpp"
+#include "support/peer_data.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -21,7 +22,7 @@ std::string peer_dir() { return RLFD_PEER_DATA_DIR; }
 
 bool have_peer(const std::string& sub) {
   if (peer_dir().empty() || !std::filesystem::exists(peer_dir() + "/" + sub)) {
-    WARN("peer data " << sub << " not found (RLFD_PEER_DATA_DIR='" << peer_dir() << "'): test skipped");
+    rlfd::test::peer_data_missing(sub);
     return false;
   }
   return true;

@@ -17,6 +17,7 @@
 
 #include "gaussian_test_support.hpp"
 #include "support/approx.hpp"
+#include "support/peer_data.hpp"
 #include "support/no_alloc.hpp"
 
 using namespace gaussian_test;
@@ -242,8 +243,7 @@ TEST_CASE("Product of Gaussians matches pbdlib's productTPGMM0 (tpgmm01)", "[cor
   Csv model, frames, product;
   if (std::string(RLFD_PEER_DATA_DIR).empty() || !read_csv(dir + "model_em.csv", model) ||
       !read_csv(dir + "frames.csv", frames) || !read_csv(dir + "product_per_demo.csv", product)) {
-    WARN("SKIPPED: pbdlib oracle data not found (RLFD_PEER_DATA_DIR = '" << RLFD_PEER_DATA_DIR
-                                                                         << "'); this peer comparison did not run");
+    rlfd::test::peer_data_missing("pbdlib-oracle/tpgmm01");
     return;
   }
   using G = rlfd::Gaussian<double, 2>;

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "support/approx.hpp"
+#include "support/peer_data.hpp"
 #include "support/no_alloc.hpp"
 
 namespace {
@@ -203,13 +204,12 @@ TEST_CASE("Fixed-size to_local and to_world of a vector do not allocate", "[core
   RLFD_CHECK_APPROX(y, x, 1e-13, 0);
 }
 
-TEST_CASE("Frame-local data matches pbdlib's A\\(x-b) (tpgmm01)", "[core][task_frame][peer]") {
+TEST_CASE("Frame-local data matches pbdlib's A^-1 (x - b) (tpgmm01)", "[core][task_frame][peer]") {
   const std::string dir = std::string(RLFD_PEER_DATA_DIR) + "/pbdlib-oracle/tpgmm01/";
   Eigen::MatrixXd frames, demos, local;
   if (std::string(RLFD_PEER_DATA_DIR).empty() || !read_rows(dir + "frames.csv", frames) ||
       !read_rows(dir + "demos.csv", demos) || !read_rows(dir + "data_in_frames.csv", local)) {
-    WARN("SKIPPED: pbdlib oracle data not found (RLFD_PEER_DATA_DIR = '" << RLFD_PEER_DATA_DIR
-                                                                         << "'); this peer comparison did not run");
+    rlfd::test::peer_data_missing("pbdlib-oracle/tpgmm01");
     return;
   }
   // frames.csv: demo, frame, A11, A12, A21, A22, b1, b2 (A row-major).

@@ -5,6 +5,7 @@
 #include "rlfd/core/quaternion.hpp"
 #include "rlfd/io/csv.hpp"
 #include "support/approx.hpp"
+#include "support/peer_data.hpp"
 #include "support/no_alloc.hpp"
 
 #include <catch2/catch.hpp>
@@ -417,7 +418,7 @@ double info_value(const std::string& file, const std::string& key) {
 TEST_CASE("pbdlib DTW oracle: window 50, no window, weighted, unequal lengths", "[learn][dtw][peer]") {
   const std::string dir = peer_dir().empty() ? std::string() : peer_dir() + "/pbdlib-oracle/dtw01/";
   if (dir.empty() || !file_exists(dir + "demo_DTW01_input.csv")) {
-    WARN("SKIPPED: pbdlib DTW oracle not found (RLFD_PEER_DATA_DIR = '" << peer_dir() << "')");
+    rlfd::test::peer_data_missing("pbdlib-oracle/dtw01/demo_DTW01_input.csv");
     return;
   }
   const rlfd::CsvTable input = rlfd::read_csv(dir + "demo_DTW01_input.csv");

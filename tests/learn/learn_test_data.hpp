@@ -5,6 +5,7 @@
 
 #include "rlfd/learn/gmm.hpp"
 #include "support/approx.hpp"
+#include "support/peer_data.hpp"
 
 #include <Eigen/Core>
 #include <catch2/catch.hpp>
@@ -50,17 +51,14 @@ inline Csv read_csv(const std::string& path) {
   return csv;
 }
 
-/// The pbdlib oracle folder, or "" (after a WARN) when the peer data is not available.
+/// The pbdlib oracle folder, or "" when the peer data is not available (reported by peer_data_missing:
+/// a failure under RLFD_REQUIRE_PEER_DATA, a skip line otherwise).
 inline std::string pbdlib_oracle_dir() {
   const std::string root = RLFD_PEER_DATA_DIR;
-  if (root.empty()) {
-    WARN("RLFD_PEER_DATA_DIR is empty: pbdlib agreement test SKIPPED");
-    return "";
-  }
   const std::string dir = root + "/pbdlib-oracle";
   std::ifstream probe(dir + "/FORMATS.md");
-  if (!probe) {
-    WARN("no pbdlib-oracle folder under " << root << ": pbdlib agreement test SKIPPED");
+  if (root.empty() || !probe) {
+    rlfd::test::peer_data_missing("pbdlib-oracle/FORMATS.md");
     return "";
   }
   return dir;

@@ -4,6 +4,7 @@
 #include "rlfd/robot/yumi.hpp"
 
 #include "support/approx.hpp"
+#include "support/peer_data.hpp"
 #include "support/finite_difference.hpp"
 #include "support/no_alloc.hpp"
 
@@ -325,7 +326,7 @@ TEST_CASE("YuMi ABB-nominal geometry reproduces RobotStudio flange poses", "[rob
   const std::string peer = RLFD_PEER_DATA_DIR;
   const std::string path = peer + "/yumi/robotstudio_cases.csv";
   if (peer.empty() || !std::ifstream(path).good()) {
-    WARN("SKIPPED: RobotStudio reference poses not found (RLFD_PEER_DATA_DIR = '" << peer << "')");
+    rlfd::test::peer_data_missing("yumi/robotstudio_cases.csv");
     return;
   }
   const auto rows = read_numeric_rows(path);
