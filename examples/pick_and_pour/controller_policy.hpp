@@ -34,14 +34,16 @@ class ControllerPolicy {
     controller_.reset();
     controller_.detach_all();
     clock_.reset(0.0);
+    controller_.set_time_rate(1.0);
   }
   /// The model time of the next step() at trial time t: the task clock's, or t.
   double model_time(double t) const { return use_clock_ ? clock_.time() : t; }
   void set_frames(const std::array<Frame, kNumFrames>& frames) { frame_status_ = controller_.update_frames(frames.data(), kNumFrames); }
   void attach_can() { controller_.attach_capsule(can_.p0, can_.p1, can_.radius); }
   const PolicyCommand& step(double t, const JointVector& q, const rlfd::Obstacle<double>* obstacles, int count, double dt) {
-    // On the task clock the controller gets controller_time(): its feed-forward then moves at the clock's rate.
-    const double t_model = use_clock_ ? clock_.controller_time(controller_.settings().clik.gain_position) : t;
+    // On the task clock the controller gets τ and the clock's rate, which scales its feed-forward.
+    const double t_model = use_clock_ ? clock_.time() : t;
+    if (use_clock_) controller_.set_time_rate(clock_.rate());
     const Controller::Command& c = controller_.step(t_model, q, obstacles, count, dt);
     if (use_clock_) clock_.advance(c.k, dt);
     cmd_.t_model = t_model;

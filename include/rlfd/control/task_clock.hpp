@@ -13,9 +13,9 @@
 /// always 1), with k ≤ k_stop it stops, in between it runs at the linear rate f(k). It resumes from a
 /// stop to full rate in resume_time at the earliest, so the target's velocity r·ẋ_n never jumps up.
 ///
-/// The feed-forward of a CLIK task velocity v = K e + ẋ_n(t) assumes that the model time advances at
-/// one unit per second (ReactiveControllerSettings::model_time_rate = 1). controller_time() is the time
-/// to pass to such a controller so that, to first order, it tracks the clock's target with the
+/// ReactiveController takes τ as its t and r by set_time_rate(r), which scales its feed-forward to r ẋ_n.
+/// A controller whose feed-forward v = K e + ẋ_n(t) assumes that the model time advances at one unit per
+/// second gets controller_time() instead, so that, to first order, it tracks the clock's target with the
 /// feed-forward scaled by r: evaluating at t' = τ − (1 − r)/K gives
 ///     K (x_n(t') − x) + ẋ_n(t') = K (x_n(τ) − x) + r ẋ_n(τ) + O(K ((1 − r)/K)² ẍ_n)
 /// (exact when x_n is linear in time). At r = 1, t' = τ.
