@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cstdio>
@@ -153,6 +154,11 @@ inline CsvTable parse_csv(std::string_view text, const std::string& source, cons
         table.columns.emplace_back(f.text);
       }
       have_header = true;
+      // At most one data row per remaining line: one allocation for the values and their line numbers.
+      const std::string_view rest = text.substr(std::min(pos, text.size()));
+      const auto lines = static_cast<std::size_t>(std::count(rest.begin(), rest.end(), '\n')) + 1;
+      flat.reserve(lines * table.columns.size());
+      table.line_numbers.reserve(lines);
       continue;
     }
     if (fields.size() != table.columns.size()) {
@@ -207,10 +213,26 @@ inline CsvTable parse_csv(std::string_view text, const std::string& source, cons
 inline CsvTable read_csv(const std::string& path, const CsvReadOptions& options) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path + ": cannot open the file for reading");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) throw std::runtime_error(path + ": read error");
-  return parse_csv(buffer.str(), path, options);
+  // A regular file is read into one buffer of its size; a stream without a size (a pipe) through a
+  // string stream.
+  std::string text;
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (size >= 0) {
+    in.seekg(0, std::ios::beg);
+    text.resize(static_cast<std::size_t>(size));
+    in.read(text.data(), static_cast<std::streamsize>(size));
+    if (in.bad() || in.gcount() != static_cast<std::streamsize>(size)) {
+      throw std::runtime_error(path + ": read error");
+    }
+  } else {
+    in.clear();
+    std::ostringstream buffer;
+    buffer << in.rdbuf();
+    if (in.bad()) throw std::runtime_error(path + ": read error");
+    text = buffer.str();
+  }
+  return parse_csv(text, path, options);
 }
 
 inline std::string format_number(double value) {

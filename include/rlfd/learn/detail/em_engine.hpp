@@ -266,10 +266,13 @@ class EmEngine {
   /// Quadratic features φ(x) of every sample, built once (they do not depend on the model), stored
   /// chunk by chunk feature-major: feature f of sample j is fb_(chunk·nf + f, j mod C). The columns past
   /// N in the last chunk are all zero (also the constant feature), so they add nothing to the moments.
+  /// Every other entry is written once below: only those padding columns are cleared.
   void build_features() {
     const Eigen::Index per_frame = tri() + D_;
     constexpr Eigen::Index c_len = kEmFeatureChunk;
-    fb_.setZero();
+    const Eigen::Index used = N_ - (num_chunks_ - 1) * c_len;  // samples in the last chunk
+    Scalar* last = fb_.data() + (num_chunks_ - 1) * nf_ * c_len;
+    for (Eigen::Index f = 0; f < nf_; ++f) std::fill(last + f * c_len + used, last + (f + 1) * c_len, Scalar(0));
     Eigen::Matrix<Scalar, Eigen::Dynamic, 1> xc(D_);
     for (Eigen::Index j = 0; j < N_; ++j) {
       Scalar* out = fb_.data() + (j / c_len) * nf_ * c_len + (j % c_len);
