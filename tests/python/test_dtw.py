@@ -122,7 +122,8 @@ def test_learn_dtw_weights_matches_the_cli_bit_for_bit(cli, tmp_path):
     weights = read_csv(tmp_path / "aligned" / "weights.csv")[1]
     assert np.array_equal(r.alpha, weights[:, 1]) and np.array_equal(r.beta, weights[:, 2])
     assert np.allclose(r.alpha + r.beta, 1.0)
-    assert len(r.history) == r.iterations and r.history[-1]["reference"] == r.reference
+    # Everything but the history comes from the final weights: the reference is Eq. (3)'s choice with them.
+    assert len(r.history) == r.iterations and r.reference == int(np.argmin(r.similarity))
 
 
 def test_reference_choice_and_alignment_match_numpy():
