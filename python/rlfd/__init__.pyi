@@ -413,6 +413,10 @@ class ReactiveController:
     @property
     def n_attached(self) -> int: """Attached capsules."""
     def reset(self) -> None: """Forgets the state between trials."""
+    def set_time_rate(self, rate: float) -> None:
+        """The caller's model-time rate from the next step on (scales the feed-forward); ValueError unless finite, >= 0."""
+    @property
+    def time_rate(self) -> float: """The rate of set_time_rate (1 by default)."""
     @property
     def n_frames(self) -> int: """P."""
     @property

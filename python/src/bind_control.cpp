@@ -87,6 +87,8 @@ class ControllerApi {
   virtual void detach_all() = 0;
   virtual int num_attached() const = 0;
   virtual void reset() = 0;
+  virtual bool set_time_rate(double rate) = 0;
+  virtual double time_rate() const = 0;
   virtual int num_frames() const = 0;
   virtual const Settings& settings() const = 0;
   virtual Vector7 q_min() const = 0;
@@ -114,6 +116,8 @@ class Controller final : public ControllerApi {
   void detach_all() override { c_.detach_all(); }
   int num_attached() const override { return c_.num_attached(); }
   void reset() override { c_.reset(); }
+  bool set_time_rate(double rate) override { return c_.set_time_rate(rate); }
+  double time_rate() const override { return c_.time_rate(); }
   int num_frames() const override { return c_.num_frames(); }
   const Settings& settings() const override { return c_.settings(); }
   Vector7 q_min() const override { return c_.chain().position_lower(); }
@@ -517,6 +521,17 @@ void bind_control(py::module_& m) {
       .def("detach_all", [](PyController& p) { p.c->detach_all(); }, "Removes every attached capsule.")
       .def_property_readonly("n_attached", [](const PyController& p) { return p.c->num_attached(); }, "Attached capsules.")
       .def("reset", [](PyController& p) { p.c->reset(); }, "Forgets k_last, ESF_min_last and the last command (frames and capsules stay).")
+      .def(
+          "set_time_rate",
+          [](PyController& p, double rate) {
+            if (!p.c->set_time_rate(rate))
+              bad_argument("ReactiveController.set_time_rate", "rate", "must be finite and >= 0");
+          },
+          py::arg("rate"),
+          "The rate r at which the caller advances the model time from the next step on, as a fraction of "
+          "model_time_rate (a task clock that slows the task while the arm evades): the feed-forward becomes r dmu/dt.")
+      .def_property_readonly("time_rate", [](const PyController& p) { return p.c->time_rate(); },
+                             "The rate of set_time_rate (1 by default).")
       .def_property_readonly("n_frames", [](const PyController& p) { return p.c->num_frames(); }, "P.")
       .def_readonly("arm", &PyController::arm, "'left' or 'right'.")
       .def_property_readonly("settings", [](const PyController& p) { return settings_dict(p.c->settings()); },

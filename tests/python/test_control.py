@@ -167,3 +167,23 @@ def test_controller_bad_input_is_a_value_error():
         rlfd.simulate(model, frames, Q0, dt=0.01)
     assert c.attach_capsule([0, 0, 0], [0, 0, 0.1], 0.03) == 0 and c.n_attached == 1
     assert c.step(0.0, Q0).status == "ok"
+
+
+def test_controller_time_rate_scales_the_feed_forward():
+    # With the task alone (no obstacles, no limit active) q̇ = J† (K e + r ẋ_n) is affine in the rate r.
+    model, frames = task_model(2, 20)
+    c = rlfd.ReactiveController(model, frames)
+    assert c.time_rate == 1.0
+    qdot = {}
+    for r in (0.0, 0.5, 1.0):
+        c.reset()
+        c.set_time_rate(r)
+        cmd = c.step(0.3, Q0)
+        assert cmd.status == "ok" and cmd.mode == "task"
+        qdot[r] = np.array(cmd.qdot)
+    assert np.linalg.norm(qdot[1.0] - qdot[0.0]) > 1e-6
+    assert np.allclose(qdot[0.5], 0.5 * (qdot[0.0] + qdot[1.0]), rtol=0, atol=1e-12)
+    for bad in (-0.1, np.nan, np.inf):
+        with pytest.raises(ValueError, match="set_time_rate: rate"):
+            c.set_time_rate(bad)
+    assert c.time_rate == 1.0
