@@ -44,6 +44,9 @@ struct ControllerOptions {
   /// that needs that joint then drifts: the YuMi's shoulder joint 2 works 15° from its lower limit).
   double joint_limit_margin = 20 * kDeg;
   double joint_limit_gain = 20.0;  ///< [rad/s] that push at the limit
+  /// The controller's saturation in the null space (ReactiveControllerSettings::saturate_joint_limits): a
+  /// joint its position limit stops is held and the task solved again over the others.
+  bool saturate_joint_limits = false;
   /// [s] the ESF's velocity gain, Eq. (7): the look-ahead on an approaching obstacle. The paper's α is
   /// its 30 ms cycle; 60 ms sees an obstacle at 1 m/s 6 cm ahead.
   double alpha = 0.06;
@@ -61,6 +64,7 @@ inline rlfd::ReactiveControllerSettings<double> controller_settings(rlfd::Contro
   s.adaptation.recovery_time = o.recovery_time;
   s.adaptation.on_contact = o.evade_on_contact ? rlfd::ContactPolicy::kEvadeOnly : rlfd::ContactPolicy::kProtectiveStop;
   s.keep_orientation = o.keep_orientation;
+  s.saturate_joint_limits = o.saturate_joint_limits;
   s.avoidance.alpha = o.alpha;
   s.avoidance.eta = o.eta;
   s.obstacle_capacity = 32;

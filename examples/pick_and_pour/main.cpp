@@ -63,6 +63,8 @@ controller (the paper's k table rho0 = 0.3 m, rho1 = 0.2 m, lambda = 1; the defa
   --limit-margin DEG       within this of a joint limit, push the joint away in the null space of the task
                            (default 20; 0: off)
   --limit-gain X           that push at the limit [rad/s] (default 20)
+  --saturate-limits on|off the controller solves the task again without a joint its position limit stops
+                           (saturation in the null space; default off)
   --alpha S                the ESF's velocity gain, Eq. (7) (default 0.06; the paper's 0.03)
   --eta X                  eta of Eq. (12) (default 100)
 )";
@@ -196,6 +198,9 @@ Options parse(int argc, char** argv) {
     } else if (flag == "--limit-margin") {
       o.controller.joint_limit_margin = parse_number(flag, v) * pp::kDeg;
       if (!(o.controller.joint_limit_margin >= 0)) throw UsageError("--limit-margin must be >= 0");
+    } else if (flag == "--saturate-limits") {
+      if (v != "on" && v != "off") throw UsageError("--saturate-limits: on or off, got '" + v + "'");
+      o.controller.saturate_joint_limits = v == "on";
     } else if (flag == "--limit-gain") {
       o.controller.joint_limit_gain = parse_number(flag, v);
     } else if (flag == "--alpha") {

@@ -401,7 +401,8 @@ class ReactiveController:
                  eta: float = ..., k_v: float = ..., exact_all_pairs: bool = ..., obstacle_capacity: int = ...,
                  attached_capsule_capacity: int = ..., velocity_limit_scale: float = ..., model_time_rate: float = ...,
                  output_regularization: float = ..., skip_negligible_components: bool = ...,
-                 keep_orientation: bool = ..., rigid_frames: bool = ...) -> None: ...
+                 keep_orientation: bool = ..., saturate_joint_limits: bool = ...,
+                 rigid_frames: bool = ...) -> None: ...
     def update_frames(self, frames: Frames) -> Literal["ok", "degenerate_product", "invalid_frame"]:
         """New task frames."""
     def step(self, t: float, q: ArrayLike, obstacles: Optional[ArrayLike] = None, dt: float = 0.001, *,

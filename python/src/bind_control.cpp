@@ -213,7 +213,7 @@ const std::vector<std::string>& setting_names() {
       "policy", "gain_position", "gain_orientation", "feed_forward", "damping_max", "singular_threshold", "rho0", "rho1",
       "tube_lambda", "recovery_time", "on_contact", "alpha", "eta", "k_v", "exact_all_pairs", "obstacle_capacity",
       "attached_capsule_capacity", "velocity_limit_scale", "model_time_rate", "output_regularization",
-      "skip_negligible_components", "keep_orientation", "rigid_frames"};
+      "skip_negligible_components", "keep_orientation", "saturate_joint_limits", "rigid_frames"};
   return names;
 }
 
@@ -253,6 +253,7 @@ Settings settings_from(const py::kwargs& kw, const char* fn) {
     else if (key == "output_regularization") s.output_regularization = num();
     else if (key == "skip_negligible_components") s.skip_negligible_components = py::cast<bool>(v);
     else if (key == "keep_orientation") s.keep_orientation = py::cast<bool>(v);
+    else if (key == "saturate_joint_limits") s.saturate_joint_limits = py::cast<bool>(v);
     else if (key == "rigid_frames") s.rigid_frames = py::cast<bool>(v);
     else {
       std::string all;
@@ -290,6 +291,7 @@ py::dict settings_dict(const Settings& s) {
   d["output_regularization"] = s.output_regularization;
   d["skip_negligible_components"] = s.skip_negligible_components;
   d["keep_orientation"] = s.keep_orientation;
+  d["saturate_joint_limits"] = s.saturate_joint_limits;
   d["rigid_frames"] = s.rigid_frames;
   return d;
 }
@@ -475,7 +477,7 @@ void bind_control(py::module_& m) {
            "gain_orientation, feed_forward, damping_max, singular_threshold, rho0, rho1, tube_lambda, recovery_time, "
            "on_contact ('stop', 'evade'), alpha, eta, k_v, exact_all_pairs, obstacle_capacity, "
            "attached_capsule_capacity, velocity_limit_scale, model_time_rate, output_regularization, "
-           "skip_negligible_components, keep_orientation, rigid_frames. Raises ValueError on a bad setting or model.")
+           "skip_negligible_components, keep_orientation, saturate_joint_limits, rigid_frames. Raises ValueError on a bad setting or model.")
       .def(
           "update_frames",
           [](PyController& p, const py::handle& frames) {

@@ -438,6 +438,52 @@ TEST_CASE("Controller: joint position limits stop motion past them; speed limits
   CHECK(c2.chain().within_limits(q));
 }
 
+TEST_CASE("Controller: saturation in the null space gives a held joint's share of the task to the others",
+          "[control][controller]") {
+  // Joint 1 at its upper limit, the target beyond it (as above). Without saturation the clamp loses joint 1's
+  // share of the task velocity; with it the other six joints take it over: J q̇ = v (v from the command's own
+  // pose error), joint 1 held, checked against the SVD damped pseudo-inverse of J without joint 1's column.
+  Vec7 q_at = kOther;
+  q_at(0) = Arm::q_max[0];
+  Vec7 q_beyond = q_at;
+  q_beyond(0) += 0.3;
+  const auto model = rlfd::test::still_task<Arm, double>(q_beyond, 2, 2);
+  auto s = settings_snap();
+  s.clik.feed_forward = false;
+  s.clik.gain_position = 0.5;  // no speed limit applies
+  s.clik.gain_orientation = 0.5;
+  rlfd::ReactiveController<Arm> plain(model, s);
+  s.saturate_joint_limits = true;
+  rlfd::ReactiveController<Arm> saturated(model, s);
+  const auto& a = plain.step(0.5, q_at, nullptr, 0, 0.001);
+  const auto& b = saturated.step(0.5, q_at, nullptr, 0, 0.001);
+  REQUIRE(a.status == rlfd::ControlStatus::kOk);
+  REQUIRE(b.status == rlfd::ControlStatus::kOk);
+  REQUIRE(a.position_limited_joints == 1);
+  CHECK(b.position_limited_joints == 1);
+  CHECK(a.qdot(0) == 0.0);
+  CHECK(b.qdot(0) == 0.0);
+  rlfd::SerialChain<Arm>::Jacobian J;
+  saturated.chain().tool_jacobian(saturated.kinematics(), J);
+  const Eigen::Matrix<double, 6, 1> v = task_v(b, s.clik);
+  rlfd::SerialChain<Arm>::Jacobian Js = J;
+  Js.col(0).setZero();
+  const Vec7 expected = svd_damped_pinv<7>(Js, 0.0) * v;
+  CHECK((b.qdot - expected).norm() < 1e-9 * expected.norm());
+  const double err_plain = (J * a.qdot - v).norm(), err_saturated = (J * b.qdot - v).norm();
+  INFO("task velocity error: clamped " << err_plain << ", saturated " << err_saturated << ", |v| " << v.norm());
+  CHECK(err_saturated < 1e-9 * v.norm());
+  CHECK(err_plain > 0.1 * v.norm());
+  // In a closed loop joint 1 never passes its limit.
+  Vec7 q = q_at;
+  for (int i = 0; i < 300; ++i) {
+    const auto& k = saturated.step(0.5, q, nullptr, 0, 0.001);
+    REQUIRE(q(0) + k.qdot(0) * 0.001 <= Arm::q_max[0] + 1e-12);
+    q += k.qdot * 0.001;
+  }
+  CHECK(saturated.chain().within_limits(q));
+}
+
 TEST_CASE("Controller: bad input gives q̇ = 0 and a status naming it", "[control][controller]") {
   const auto model = rlfd::test::still_task<Arm, double>(kOther, 2, 2);
   rlfd::ReactiveController<Arm> c(model);
@@ -580,6 +626,7 @@ TEST_CASE("Controller robustness: seeded random calls never throw, q̇ finite an
   rlfd::ReactiveController<Arm> clik(model, [] {
     auto s2 = rlfd::ReactiveControllerSettings<double>();
     s2.policy = rlfd::ControlPolicy::kClikOnly;
+    s2.saturate_joint_limits = true;  // the saturation's re-solves meet q in and out of the limits too
     return s2;
   }());
   c.attach_capsule(Eigen::Vector3d(0, 0, 0.02), Eigen::Vector3d(0, 0, 0.14), 0.033);

@@ -123,6 +123,11 @@ struct ReactiveControllerSettings {
   /// orientation rows at 1 (Eq. (15) with K = diag(k, k, k, 1, 1, 1)), so that a carried object stays upright
   /// while the arm evades. Off: the paper's Eq. (15), every row relaxed by k.
   bool keep_orientation = false;
+  /// Beyond the paper: when the joint position limits stop a joint (it would pass its limit within dt), the
+  /// command is solved again with that joint held at what the limit allows and the task (and q̇0) given to the
+  /// others (saturation in the null space), until no free joint passes a limit. Off: the stopped joint's share
+  /// of the task is lost for that cycle.
+  bool saturate_joint_limits = false;
   /// The frames are rigid (every A orthogonal, as TaskFrame::from_pose gives): A⁻ᵀ = A, no inversion per
   /// frame change. update_frames() then refuses a frame whose A is not orthogonal to √ε (kInvalidFrame).
   bool rigid_frames = true;
@@ -517,17 +522,23 @@ class ReactiveController {
       qdot = kd.k * dls_.solve(v);
     }
 
-    // 8. Limits: no motion past a position limit within dt, then one uniform scale for the speed limits.
+    // 8. Limits: no motion past a position limit within dt (with saturate_joint_limits the task is solved
+    //    again without the joints so held), then one uniform scale for the speed limits.
     int limited = 0;
     const JointVector& lo = chain_.position_lower();
     const JointVector& hi = chain_.position_upper();
+    if (settings_.saturate_joint_limits && kd.mode != ControlMode::kStop)
+      limited = saturate(q, dt, v, kd, qdot);
     for (int i = 0; i < dof; ++i) {
       const Scalar room_up = (hi(i) - q(i)) / dt, room_down = (lo(i) - q(i)) / dt;  // allowed rates
+      Scalar allowed = qdot(i);
       if (qdot(i) > room_up) {
-        qdot(i) = room_up > Scalar(0) ? room_up : Scalar(0);
-        ++limited;
+        allowed = room_up > Scalar(0) ? room_up : Scalar(0);
       } else if (qdot(i) < room_down) {
-        qdot(i) = room_down < Scalar(0) ? room_down : Scalar(0);
+        allowed = room_down < Scalar(0) ? room_down : Scalar(0);
+      }
+      if (allowed != qdot(i)) {  // (a joint already held by the saturation is not counted twice)
+        qdot(i) = allowed;
         ++limited;
       }
     }
@@ -571,6 +582,60 @@ class ReactiveController {
     return cmd_;
   }
 
+  /// Saturation in the null space: joints that would pass a position limit within dt are held at what the
+  /// limit allows (q̇_i = 0 or the rate that reaches the limit), their share of the task, J_H q̇_H, is taken
+  /// off v, and Eq. (15) is solved again over the free joints (J with the held columns zeroed, q̇0 without the
+  /// held joints); repeated while a free joint passes a limit (at most dof times). Returns the number held.
+  int saturate(const JointVector& q, const Scalar& dt, const Vector6& v, const KDecision<Scalar>& kd,
+               JointVector& qdot) noexcept {
+    const JointVector& lo = chain_.position_lower();
+    const JointVector& hi = chain_.position_upper();
+    JointVector held = JointVector::Zero();  // 1 for a held joint
+    JointVector held_rate = JointVector::Zero();
+    int count = 0;
+    for (int round = 0; round < dof; ++round) {
+      bool more = false;
+      for (int i = 0; i < dof; ++i) {
+        if (held(i) != Scalar(0)) continue;
+        const Scalar room_up = (hi(i) - q(i)) / dt, room_down = (lo(i) - q(i)) / dt;
+        if (qdot(i) > room_up) {
+          held_rate(i) = room_up > Scalar(0) ? room_up : Scalar(0);
+        } else if (qdot(i) < room_down) {
+          held_rate(i) = room_down < Scalar(0) ? room_down : Scalar(0);
+        } else {
+          continue;
+        }
+        held(i) = Scalar(1);
+        ++count;
+        more = true;
+      }
+      if (!more || count >= dof) break;
+      Js_ = J_;
+      JointVector q0_free = qdot0_;
+      for (int i = 0; i < dof; ++i)
+        if (held(i) != Scalar(0)) {
+          Js_.col(i).setZero();
+          q0_free(i) = Scalar(0);
+        }
+      if (!dls_saturated_.factor(Js_, settings_.clik)) break;  // the clamps of step 8 still hold
+      const Vector6 v_free = v - J_ * held_rate;
+      if (kd.use_avoidance && settings_.keep_orientation) {
+        Vector6 k_rows;
+        k_rows << kd.k, kd.k, kd.k, Scalar(1), Scalar(1), Scalar(1);
+        qdot = dls_saturated_.command(v_free, q0_free, k_rows);
+      } else if (kd.use_avoidance) {
+        qdot = dls_saturated_.command(v_free, q0_free, kd.k);
+      } else {
+        qdot = kd.k * dls_saturated_.solve(v_free);
+      }
+      for (int i = 0; i < dof; ++i)
+        if (held(i) != Scalar(0)) qdot(i) = held_rate(i);
+    }
+    for (int i = 0; i < dof; ++i)
+      if (held(i) != Scalar(0)) qdot(i) = held_rate(i);
+    return count;
+  }
+
   ReactiveControllerSettings<Scalar> settings_;
   Chain chain_;
   Gmr8 tp_gmr_;
@@ -578,8 +643,10 @@ class ReactiveController {
   KAdaptation<Scalar> adaptation_;
   WholeArmAvoidance<Model, Scalar> avoidance_;
   DlsSolver<Scalar, dof> dls_;
+  DlsSolver<Scalar, dof> dls_saturated_;  ///< the solve over the free joints (saturate_joint_limits)
   typename Chain::Data data_;
   typename Chain::Jacobian J_;
+  typename Chain::Jacobian Js_;
   typename Chain::LinearJacobian Jp_;
   std::vector<AttachedCapsule<Scalar>> attached_;
   int num_attached_ = 0;
