@@ -232,12 +232,19 @@ BENCHMARK_TEMPLATE(BM_controller_step, float)
     ->ArgsProduct({{1, 8, 64}, {1, 0}, {0}})
     ->Args({8, 1, 1});
 
-/// The tail beyond the median: the 99th percentile, and the share of cycles slower than 3× the median.
-void report_tail(benchmark::State& state, const std::vector<double>& sorted) {
-  const double median = sorted[sorted.size() / 2];
-  const auto slow = std::upper_bound(sorted.begin(), sorted.end(), 3 * median);
-  state.counters["p99_us"] = sorted[static_cast<std::size_t>(0.99 * static_cast<double>(sorted.size()))];
-  state.counters["share_over_3x_median"] = static_cast<double>(sorted.end() - slow) / static_cast<double>(sorted.size());
+/// Counters of per-cycle times [µs]: median, 99th and 99.9th percentiles, maximum, p99.9 / median, and the
+/// share of cycles slower than 3× the median.
+void report_cycle_times(benchmark::State& state, std::vector<double> us) {
+  std::sort(us.begin(), us.end());
+  const auto at = [&](double quantile) { return us[static_cast<std::size_t>(quantile * static_cast<double>(us.size()))]; };
+  const double median = us[us.size() / 2];
+  state.counters["median_us"] = median;
+  state.counters["p99_us"] = at(0.99);
+  state.counters["p999_us"] = at(0.999);
+  state.counters["max_us"] = us.back();
+  state.counters["p999_over_median"] = at(0.999) / median;
+  const auto slow = std::upper_bound(us.begin(), us.end(), 3 * median);
+  state.counters["share_over_3x_median"] = static_cast<double>(us.end() - slow) / static_cast<double>(us.size());
 }
 
 /// 10^5 consecutive cycles of the moving scene (frames moving, 8 obstacles), each timed with
@@ -263,13 +270,7 @@ void BM_controller_jitter(benchmark::State& state) {
       scene.advance(0.001);
     }
   }
-  std::vector<double> sorted = us;
-  std::sort(sorted.begin(), sorted.end());
-  state.counters["median_us"] = sorted[kCycles / 2];
-  state.counters["p999_us"] = sorted[static_cast<std::size_t>(0.999 * kCycles)];
-  state.counters["max_us"] = sorted.back();
-  state.counters["p999_over_median"] = sorted[static_cast<std::size_t>(0.999 * kCycles)] / sorted[kCycles / 2];
-  report_tail(state, sorted);
+  report_cycle_times(state, us);
 }
 BENCHMARK_TEMPLATE(BM_controller_jitter, double)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_controller_jitter, float)->Iterations(1)->Unit(benchmark::kMillisecond);
@@ -301,13 +302,7 @@ void BM_reference_jitter_constant_work(benchmark::State& state) {
       us[static_cast<std::size_t>(i)] = std::chrono::duration<double, std::micro>(t1 - t0).count();
     }
   }
-  std::vector<double> sorted = us;
-  std::sort(sorted.begin(), sorted.end());
-  state.counters["median_us"] = sorted[kCycles / 2];
-  state.counters["p999_us"] = sorted[static_cast<std::size_t>(0.999 * kCycles)];
-  state.counters["max_us"] = sorted.back();
-  state.counters["p999_over_median"] = sorted[static_cast<std::size_t>(0.999 * kCycles)] / sorted[kCycles / 2];
-  report_tail(state, sorted);
+  report_cycle_times(state, us);
 }
 BENCHMARK_TEMPLATE(BM_reference_jitter_constant_work, double)->Iterations(1)->Unit(benchmark::kMillisecond);
 

@@ -509,18 +509,8 @@ class ReactiveController {
     }
     const Vector6 v = task_velocity(e, ff, settings_.clik);
     if (!dls_.factor(J_, settings_.clik)) return fail(ControlStatus::kNumericalFailure);
-    JointVector qdot;
-    if (kd.mode == ControlMode::kStop) {
-      qdot.setZero();
-    } else if (kd.use_avoidance && settings_.keep_orientation) {
-      Vector6 k_rows;
-      k_rows << kd.k, kd.k, kd.k, Scalar(1), Scalar(1), Scalar(1);
-      qdot = dls_.command(v, qdot0_, k_rows);
-    } else if (kd.use_avoidance) {
-      qdot = dls_.command(v, qdot0_, kd.k);
-    } else {
-      qdot = kd.k * dls_.solve(v);
-    }
+    JointVector qdot = JointVector::Zero();
+    if (kd.mode != ControlMode::kStop) qdot = eq15(dls_, v, qdot0_, kd);
 
     // 8. Limits: no motion past a position limit within dt (with saturate_joint_limits the task is solved
     //    again without the joints so held), then one uniform scale for the speed limits.
@@ -582,6 +572,17 @@ class ReactiveController {
     return cmd_;
   }
 
+  /// Eq. (15) by the policy's k: q̇0 + k J† (v − J q̇0), the position rows only with keep_orientation, and
+  /// k J† v without avoidance, on a factored solver.
+  JointVector eq15(const DlsSolver<Scalar, dof>& solver, const Vector6& v, const JointVector& qdot0,
+                   const KDecision<Scalar>& kd) const noexcept {
+    if (!kd.use_avoidance) return kd.k * solver.solve(v);
+    if (!settings_.keep_orientation) return solver.command(v, qdot0, kd.k);
+    Vector6 k_rows;
+    k_rows << kd.k, kd.k, kd.k, Scalar(1), Scalar(1), Scalar(1);
+    return solver.command(v, qdot0, k_rows);
+  }
+
   /// Saturation in the null space: joints that would pass a position limit within dt are held at what the
   /// limit allows (q̇_i = 0 or the rate that reaches the limit), their share of the task, J_H q̇_H, is taken
   /// off v, and Eq. (15) is solved again over the free joints (J with the held columns zeroed, q̇0 without the
@@ -618,18 +619,7 @@ class ReactiveController {
           q0_free(i) = Scalar(0);
         }
       if (!dls_saturated_.factor(Js_, settings_.clik)) break;  // the clamps of step 8 still hold
-      const Vector6 v_free = v - J_ * held_rate;
-      if (kd.use_avoidance && settings_.keep_orientation) {
-        Vector6 k_rows;
-        k_rows << kd.k, kd.k, kd.k, Scalar(1), Scalar(1), Scalar(1);
-        qdot = dls_saturated_.command(v_free, q0_free, k_rows);
-      } else if (kd.use_avoidance) {
-        qdot = dls_saturated_.command(v_free, q0_free, kd.k);
-      } else {
-        qdot = kd.k * dls_saturated_.solve(v_free);
-      }
-      for (int i = 0; i < dof; ++i)
-        if (held(i) != Scalar(0)) qdot(i) = held_rate(i);
+      qdot = eq15(dls_saturated_, v - J_ * held_rate, q0_free, kd);  // held joints: 0 (zero columns)
     }
     for (int i = 0; i < dof; ++i)
       if (held(i) != Scalar(0)) qdot(i) = held_rate(i);
