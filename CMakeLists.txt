@@ -39,6 +39,14 @@ set(RLFD_PEER_DATA_DIR "" CACHE PATH
     "Folder with peer reference data (pbdlib-oracle/, yumi/, lasa/); empty = look for ../shared/data")
 option(RLFD_REQUIRE_PEER_DATA
        "Fail the oracle tests whose peer data is missing (CI) instead of skipping them with a message" OFF)
+# The pick-and-pour example's MuJoCo backend (--sim mujoco): on where MuJoCo is found (Debian: libmujoco-dev).
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+find_package(MuJoCo 2.2 QUIET)
+option(RLFD_BUILD_MUJOCO "Build the pick-and-pour example's MuJoCo backend (needs MuJoCo >= 2.2, Debian's libmujoco-dev)"
+       ${MuJoCo_FOUND})
+if(RLFD_BUILD_MUJOCO AND NOT MuJoCo_FOUND)
+  message(FATAL_ERROR "RLFD_BUILD_MUJOCO=ON but MuJoCo was not found (Debian: apt-get install libmujoco-dev)")
+endif()
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)

@@ -240,4 +240,79 @@ class CriteriaMonitor {
   bool carried_ = false, spilled_ = false, poured_over_ = false, poured_elsewhere_ = false;
 };
 
+// ------------------------------------------------------------------------------- physical criteria
+
+/// The physical criteria of the MuJoCo backend (mujoco_simulation.hpp): the can held from the grasp to
+/// the end of the pour, the water spilled before the pour and in the bucket at the end, contacts.
+struct PhysicalTolerances {
+  double max_spilled = 0.05;    ///< fraction of the water outside the can and the bucket before the pour
+  double min_in_bucket = 0.90;  ///< fraction of the water in the bucket at the end
+  double max_slip = 0.01;       ///< [m] held: the can stays this close to where the grasp holds it
+};
+
+/// What the physics says of one control cycle.
+struct PhysicalState {
+  double t = 0;
+  bool grasped = false;          ///< the grasp is engaged
+  bool before_pour = true;       ///< the model time is before the pour's start
+  bool during_hold = false;      ///< between the grasp time and the end of the pour (model time)
+  double slip = 0;               ///< [m] the can from where the grasp holds it
+  int water = 0, in_can = 0, in_bucket = 0, outside = 0;
+  double mesh_clearance = std::numeric_limits<double>::infinity();     ///< meshes (and the carried can) to obstacles
+  double capsule_clearance = std::numeric_limits<double>::infinity();  ///< rlfd's capsules (and the can's) to obstacles
+  int contacts = 0;              ///< arm, gripper or can geoms touching an obstacle
+};
+
+/// The physical outcome of a trial.
+struct PhysicalOutcome {
+  bool grasped = false, held = false, spill_ok = false, bucket_ok = false, contact_free = true;
+  bool success() const { return grasped && held && spill_ok && bucket_ok && contact_free; }
+  double max_slip = 0;             ///< [m] from the grasp to the end of the pour
+  double spilled = 0;              ///< largest fraction outside the can and the bucket before the pour
+  double in_bucket = 0;            ///< fraction in the bucket at the end
+  long contact_cycles = 0;         ///< cycles with a contact
+  double first_contact_time = std::numeric_limits<double>::quiet_NaN();
+  double min_mesh_clearance = std::numeric_limits<double>::infinity();
+  double min_capsule_clearance = std::numeric_limits<double>::infinity();
+  /// The smallest mesh clearance minus capsule clearance over the cycles where the mesh clearance is
+  /// known (within the obstacles' margin); ≥ 0 when the capsules contain the meshes.
+  double min_mesh_minus_capsule = std::numeric_limits<double>::infinity();
+  double worst_time = std::numeric_limits<double>::quiet_NaN();  ///< when that minimum occurred
+};
+
+/// Watches a MuJoCo trial cycle by cycle and decides the physical criteria.
+class PhysicalMonitor {
+ public:
+  explicit PhysicalMonitor(const PhysicalTolerances& tol) : tol_(tol) {}
+  void observe(const PhysicalState& s) {
+    out_.grasped = out_.grasped || s.grasped;
+    if (s.grasped && s.during_hold) out_.max_slip = std::max(out_.max_slip, s.slip);
+    if (s.before_pour && s.water > 0)
+      out_.spilled = std::max(out_.spilled, static_cast<double>(s.outside) / static_cast<double>(s.water));
+    if (s.water > 0) out_.in_bucket = static_cast<double>(s.in_bucket) / static_cast<double>(s.water);
+    if (s.contacts > 0) {
+      if (out_.contact_free) out_.first_contact_time = s.t;
+      out_.contact_free = false;
+      ++out_.contact_cycles;
+    }
+    out_.min_mesh_clearance = std::min(out_.min_mesh_clearance, s.mesh_clearance);
+    out_.min_capsule_clearance = std::min(out_.min_capsule_clearance, s.capsule_clearance);
+    if (std::isfinite(s.mesh_clearance) && s.mesh_clearance - s.capsule_clearance < out_.min_mesh_minus_capsule) {
+      out_.min_mesh_minus_capsule = s.mesh_clearance - s.capsule_clearance;
+      out_.worst_time = s.t;
+    }
+  }
+  PhysicalOutcome finish() const {
+    PhysicalOutcome o = out_;
+    o.held = o.grasped && o.max_slip <= tol_.max_slip;
+    o.spill_ok = o.grasped && o.spilled <= tol_.max_spilled;
+    o.bucket_ok = o.in_bucket >= tol_.min_in_bucket;
+    return o;
+  }
+
+ private:
+  PhysicalTolerances tol_;
+  PhysicalOutcome out_;
+};
+
 }  // namespace pick_and_pour
