@@ -260,6 +260,9 @@ struct PhysicalState {
   int water = 0, in_can = 0, in_bucket = 0, outside = 0;
   double mesh_clearance = std::numeric_limits<double>::infinity();     ///< meshes (and the carried can) to obstacles
   double capsule_clearance = std::numeric_limits<double>::infinity();  ///< rlfd's capsules (and the can's) to obstacles
+  /// The arm's and gripper's mesh clearance minus the arm's capsule clearance (+inf when no mesh is
+  /// within the obstacles' margin): ≥ 0 when the capsules contain the meshes.
+  double mesh_minus_capsule = std::numeric_limits<double>::infinity();
   int contacts = 0;              ///< arm, gripper or can geoms touching an obstacle
 };
 
@@ -274,8 +277,7 @@ struct PhysicalOutcome {
   double first_contact_time = std::numeric_limits<double>::quiet_NaN();
   double min_mesh_clearance = std::numeric_limits<double>::infinity();
   double min_capsule_clearance = std::numeric_limits<double>::infinity();
-  /// The smallest mesh clearance minus capsule clearance over the cycles where the mesh clearance is
-  /// known (within the obstacles' margin); ≥ 0 when the capsules contain the meshes.
+  /// The smallest PhysicalState::mesh_minus_capsule over the trial.
   double min_mesh_minus_capsule = std::numeric_limits<double>::infinity();
   double worst_time = std::numeric_limits<double>::quiet_NaN();  ///< when that minimum occurred
 };
@@ -297,8 +299,8 @@ class PhysicalMonitor {
     }
     out_.min_mesh_clearance = std::min(out_.min_mesh_clearance, s.mesh_clearance);
     out_.min_capsule_clearance = std::min(out_.min_capsule_clearance, s.capsule_clearance);
-    if (std::isfinite(s.mesh_clearance) && s.mesh_clearance - s.capsule_clearance < out_.min_mesh_minus_capsule) {
-      out_.min_mesh_minus_capsule = s.mesh_clearance - s.capsule_clearance;
+    if (s.mesh_minus_capsule < out_.min_mesh_minus_capsule) {
+      out_.min_mesh_minus_capsule = s.mesh_minus_capsule;
       out_.worst_time = s.t;
     }
   }

@@ -5,6 +5,9 @@
 // writes the demonstrations, the model, the trials and the control cycles into --out (docs/pick-and-pour.md).
 
 #include "runner.hpp"
+#ifdef RLFD_PICK_AND_POUR_MUJOCO
+#include "mujoco_plant.hpp"
+#endif
 
 #include "rlfd/io/csv.hpp"
 
@@ -43,6 +46,9 @@ TP-GMM with K by BIC, then closed-loop trials of the reactive controller among m
   --max-delay SECONDS      a trial may run this much longer while the task clock waits (default 5)
   --jobs N                 trials run in parallel (default: one per core)
   --demos N                demonstrations (default 12)
+  --sim kinematic|mujoco   the closed loop: q <- q + qdot*dt (default), or MuJoCo's dynamics with the YuMi's
+                           meshes, contacts and a can of water (built where MuJoCo is found)
+  --urdf FILE              --sim mujoco: the robot to load (default: the project's copy of yumi_mujoco.urdf)
 success criteria (docs/pick-and-pour.md):
   --grasp-tol M            TCP to the grasp pose at the grasp time (default 0.01)
   --grasp-angle-tol DEG    orientation to the grasp orientation (default 10)
@@ -164,6 +170,14 @@ Options parse(int argc, char** argv) {
     } else if (flag == "--demos") {
       o.demos = static_cast<int>(parse_integer(flag, v));
       if (o.demos < 2) throw UsageError("--demos must be >= 2");
+    } else if (flag == "--sim") {
+      if (v != "kinematic" && v != "mujoco") throw UsageError("--sim: kinematic or mujoco, got '" + v + "'");
+      o.mujoco = v == "mujoco";
+#ifndef RLFD_PICK_AND_POUR_MUJOCO
+      if (o.mujoco) throw UsageError("--sim mujoco: this build has no MuJoCo (Debian: apt-get install libmujoco-dev, then configure again)");
+#endif
+    } else if (flag == "--urdf") {
+      o.urdf = v;
     } else if (flag == "--grasp-tol") {
       o.tol.grasp_position = parse_number(flag, v);
     } else if (flag == "--grasp-angle-tol") {
@@ -228,6 +242,12 @@ int main(int argc, char** argv) {
   try {
     using clock = std::chrono::steady_clock;
     const auto t_start = clock::now();
+#ifdef RLFD_PICK_AND_POUR_MUJOCO
+    if (opt.mujoco) {
+      if (opt.urdf.empty()) opt.urdf = pp::default_yumi_urdf();
+      const pp::MujocoPlant check(opt.urdf);  // bad scene files are refused before the learning
+    }
+#endif
     fs::create_directories(opt.out);
     for (const char* sub : {"demos", "aligned_equal", "aligned_learned", "gmr", "sim"}) fs::create_directories(fs::path(opt.out) / sub);
     const std::string out = opt.out;
@@ -237,6 +257,7 @@ int main(int argc, char** argv) {
     const pp::Scene scene;
     const pp::PlacementRange range;
     const pp::Learned learned = pp::demonstrate_and_learn(opt, chain, scene, range, summary);
+    if (opt.mujoco) summary.add("sim", "mujoco " + opt.urdf);
     std::cout << summary.text << std::flush;
     pp::Summary results;
     pp::run_trials_and_write(opt, chain, scene, range, learned, summary, results, t_start);

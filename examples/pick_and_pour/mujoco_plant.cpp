@@ -229,12 +229,16 @@ void MujocoPlant::reset(const Scene& scene, const TrialSetup& trial, const Joint
     const int n = static_cast<int>(std::floor(2 * kPi * rr / (2 * r + 0.0002)));
     for (int j = 0; j < n; ++j) ring.emplace_back(rr * std::cos(2 * kPi * j / n + 0.1 * rr / r), rr * std::sin(2 * kPi * j / n + 0.1 * rr / r));
   }
+  std::string slides;
+  for (const char* axis : {"1 0 0", "0 1 0", "0 0 1"})
+    slides += "<joint type=\"slide\" axis=\"" + std::string(axis) + "\" damping=\"" + fmt(ps.water_drag) + "\"/>";
+  slides += "\n";
   for (int i = 0; i < ps.water; ++i) {
     const auto layer = static_cast<std::size_t>(i) / ring.size();
     const Vector2& p = ring[static_cast<std::size_t>(i) % ring.size()];
     const double z = scene.table_z + ps.wall + r + 0.0005 + static_cast<double>(layer) * (2 * r + 0.0005);
     world += "<body name=\"water" + std::to_string(i) + "\" pos=\"" + at(can.x() + p.x(), can.y() + p.y(), z) + "\">\n" +
-             "<joint type=\"slide\" axis=\"1 0 0\"/><joint type=\"slide\" axis=\"0 1 0\"/><joint type=\"slide\" axis=\"0 0 1\"/>\n" +
+             slides +
              geom("type=\"sphere\" size=\"" + fmt(r) + "\" density=\"1000\" condim=\"1\" " + bits(kWaterType, kWaterAffinity) +
                   " rgba=\"0.2 0.5 1 1\"") +
              "</body>\n";
@@ -258,7 +262,7 @@ void MujocoPlant::reset(const Scene& scene, const TrialSetup& trial, const Joint
   for (const auto& j : robot_joints)
     actuators += "<general name=\"servo_" + j + "\" joint=\"" + j + "\" gainprm=\"" + fmt(ps.kp) + "\" biastype=\"affine\" biasprm=\"0 " +
                  fmt(-ps.kp) + " 0\"/>\n";
-  actuators += "</actuator>\n<equality><weld name=\"grasp\" body1=\"gripper_l_base\" body2=\"can\" active=\"false\" solref=\"0.004 1\"/></equality>\n";
+  actuators += "</actuator>\n<equality><weld name=\"grasp\" body1=\"gripper_l_base\" body2=\"can\" active=\"false\" solref=\"0.02 1\"/></equality>\n";
 
   std::string xml = s.robot_xml;
   xml.insert(xml.rfind("</mujoco>"), actuators);

@@ -10,11 +10,11 @@
 //    τ = kp (q_ref − q) + kv (q̇ − q̇_measured) + bias(q, q̇). A position servo does not drift from the
 //    path the controller integrates (a velocity servo's error integrates), and its stiffness is a real
 //    robot's, so a contact pushes the arm off that path and the controller sees it in the measured q.
-//  - The grasp is a weld constraint switched on at the grasp time, holding the can at its pose
+//  - The grasp is a weld constraint (MuJoCo's default stiffness, solref 0.02 s) switched on at the grasp time, holding the can at its pose
 //    relative to the gripper at that instant. The YuMi Smart Gripper opens to 50 mm and the can is
 //    66 mm wide: the fingers cannot close on it. The gripper and the can do not collide.
 //  - The can is a 12-sided prism of thin boxes on a disc; the water is spheres on three slide joints
-//    (frictionless, so they do not need to roll); the bucket is a 16-sided open prism, a mocap body
+//    (frictionless, so they do not need to roll, with a linear drag); the bucket is a 16-sided open prism, a mocap body
 //    that follows the scenario's bucket path; every obstacle sphere is a mocap body on its path.
 //  - MuJoCo reports the distance of every geom pair closer than its margin: the obstacles have a
 //    margin (and an equal gap, so that only touching pairs push), which gives the mesh clearance of
@@ -42,6 +42,10 @@ struct PlantSettings {
   double margin = 0.1;         ///< [m] obstacle geoms report distances below this
   int water = 100;             ///< number of water spheres
   double water_radius = 0.006; ///< [m]
+  /// [N·s/m] the water's linear drag (the damping of its slide joints; 0.18 s time constant for a 0.9 g
+  /// sphere): frictionless spheres without it slide out of a tipped can faster than water pours, and
+  /// overshoot the bucket (docs/pick-and-pour.md, "MuJoCo").
+  double water_drag = 0.005;
   double wall = 0.003;         ///< [m] the can's wall thickness
 };
 

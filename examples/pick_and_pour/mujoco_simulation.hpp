@@ -120,11 +120,16 @@ MujocoTrialResult run_mujoco_trial(const TrialSetup& trial, Policy& policy, cons
     const CanPose can = carried ? grasped_can(scene, data.p_tool, data.R_tool) : standing_can(scene, trial.placement.can);
     const double clearance_now = arm_clearance(chain, data, scene, carried ? &can : nullptr, obstacles.data(),
                                                static_cast<int>(obstacles.size()));
-    MeshClearance mesh = plant.mesh_clearance(carried);
+    // The containment check compares the arm's meshes with the arm's capsules (the can is the scene's own
+    // prism, held by a weld that gives a little); the clearances of the record include the carried can.
+    const MeshClearance mesh_all = plant.mesh_clearance(carried);
+    MeshClearance mesh = plant.mesh_clearance(false);
     double capsules = capsule_clearance(chain, data, scene, carried, obstacles);
-    const double capsules_now = capsules, mesh_now = mesh.distance;
-    double worst = std::isfinite(mesh.distance) ? mesh.distance - capsules : std::numeric_limits<double>::infinity();
-    int contacts = mesh.contacts;
+    const double capsules_now = capsules, mesh_now = mesh_all.distance;
+    double mesh_min = mesh_all.distance;
+    double worst = std::isfinite(mesh.distance) ? mesh.distance - capsule_clearance(chain, data, scene, false, obstacles)
+                                                : std::numeric_limits<double>::infinity();
+    int contacts = mesh_all.contacts;
     const auto t0 = std::chrono::steady_clock::now();
     const PolicyCommand& cmd = policy.step(t, q, obstacles.data(), static_cast<int>(obstacles.size()), dt);
     const auto t1 = std::chrono::steady_clock::now();
@@ -138,15 +143,15 @@ MujocoTrialResult run_mujoco_trial(const TrialSetup& trial, Policy& policy, cons
         plant.begin_step();
         Chain::Data sub;
         chain.forward_kinematics(plant.q(), sub);
-        const MeshClearance m = plant.mesh_clearance(carried);
-        const double cap = capsule_clearance(chain, sub, scene, carried, obstacles);
-        contacts += m.contacts;
-        if (std::isfinite(m.distance) && m.distance - cap < worst) {
-          worst = m.distance - cap;
+        const MeshClearance all = plant.mesh_clearance(carried), m = plant.mesh_clearance(false);
+        contacts += all.contacts;
+        mesh_min = std::min(mesh_min, all.distance);
+        capsules = std::min(capsules, capsule_clearance(chain, sub, scene, carried, obstacles));
+        const double arm = capsule_clearance(chain, sub, scene, false, obstacles);
+        if (std::isfinite(m.distance) && m.distance - arm < worst) {
+          worst = m.distance - arm;
           mesh = m;
         }
-        mesh.distance = std::min(mesh.distance, m.distance);
-        capsules = std::min(capsules, cap);
       }
       plant.end_step(JointVector(q_ref + cmd.qdot * (h * static_cast<double>(j + 1))), cmd.qdot);
     }
@@ -181,8 +186,9 @@ MujocoTrialResult run_mujoco_trial(const TrialSetup& trial, Policy& policy, cons
     ps.in_can = w.in_can;
     ps.in_bucket = w.in_bucket;
     ps.outside = w.outside;
-    ps.mesh_clearance = std::isfinite(worst) ? capsules + worst : mesh.distance;
+    ps.mesh_clearance = mesh_min;
     ps.capsule_clearance = capsules;
+    ps.mesh_minus_capsule = worst;
     ps.contacts = contacts;
     physics.observe(ps);
     ps.mesh_clearance = mesh_now;  // the record keeps the cycle's first instant, as clearance does

@@ -40,6 +40,9 @@ struct Options {
   int demos = 12;
   pp::Tolerances tol;
   pp::ControllerOptions controller;
+  bool mujoco = false;        // --sim mujoco: the trials in MuJoCo (mujoco_simulation.hpp)
+  std::string urdf;           // --urdf: the robot MuJoCo loads (default: the project's copy)
+  pp::PhysicalTolerances physical;
 };
 
 /// `name value` lines, kept in order for stdout and summary.txt.

@@ -7,6 +7,9 @@
 #include "demonstrator.hpp"
 #include "scenarios.hpp"
 #include "simulation.hpp"
+#ifdef RLFD_PICK_AND_POUR_MUJOCO
+#include "mujoco_simulation.hpp"
+#endif
 
 #include "rlfd/io/csv.hpp"
 
@@ -29,6 +32,9 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
   const Learned& task = learned;
     const pp::JointVector q0 = pp::home_configuration(chain, scene);
     const pp::TaskTiming timing{task.events.grasp};
+#ifdef RLFD_PICK_AND_POUR_MUJOCO
+    const pp::MujocoTiming mujoco_timing{task.events.grasp, task.events.pour_start, task.events.pour_back};
+#endif
     pp::SimSettings sim;
     sim.dt = opt.dt;
     sim.max_delay = opt.max_delay;
@@ -109,6 +115,12 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
         "grasp_error", "grasp_angle_error_deg", "max_tilt_deg", "max_spill_tilt_deg", "max_pour_tilt_deg", "pour_distance",
         "min_clearance", "first_contact_t", "min_esf", "time_outside_tube", "time_task", "time_null_space", "time_variant",
         "time_stop", "failures", "final_error", "task_delay"};
+    // --sim mujoco: the physical criteria (mujoco_simulation.hpp).
+    if (opt.mujoco)
+      for (const char* c : {"physical_success", "held", "max_slip", "spilled", "in_bucket", "contact_free", "contact_cycles",
+                            "first_physical_contact_t", "min_mesh_clearance", "min_capsule_clearance", "min_mesh_minus_capsule",
+                            "worst_mesh"})
+        trial_columns.push_back(c);
     pp::TextFile trials_file(out + "/trials.csv");
     trials_file.write(pp::csv_header(trial_columns));
     pp::TextFile timing_file(out + "/timing.csv");
@@ -121,12 +133,18 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
       for (int i = 1; i <= max_spheres; ++i)
         for (const char* c : {"_x", "_y", "_z", "_r"}) cols.push_back("o" + std::to_string(i) + c);
       for (const char* c : {"mode", "k", "esf_min", "clearance", "t_model"}) cols.push_back(c);
+      if (opt.mujoco)
+        for (const char* c : {"capsule_clearance", "mesh_clearance", "water_in_can", "water_in_bucket", "water_outside", "held",
+                              "slip", "contacts", "mesh_minus_capsule"})
+          cols.push_back(c);
       cycles_file = std::make_unique<pp::TextFile>(out + "/cycles.csv");
       cycles_file->write(pp::csv_header(cols));
     }
 
     struct Done {
       pp::TrialResult result;
+      pp::PhysicalOutcome physics;  // --sim mujoco
+      std::string worst_mesh;
       std::string cycles;
     };
     // Per (scenario, controller): outcomes and step times, for the summary.
@@ -137,6 +155,7 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
       std::vector<double> delays;
       std::vector<float> step_us;
       long failures = 0;
+      std::vector<pp::PhysicalOutcome> physics;
     };
     std::map<std::pair<int, int>, Group> groups;
     const auto t_trials = clock::now();
@@ -153,8 +172,9 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
         pp::CsvRow row;
         const std::string prefix = std::string(pp::to_string(setup.scenario)) + "," + rlfd::to_string(tk.controller) + "," +
                                    std::to_string(setup.index);
-        d.result = pp::run_trial(setup, policy, chain, scene, q0, timing, sim, [&](const pp::CycleRecord& r) {
-          if (opt.cycles_every == 0 || cycle++ % opt.cycles_every != 0) return;
+        // One cycles.csv row, its physical columns (--sim mujoco) still to come; false: the cycle is not written.
+        auto cycle_row = [&](const pp::CycleRecord& r) {
+          if (opt.cycles_every == 0 || cycle++ % opt.cycles_every != 0) return false;
           row.str(prefix).num(r.t, 9);
           for (int k = 0; k < 7; ++k) row.num(r.q(k), 7);
           for (int k = 0; k < 3; ++k) row.num(r.p_tool(k), 7);
@@ -172,8 +192,28 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
           }
           row.integer(r.mode).num(r.k, 7).num(r.esf_min > 1e300 ? std::numeric_limits<double>::infinity() : r.esf_min, 7).num(r.clearance, 7);
           row.num(r.t_model, 9);
-          row.append_to(d.cycles);
-        });
+          return true;
+        };
+        if (!opt.mujoco) {
+          d.result = pp::run_trial(setup, policy, chain, scene, q0, timing, sim, [&](const pp::CycleRecord& r) {
+            if (cycle_row(r)) row.append_to(d.cycles);
+          });
+          return;
+        }
+#ifdef RLFD_PICK_AND_POUR_MUJOCO
+        pp::MujocoPlant plant(opt.urdf);
+        const pp::MujocoTrialResult m = pp::run_mujoco_trial(
+            setup, policy, chain, scene, q0, mujoco_timing, sim, opt.physical, plant, [&](const pp::MujocoCycleRecord& r) {
+              if (!cycle_row(r.base)) return;
+              const pp::PhysicalState& ps = r.physics;
+              row.num(ps.capsule_clearance, 7).num(ps.mesh_clearance, 7).integer(ps.in_can).integer(ps.in_bucket).integer(ps.outside);
+              row.flag(ps.grasped).num(ps.slip, 4).integer(ps.contacts).num(ps.mesh_minus_capsule, 7);
+              row.append_to(d.cycles);
+            });
+        d.result = m.kinematic;
+        d.physics = m.physics;
+        d.worst_mesh = m.worst_where;
+#endif
       });
       for (std::size_t j = 0; j < count; ++j) {
         const Task& tk = tasks[first + j];
@@ -191,6 +231,12 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
         row.num(o.first_contact_time).num(r.min_esf > 1e300 ? std::numeric_limits<double>::infinity() : r.min_esf);
         row.num(o.time_outside_tube).num(o.mode_time[0]).num(o.mode_time[1]).num(o.mode_time[2]).num(o.mode_time[3]);
         row.integer(r.failures).num(r.final_position_error).num(r.task_delay);
+        if (opt.mujoco) {
+          const pp::PhysicalOutcome& ph = done[j].physics;
+          row.flag(ph.success()).flag(ph.held).num(ph.max_slip).num(ph.spilled).num(ph.in_bucket).flag(ph.contact_free);
+          row.integer(ph.contact_cycles).num(ph.first_contact_time).num(ph.min_mesh_clearance).num(ph.min_capsule_clearance);
+          row.num(ph.min_mesh_minus_capsule).str(done[j].worst_mesh);
+        }
         trials_file.write(row.take());
         pp::CsvRow trow;
         trow.str(pp::to_string(s.scenario)).str(rlfd::to_string(tk.controller)).integer(s.index).integer(static_cast<long>(r.step_us.size()));
@@ -204,6 +250,7 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
         g.delays.push_back(r.task_delay);
         g.step_us.insert(g.step_us.end(), r.step_us.begin(), r.step_us.end());
         g.failures += r.failures;
+        if (opt.mujoco) g.physics.push_back(done[j].physics);
       }
     }
     trials_file.close();
@@ -271,6 +318,53 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
                       stop, delay_mean, delay_max, st_med, st_p99, st_max);
         table += line;
       }
+    if (opt.mujoco) {
+      // The physical criteria beside the kinematic ones of the same trials (the rows above).
+      table += "\n| scenario | controller | trials | physical success | kinematic success | both | held | spill ok | bucket ok | "
+               "contact-free | mean spilled | mean in bucket | min mesh clearance [m] | min capsule clearance [m] | min mesh − capsule [m] |\n"
+               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+      for (auto kind : opt.scenarios)
+        for (auto c : opt.controllers) {
+          Group& g = groups[{static_cast<int>(kind), static_cast<int>(c)}];
+          const std::string p = std::string(pp::to_string(kind)) + "." + rlfd::to_string(c) + ".physical_";
+          const double n = static_cast<double>(g.physics.size());
+          long ok = 0, kin = 0, both = 0, held = 0, spill = 0, bucket = 0, free = 0;
+          double spilled = 0, in_bucket = 0, mesh = std::numeric_limits<double>::infinity(), caps = mesh, diff = mesh;
+          for (std::size_t i = 0; i < g.physics.size(); ++i) {
+            const pp::PhysicalOutcome& o = g.physics[i];
+            ok += o.success();
+            kin += g.outcomes[i].success();
+            both += o.success() && g.outcomes[i].success();
+            held += o.held;
+            spill += o.spill_ok;
+            bucket += o.bucket_ok;
+            free += o.contact_free;
+            spilled += o.spilled / n;
+            in_bucket += o.in_bucket / n;
+            mesh = std::min(mesh, o.min_mesh_clearance);
+            caps = std::min(caps, o.min_capsule_clearance);
+            diff = std::min(diff, o.min_mesh_minus_capsule);
+          }
+          results.add(p + "success_rate", static_cast<double>(ok) / n);
+          results.add(p + "held_rate", static_cast<double>(held) / n);
+          results.add(p + "spill_ok_rate", static_cast<double>(spill) / n);
+          results.add(p + "bucket_ok_rate", static_cast<double>(bucket) / n);
+          results.add(p + "contacts", static_cast<long>(g.physics.size()) - free);
+          results.add(p + "spilled_mean", spilled);
+          results.add(p + "in_bucket_mean", in_bucket);
+          results.add(p + "min_mesh_clearance", mesh);
+          results.add(p + "min_capsule_clearance", caps);
+          results.add(p + "min_mesh_minus_capsule", diff);
+          auto metres = [](double v) { return std::isfinite(v) ? rlfd::format_number(std::round(v * 1e4) / 1e4) : std::string("—"); };
+          char line[512];
+          std::snprintf(line, sizeof line, "| %s | %s | %d | %.1f %% | %.1f %% | %.1f %% | %.1f %% | %.1f %% | %.1f %% | %.1f %% | %.3f | %.3f | %s | %s | %s |\n",
+                        pp::to_string(kind), rlfd::to_string(c), static_cast<int>(n), 100.0 * static_cast<double>(ok) / n,
+                        100.0 * static_cast<double>(kin) / n, 100.0 * static_cast<double>(both) / n, 100.0 * static_cast<double>(held) / n,
+                        100.0 * static_cast<double>(spill) / n, 100.0 * static_cast<double>(bucket) / n, 100.0 * static_cast<double>(free) / n,
+                        spilled, in_bucket, metres(mesh).c_str(), metres(caps).c_str(), metres(diff).c_str());
+          table += line;
+        }
+    }
 
     // Success and clearance against obstacle speed (the scenarios whose speeds span 0.05–1 m/s).
     const double bins[] = {0.0, 0.25, 0.5, 0.75, 1.0 + 1e-9};
@@ -307,6 +401,36 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
                       100.0 * static_cast<double>(ok) / static_cast<double>(n), collisions, median_of(clearances), min_clear);
         speed_table += line;
       }
+    if (opt.mujoco) {
+      speed_table += "\n| controller | obstacle speed [m/s] | trials | physical success | physical contacts | min mesh clearance [m] |\n"
+                     "|---|---|---|---|---|---|\n";
+      for (auto c : opt.controllers)
+        for (int b = 0; b < 4; ++b) {
+          long n = 0, ok = 0, contacts = 0;
+          double mesh = std::numeric_limits<double>::infinity();
+          for (auto kind : opt.scenarios) {
+            if (kind != pp::ScenarioKind::crossing && kind != pp::ScenarioKind::crowd) continue;
+            const Group& g = groups[{static_cast<int>(kind), static_cast<int>(c)}];
+            for (std::size_t i = 0; i < g.physics.size(); ++i) {
+              if (!(g.speeds[i] > bins[b] && g.speeds[i] <= bins[b + 1])) continue;
+              ++n;
+              ok += g.physics[i].success();
+              contacts += !g.physics[i].contact_free;
+              mesh = std::min(mesh, g.physics[i].min_mesh_clearance);
+            }
+          }
+          if (n == 0) continue;
+          char range_name[32];
+          std::snprintf(range_name, sizeof range_name, "%.2f-%.2f", b == 0 ? 0.05 : bins[b], std::min(1.0, bins[b + 1]));
+          const std::string p = std::string("speed.") + rlfd::to_string(c) + "." + range_name + ".physical_";
+          results.add(p + "success_rate", static_cast<double>(ok) / static_cast<double>(n));
+          results.add(p + "contacts", contacts);
+          char line[256];
+          std::snprintf(line, sizeof line, "| %s | %s | %ld | %.1f %% | %ld | %.4f |\n", rlfd::to_string(c), range_name, n,
+                        100.0 * static_cast<double>(ok) / static_cast<double>(n), contacts, mesh);
+          speed_table += line;
+        }
+    }
     results.add("trial_setup_time_s", setup_seconds);
     results.add("trial_time_s", trial_seconds);
     results.add("jobs", static_cast<long>(opt.jobs));
