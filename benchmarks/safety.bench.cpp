@@ -110,16 +110,16 @@ void BM_link_esf_throughput(benchmark::State& state) {
   double special = 0;
   if constexpr (rlfd::detail::EsfSimd<Scalar>::kEnabled) {
     using L = rlfd::detail::EsfLanes<Scalar>;
-    for (std::size_t base = 0; base + L::N <= kPairs; base += L::N) {
-      const rlfd::CapsuleAxis<Scalar>* lk[L::N];
-      const rlfd::Obstacle<Scalar>* ob[L::N];
-      for (int l = 0; l < L::N; ++l) lk[l] = &prepared[base + static_cast<std::size_t>(l)], ob[l] = &obstacles[base + static_cast<std::size_t>(l)];
+    for (std::size_t base = 0; base + L::kN <= kPairs; base += L::kN) {
+      const rlfd::CapsuleAxis<Scalar>* lk[L::kN];
+      const rlfd::Obstacle<Scalar>* ob[L::kN];
+      for (int l = 0; l < L::kN; ++l) lk[l] = &prepared[base + static_cast<std::size_t>(l)], ob[l] = &obstacles[base + static_cast<std::size_t>(l)];
       rlfd::detail::EsfBatchCapsules<Scalar> c;
       rlfd::detail::EsfBatchObstacles<Scalar> o;
       rlfd::detail::esf_batch_gather<Scalar>(lk, ob, c, o);
       rlfd::detail::EsfBatchResult<Scalar> r;
       rlfd::detail::link_esf_batch_lanes<Scalar>(c, o, alpha, r);
-      for (int l = 0; l < L::N; ++l) special += r.special[l] != 0 ? 1.0 : 0.0;
+      for (int l = 0; l < L::kN; ++l) special += L::get(r.special, l) ? 1.0 : 0.0;
     }
   }
   for (auto _ : state) {
@@ -145,14 +145,12 @@ void BM_link_esf_throughput(benchmark::State& state) {
 /// kernel after each batch, inside the timed loop. Counter "per_pair": CPU time per pair.
 /// Arg 0: batches independent of each other; 1: each batch's first input depends on the previous
 /// batch's result (an opaque zero times its gradient), so that batches cannot overlap: one batch's
-/// latency; 2: two independent batches interleaved in program order (link_esf_batch_lanes2).
-/// Reading them: 1 ≈ 0, independent batches gain nothing from overlapping in the out-of-order
-/// window; 2 below 0, a second chain in program order pays; 2 at or above 0, it does not (on Zen 1
-/// lanes2's spills outweigh it): a batch's cost is then that of its instruction stream.
+/// latency. Reading them: 1 ≈ 0, independent batches gain nothing from overlapping in the
+/// out-of-order window: a batch's cost is that of its instruction stream.
 template <typename Scalar>
 void BM_link_esf_lanes(benchmark::State& state) {
   using L = rlfd::detail::EsfLanes<Scalar>;
-  constexpr std::size_t kLanes = static_cast<std::size_t>(L::N);
+  constexpr std::size_t kLanes = static_cast<std::size_t>(L::kN);
   const int mode = static_cast<int>(state.range(0));
   std::vector<rlfd::MovingCapsule<Scalar>> capsules;
   std::vector<rlfd::Obstacle<Scalar>> obstacles;
@@ -160,7 +158,6 @@ void BM_link_esf_lanes(benchmark::State& state) {
   std::vector<rlfd::CapsuleAxis<Scalar>> prepared;
   for (const auto& c : capsules) prepared.push_back(rlfd::prepare_capsule(c));
   constexpr std::size_t kBatches = kPairs / kLanes;
-  static_assert(kBatches % 2 == 0, "mode 2 takes the batches two at a time");
   std::vector<rlfd::detail::EsfBatchCapsules<Scalar>> caps(kBatches);
   std::vector<rlfd::detail::EsfBatchObstacles<Scalar>> obs(kBatches);
   std::vector<rlfd::detail::EsfBatchResult<Scalar>> out(kBatches);
@@ -177,7 +174,7 @@ void BM_link_esf_lanes(benchmark::State& state) {
   const auto uncertified_lanes = [&](std::size_t b) {  // the scalar kernel, as the whole arm does
     if (L::any(out[b].special))
       for (std::size_t l = 0; l < kLanes; ++l)
-        if (out[b].special[static_cast<int>(l)] != 0) {
+        if (L::get(out[b].special, static_cast<int>(l))) {
           rlfd::detail::link_esf_into(prepared[b * kLanes + l], obstacles[b * kLanes + l], alpha, fallback);
           benchmark::DoNotOptimize(fallback);
         }
@@ -187,16 +184,10 @@ void BM_link_esf_lanes(benchmark::State& state) {
       typename L::V carry = zero;
       for (std::size_t b = 0; b < kBatches; ++b) {
         rlfd::detail::EsfBatchCapsules<Scalar> c = caps[b];
-        c.ax = c.ax + carry;
+        c.a.x = c.a.x + carry;
         rlfd::detail::link_esf_batch_lanes<Scalar>(c, obs[b], alpha, out[b]);
         uncertified_lanes(b);
-        carry = L::sel(out[b].special, zero, out[b].gx) * zero;  // (a special lane may hold NaN)
-      }
-    } else if (mode == 2) {
-      for (std::size_t b = 0; b < kBatches; b += 2) {
-        rlfd::detail::link_esf_batch_lanes2<Scalar>(caps[b], obs[b], caps[b + 1], obs[b + 1], alpha, out[b], out[b + 1]);
-        uncertified_lanes(b);
-        uncertified_lanes(b + 1);
+        carry = L::sel(out[b].special, zero, out[b].gradient.x) * zero;  // (a special lane may hold NaN)
       }
     } else {
       for (std::size_t b = 0; b < kBatches; ++b) {
@@ -209,9 +200,8 @@ void BM_link_esf_lanes(benchmark::State& state) {
   }
   state.counters["per_pair"] = benchmark::Counter(static_cast<double>(kBatches * kLanes),
                                                   benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
-  state.SetLabel(mode == 1   ? "lane kernel, pairs in lanes, moving, each batch after the previous one"
-                 : mode == 2 ? "lane kernel, pairs in lanes, moving, two batches interleaved (lanes2)"
-                             : "lane kernel, pairs in lanes, moving");
+  state.SetLabel(mode == 1 ? "lane kernel, pairs in lanes, moving, each batch after the previous one"
+                           : "lane kernel, pairs in lanes, moving");
 }
 
 /// Roofline of the pair kernel: the throughput of its divide/square-root unit. Per pair the
@@ -431,8 +421,8 @@ BENCHMARK_TEMPLATE(BM_link_esf_prepared, double)->Arg(1)->Arg(0);
 BENCHMARK_TEMPLATE(BM_link_esf_prepared, float)->Arg(1);
 BENCHMARK_TEMPLATE(BM_link_esf_throughput, double)->Arg(0)->Arg(1);
 BENCHMARK_TEMPLATE(BM_link_esf_throughput, float)->Arg(0)->Arg(1);
-BENCHMARK_TEMPLATE(BM_link_esf_lanes, double)->Arg(0)->Arg(1)->Arg(2);
-BENCHMARK_TEMPLATE(BM_link_esf_lanes, float)->Arg(0)->Arg(1)->Arg(2);
+BENCHMARK_TEMPLATE(BM_link_esf_lanes, double)->Arg(0)->Arg(1);
+BENCHMARK_TEMPLATE(BM_link_esf_lanes, float)->Arg(0)->Arg(1);
 BENCHMARK_TEMPLATE(BM_roofline_div_sqrt, double)->Arg(0)->Arg(1);
 BENCHMARK_TEMPLATE(BM_roofline_div_sqrt, float)->Arg(0)->Arg(1);
 // Args: obstacles, mode (0 certified culling, 1 every pair exact, 2 culling with ESF_min horizon

@@ -1,5 +1,6 @@
-// The whole-arm avoidance for a scalar without SIMD lanes (long double: the scalar capsule,
-// bound and pair passes of safety/avoidance.hpp) agrees with the SIMD-lane passes used for double.
+// The whole-arm avoidance for a scalar without SIMD lanes (long double: the one-lane instantiation
+// of the passes of safety/detail/avoidance_passes.hpp, every pair by the scalar kernel) agrees with
+// the SIMD-lane passes used for double.
 // Oracle: the double evaluation of the same scenes (itself tested against brute force).
 #include "rlfd/safety/avoidance.hpp"
 
@@ -11,10 +12,11 @@
 #include <random>
 #include <vector>
 
-TEST_CASE("whole arm: the scalar passes (long double) agree with the SIMD passes (double)",
+TEST_CASE("whole arm: the one-lane passes (long double) agree with the SIMD passes (double)",
           "[safety][avoidance][scalar_path]") {
   using LD = long double;
-  static_assert(!rlfd::detail::EsfSimd<LD>::kEnabled, "long double takes the scalar passes");
+  static_assert(!rlfd::detail::EsfSimd<LD>::kEnabled && rlfd::detail::simd::kNativeLanes<LD> == 1,
+                "long double takes the one-lane passes and the scalar kernel");
   const rlfd::SerialChain<rlfd::YumiLeftArm, LD> chain_l;
   const rlfd::SerialChain<rlfd::YumiLeftArm, double> chain_d;
   rlfd::AvoidanceParams<LD> params_l;

@@ -7,7 +7,7 @@
 // Scenes: thousands of seeded geometries, the paper's two link cases, and degenerate lanes mixed
 // into full batches (v = 0, obstacle centre on the axis, obstacle inside the capsule, a = b, NaN,
 // negative radius, a fast receding obstacle with two interior minima). The lane interface
-// (link_esf_batch_lanes, link_esf_batch_lanes2, esf_batch_store) is tested on its own too.
+// (link_esf_batch_lanes, esf_batch_store) is tested on its own too.
 #include "rlfd/safety/esf_batch.hpp"
 
 #include "support/no_alloc.hpp"
@@ -199,19 +199,23 @@ template <typename Scalar>
 void to_lanes(const Scene<Scalar>& scene, int base, rlfd::detail::EsfBatchCapsules<Scalar>& c,
               rlfd::detail::EsfBatchObstacles<Scalar>& o) {
   using L = rlfd::detail::EsfLanes<Scalar>;
-  for (int l = 0; l < L::N; ++l) {
-    const auto& k = scene.axes[static_cast<std::size_t>(base + l)];
-    const auto& x = scene.obstacles[static_cast<std::size_t>(base + l)];
-    c.ax[l] = k.a.x(), c.ay[l] = k.a.y(), c.az[l] = k.a.z();
-    c.ux[l] = k.u.x(), c.uy[l] = k.u.y(), c.uz[l] = k.u.z();
-    c.cx[l] = k.c.x(), c.cy[l] = k.c.y(), c.cz[l] = k.c.z();
-    c.vax[l] = k.velocity_a.x(), c.vay[l] = k.velocity_a.y(), c.vaz[l] = k.velocity_a.z();
-    c.length[l] = k.length, c.radius[l] = k.radius;
-    c.valid[l] = k.valid ? -1 : 0;
-    o.cx[l] = x.center.x(), o.cy[l] = x.center.y(), o.cz[l] = x.center.z();
-    o.vx[l] = x.velocity.x(), o.vy[l] = x.velocity.y(), o.vz[l] = x.velocity.z();
-    o.radius[l] = x.radius;
-  }
+  const auto cap = [&](int l) -> const rlfd::CapsuleAxis<Scalar>& { return scene.axes[static_cast<std::size_t>(base + l)]; };
+  const auto obs = [&](int l) -> const rlfd::Obstacle<Scalar>& { return scene.obstacles[static_cast<std::size_t>(base + l)]; };
+  const auto lanes3 = [](const auto& field) {
+    return rlfd::detail::LaneVector3<Scalar>{L::gather([&](int l) { return field(l).x(); }),
+                                             L::gather([&](int l) { return field(l).y(); }),
+                                             L::gather([&](int l) { return field(l).z(); })};
+  };
+  c.a = lanes3([&](int l) { return cap(l).a; });
+  c.u = lanes3([&](int l) { return cap(l).u; });
+  c.c = lanes3([&](int l) { return cap(l).c; });
+  c.velocity_a = lanes3([&](int l) { return cap(l).velocity_a; });
+  c.length = L::gather([&](int l) { return cap(l).length; });
+  c.radius = L::gather([&](int l) { return cap(l).radius; });
+  c.valid = L::gather_mask([&](int l) { return cap(l).valid; });
+  o.center = lanes3([&](int l) { return obs(l).center; });
+  o.velocity = lanes3([&](int l) { return obs(l).velocity; });
+  o.radius = L::gather([&](int l) { return obs(l).radius; });
 }
 
 /// The same bits in every field (NaNs included).
@@ -232,9 +236,7 @@ TEMPLATE_TEST_CASE("link_esf_batch: the same bits for a pair whatever the count 
                    "[safety][esf][batch][bits]", float, double) {
   // Each pair's result must not depend on where it falls in the batches (whole batches, the padded
   // last batch) nor on its neighbours; the lanes the scalar kernel handles (coincident, invalid
-  // input) are its own result, bit for bit. (link_esf_batch interleaves two batches only for double
-  // without FMA, where both paths round alike; with FMA the compiler contracts products and sums
-  // differently in the two instantiations.)
+  // input) are its own result, bit for bit.
   using Scalar = TestType;
   constexpr int kCount = 1024 + 3 + 1;
   const auto scene = make_scene<Scalar>(77, kCount, [](int i) { return i * 5; });  // every kind, mixed
@@ -367,66 +369,51 @@ TEST_CASE("batched link ESF against dense sampling (double)", "[safety][esf][bat
   CHECK(checked > kCount / 2);
 }
 
-TEMPLATE_TEST_CASE("the lane interface: link_esf_batch_lanes, lanes2 and esf_batch_store",
+TEMPLATE_TEST_CASE("the lane interface: link_esf_batch_lanes and esf_batch_store",
                    "[safety][esf][batch][lanes]", float, double) {
   using Scalar = TestType;
   using L = rlfd::detail::EsfLanes<Scalar>;
   constexpr int kBatches = 300;
-  const auto scene = make_scene<Scalar>(31, kBatches * L::N, [](int i) { return i * 7; });
+  const auto scene = make_scene<Scalar>(31, kBatches * L::kN, [](int i) { return i * 7; });
   const Scalar alpha = Scalar(0.03);
   CompareStats stats;
   int plain = 0, plain_special = 0, fast = 0, must_be_special = 0;
-  for (int b = 0; b + 1 < kBatches; b += 2) {
-    rlfd::detail::EsfBatchCapsules<Scalar> c0, c1;
-    rlfd::detail::EsfBatchObstacles<Scalar> o0, o1;
-    to_lanes(scene, b * L::N, c0, o0);
-    to_lanes(scene, (b + 1) * L::N, c1, o1);
-    rlfd::detail::EsfBatchResult<Scalar> r0, r1, q0, q1;
-    rlfd::detail::link_esf_batch_lanes<Scalar>(c0, o0, alpha, r0);
-    rlfd::detail::link_esf_batch_lanes<Scalar>(c1, o1, alpha, r1);
-    rlfd::detail::link_esf_batch_lanes2<Scalar>(c0, o0, c1, o1, alpha, q0, q1);
-    for (int half = 0; half < 2; ++half) {
-      const auto& r = half == 0 ? r0 : r1;
-      const auto& q = half == 0 ? q0 : q1;
-      for (int l = 0; l < L::N; ++l) {
-        const auto i = static_cast<std::size_t>((b + half) * L::N + l);
-        INFO("pair " << i);
-        const auto scalar = rlfd::link_esf(scene.caps[i], scene.obstacles[i], alpha);
-        const bool is_special = r.special[l] != 0;
-        // Lanes2 classifies every lane as the single-vector kernel does (to rounding: compare
-        // only where neither is special).
-        if (scalar.status == rlfd::EsfStatus::kInvalidInput || scalar.status == rlfd::EsfStatus::kCoincident) {
-          ++must_be_special;
-          CHECK(is_special);
-          CHECK(q.special[l] != 0);
-          continue;
-        }
-        const int kind = static_cast<int>(i * 7) % 16;
-        if (kind != 4 && kind != 5 && kind != 6) plain += 1, plain_special += is_special;
-        if (is_special) continue;
-        ++fast;
-        rlfd::LinkEsf<Scalar> out;
-        out.esf = out.s = out.distance = std::numeric_limits<Scalar>::quiet_NaN();
-        out.point.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
-        out.point_velocity = out.gradient = out.point;
-        out.status = rlfd::EsfStatus::kInvalidInput;
-        rlfd::detail::esf_batch_store<Scalar>(r, l, out);  // every field written
-        CHECK((r.penetration[l] != 0) == (r.distance[l] < Scalar(0)));
-        check_close(out, scalar, scene.caps[i], scene.obstacles[i], alpha, stats);
-        if (q.special[l] == 0) {
-          rlfd::LinkEsf<Scalar> out2;
-          rlfd::detail::esf_batch_store<Scalar>(q, l, out2);
-          check_close(out2, scalar, scene.caps[i], scene.obstacles[i], alpha, stats);
-        }
+  for (int b = 0; b < kBatches; ++b) {
+    rlfd::detail::EsfBatchCapsules<Scalar> c;
+    rlfd::detail::EsfBatchObstacles<Scalar> o;
+    to_lanes(scene, b * L::kN, c, o);
+    rlfd::detail::EsfBatchResult<Scalar> r;
+    rlfd::detail::link_esf_batch_lanes<Scalar>(c, o, alpha, r);
+    for (int l = 0; l < L::kN; ++l) {
+      const auto i = static_cast<std::size_t>(b * L::kN + l);
+      INFO("pair " << i);
+      const auto scalar = rlfd::link_esf(scene.caps[i], scene.obstacles[i], alpha);
+      const bool is_special = L::get(r.special, l);
+      if (scalar.status == rlfd::EsfStatus::kInvalidInput || scalar.status == rlfd::EsfStatus::kCoincident) {
+        ++must_be_special;
+        CHECK(is_special);
+        continue;
       }
+      const int kind = static_cast<int>(i * 7) % 16;
+      if (kind != 4 && kind != 5 && kind != 6) plain += 1, plain_special += is_special;
+      if (is_special) continue;
+      ++fast;
+      rlfd::LinkEsf<Scalar> out;
+      out.esf = out.s = out.distance = std::numeric_limits<Scalar>::quiet_NaN();
+      out.point.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+      out.point_velocity = out.gradient = out.point;
+      out.status = rlfd::EsfStatus::kInvalidInput;
+      rlfd::detail::esf_batch_store<Scalar>(r, l, out);  // every field written
+      CHECK(L::get(r.penetration, l) == (L::get(r.distance, l) < Scalar(0)));
+      check_close(out, scalar, scene.caps[i], scene.obstacles[i], alpha, stats);
     }
   }
-  CHECK(must_be_special * 40 > kBatches * L::N);
+  CHECK(must_be_special * 40 > kBatches * L::kN);
   // The fast path serves nearly every plain lane (measured: ~2 % special on these pairs). Lanes
   // with p <= 0 (kind 6, a fast receding obstacle), degenerate segments (kind 5) and most
   // penetrating lanes of kind 4 (centre within a centimetre of the axis line, kappa = Q^2/p^3 >> 1:
   // not certified after three Newton steps) are special by design.
-  CHECK(fast > kBatches * L::N / 2);
+  CHECK(fast > kBatches * L::kN / 2);
   CHECK(plain_special * 20 < plain);
 }
 
@@ -450,5 +437,5 @@ TEMPLATE_TEST_CASE("batched link ESF allocates nothing", "[safety][esf][batch][n
                     std::declval<const rlfd::detail::EsfBatchObstacles<Scalar>&>(), Scalar(0),
                     std::declval<rlfd::detail::EsfBatchResult<Scalar>&>())),
                 "link_esf_batch_lanes must be noexcept");
-  static_assert(L::N >= 1, "lanes");
+  static_assert(L::kN >= 1, "lanes");
 }

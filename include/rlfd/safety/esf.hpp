@@ -112,7 +112,7 @@ PointEsf<Scalar> point_esf(const Eigen::Matrix<Scalar, 3, 1>& point,
   PointEsf<Scalar> out;
   const Scalar check = point.sum() + point_velocity.sum() + point_radius + obstacle.center.sum() +
                        obstacle.radius + obstacle.velocity.sum() + alpha;
-  if (!detail::esf_is_finite(check) || point_radius < Scalar(0) || obstacle.radius < Scalar(0) ||
+  if (!detail::is_finite_value(check) || point_radius < Scalar(0) || obstacle.radius < Scalar(0) ||
       alpha < Scalar(0)) {
     out.status = EsfStatus::kInvalidInput;
     return out;
@@ -177,7 +177,7 @@ RLFD_ESF_INLINE void prepare_capsule_into(const MovingCapsule<Scalar>& link, Cap
   out.length = Scalar(0);
   out.valid = false;
   const Scalar check = ((a0 + a1) + (a2 + b0)) + ((b1 + b2) + (v0 + v1)) + ((v2 + ox) + (oy + oz)) + radius;
-  if (!esf_is_finite(check) || !(radius >= Scalar(0))) return;
+  if (!is_finite_value(check) || !(radius >= Scalar(0))) return;
   out.valid = true;
   const Scalar ax = b0 - a0, ay = b1 - a1, az = b2 - a2;
   const Scalar length2 = ax * ax + ay * ay + az * az;
@@ -225,9 +225,9 @@ inline void link_esf_into(const CapsuleAxis<Scalar>& link, const Obstacle<Scalar
   out.distance = Scalar(0);
   out.status = EsfStatus::kOk;
   const Scalar check = obstacle.center.sum() + obstacle.radius + obstacle.velocity.sum() + alpha;
-  if (!link.valid || !esf_is_finite(check) || obstacle.radius < Scalar(0) || alpha < Scalar(0)) {
+  if (!link.valid || !is_finite_value(check) || obstacle.radius < Scalar(0) || alpha < Scalar(0)) {
     out.status = EsfStatus::kInvalidInput;
-    out.point = esf_is_finite(link.a.sum()) ? link.a : Vector3::Zero();
+    out.point = is_finite_value(link.a.sum()) ? link.a : Vector3::Zero();
     return;
   }
   // Plain scalar arithmetic on the components (faster than 3-vector expressions here).

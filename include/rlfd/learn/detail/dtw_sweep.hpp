@@ -8,14 +8,10 @@
 /// each side, so a buffer holds min(N, M) + 2 values: O(min(N, M)) memory for the cost-only form.
 /// Cells outside the matrix or the band read +inf sentinels written next to each computed range.
 
+#include "rlfd/core/detail/simd.hpp"
 #include "rlfd/learn/detail/dtw_math.hpp"
 
 #include <Eigen/Core>
-
-#if (defined(__SSE2__) || defined(_M_X64)) && !defined(RLFD_DTW_HAVE_SSE2)
-#include <emmintrin.h>
-#define RLFD_DTW_HAVE_SSE2 1
-#endif
 
 #include <algorithm>
 #include <cstdint>
@@ -149,13 +145,15 @@ bool dtw_recurse(const Scalar* RLFD_DTW_RESTRICT diag, const Scalar* RLFD_DTW_RE
   return ok != 0;
 }
 
+inline namespace RLFD_SIMD_ISA {
+
 /// dtw_recurse that also records the step of each cell as two bits (see DtwBuffers): bit t of
 /// from_i (word t / 64) is set when the minimum came from (i-1, j), bit t of from_j when it came from
 /// (i, j-1); ties: diagonal, then (i-1, j), then (i, j-1), a later candidate only when strictly smaller.
 /// Each of the dtw_step_words(count) words of both planes is written exactly once (no clearing pass).
-/// For float and double on x86 (SSE2, the x86-64 baseline) the loop runs on two or four lanes with
-/// _mm_min / _mm_cmplt and takes the bits from _mm_movemask. Why it is exact: min(a, b) of SSE is
-/// "a < b ? a : b", the very select of the scalar recursion, so values, ties and bits are the same.
+/// For float and double the loop runs on the lanes of core/detail/simd.hpp and takes the bits from
+/// the compare masks. Why it is exact: the lanes' min(a, b) is "b < a ? b : a", the very select of
+/// the scalar recursion, so values, ties and bits are the same.
 template <typename Scalar>
 bool dtw_recurse_with_step_bits(const Scalar* RLFD_DTW_RESTRICT diag, const Scalar* RLFD_DTW_RESTRICT prev,
                                 const Scalar* RLFD_DTW_RESTRICT local, Scalar* RLFD_DTW_RESTRICT out,
@@ -168,47 +166,27 @@ bool dtw_recurse_with_step_bits(const Scalar* RLFD_DTW_RESTRICT diag, const Scal
     std::uint64_t bits_i = 0;
     std::uint64_t bits_j = 0;
     Eigen::Index s = 0;
-#if defined(RLFD_DTW_HAVE_SSE2)
-    if constexpr (std::is_same<Scalar, double>::value) {
-      __m128d good = _mm_castsi128_pd(_mm_set1_epi32(-1));
-      const __m128d zero = _mm_setzero_pd();
-      const __m128d top = _mm_set1_pd(largest);
-      for (; s + 2 <= len; s += 2) {
+    if constexpr (simd::kVectorScalar<Scalar>) {
+      using L = simd::Lanes<Scalar>;
+      using V = typename L::V;
+      static_assert(64 % L::kN == 0, "a word of step bits holds whole vectors");
+      typename L::M good = L::mask(true);
+      const V zero = L::splat(Scalar(0));
+      const V top = L::splat(largest);
+      for (; s + L::kN <= len; s += L::kN) {
         const Eigen::Index t = t0 + s;
-        const __m128d d = _mm_loadu_pd(diag + t);
-        const __m128d v = _mm_loadu_pd(prev + t);
-        const __m128d h = _mm_loadu_pd(prev + t + 1);
-        const __m128d c = _mm_loadu_pd(local + t);
-        const __m128d take_v = _mm_cmplt_pd(v, d);
-        const __m128d b1 = _mm_min_pd(v, d);  // v < d ? v : d
-        const __m128d take_h = _mm_cmplt_pd(h, b1);
-        _mm_storeu_pd(out + t, _mm_add_pd(c, _mm_min_pd(h, b1)));
-        bits_i |= static_cast<std::uint64_t>(_mm_movemask_pd(take_v)) << s;
-        bits_j |= static_cast<std::uint64_t>(_mm_movemask_pd(take_h)) << s;
-        good = _mm_and_pd(good, _mm_and_pd(_mm_cmpge_pd(c, zero), _mm_cmple_pd(c, top)));
+        const V d = L::load(diag + t);
+        const V v = L::load(prev + t);
+        const V h = L::load(prev + t + 1);
+        const V c = L::load(local + t);
+        const V b1 = L::min(d, v);  // v < d ? v : d
+        L::store(out + t, c + L::min(b1, h));
+        bits_i |= static_cast<std::uint64_t>(L::bits(L::lt(v, d))) << s;
+        bits_j |= static_cast<std::uint64_t>(L::bits(L::lt(h, b1))) << s;
+        good = good & L::ge(c, zero) & L::le(c, top);
       }
-      ok &= static_cast<int>(_mm_movemask_pd(good) == 3);
-    } else if constexpr (std::is_same<Scalar, float>::value) {
-      __m128 good = _mm_castsi128_ps(_mm_set1_epi32(-1));
-      const __m128 zero = _mm_setzero_ps();
-      const __m128 top = _mm_set1_ps(largest);
-      for (; s + 4 <= len; s += 4) {
-        const Eigen::Index t = t0 + s;
-        const __m128 d = _mm_loadu_ps(diag + t);
-        const __m128 v = _mm_loadu_ps(prev + t);
-        const __m128 h = _mm_loadu_ps(prev + t + 1);
-        const __m128 c = _mm_loadu_ps(local + t);
-        const __m128 take_v = _mm_cmplt_ps(v, d);
-        const __m128 b1 = _mm_min_ps(v, d);  // v < d ? v : d
-        const __m128 take_h = _mm_cmplt_ps(h, b1);
-        _mm_storeu_ps(out + t, _mm_add_ps(c, _mm_min_ps(h, b1)));
-        bits_i |= static_cast<std::uint64_t>(_mm_movemask_ps(take_v)) << s;
-        bits_j |= static_cast<std::uint64_t>(_mm_movemask_ps(take_h)) << s;
-        good = _mm_and_ps(good, _mm_and_ps(_mm_cmpge_ps(c, zero), _mm_cmple_ps(c, top)));
-      }
-      ok &= static_cast<int>(_mm_movemask_ps(good) == 15);
+      ok &= static_cast<int>(!L::any(~good));
     }
-#endif
     for (; s < len; ++s) {
       const Eigen::Index t = t0 + s;
       const Scalar d = diag[t];
@@ -228,6 +206,8 @@ bool dtw_recurse_with_step_bits(const Scalar* RLFD_DTW_RESTRICT diag, const Scal
   }
   return ok != 0;
 }
+
+}  // namespace RLFD_SIMD_ISA
 
 /// The accumulated-cost recursion D(i,j) = c(i,j) + min(D(i-1,j-1), D(i-1,j), D(i,j-1)), D(0,0) = c(0,0),
 /// swept by anti-diagonals. Ties: the diagonal predecessor wins, then (i-1, j), then (i, j-1).

@@ -11,6 +11,8 @@
 /// and f'(t) = g(t) / rho(t)^3 with the depressed cubic g(t) = t^3 + p t + q,
 /// p = h^2 + alpha m0, q = -alpha n1 h^2 (derivation in docs/theory.md, section 5).
 
+#include "rlfd/core/detail/numeric.hpp"
+
 #include <Eigen/Core>
 
 #include <cmath>
@@ -36,12 +38,6 @@ inline Scalar esf_min(const Scalar& a, const Scalar& b) noexcept {
 template <typename Scalar>
 inline Scalar esf_max(const Scalar& a, const Scalar& b) noexcept {
   return a < b ? b : a;
-}
-
-/// True when x is neither NaN nor infinite (x - x is 0 only for finite x).
-template <typename Scalar>
-inline bool esf_is_finite(const Scalar& x) noexcept {
-  return (x - x) == Scalar(0);
 }
 
 /// The cubic g(t) = t^3 + p t + q.
