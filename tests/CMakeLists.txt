@@ -23,6 +23,13 @@ if(RLFD_SANITIZE)
 endif()
 find_package(orocos_kdl QUIET)
 
+# The tests of the kernels on the SIMD lanes of core/detail/simd.hpp (ctest label "kernel", target
+# rlfd_kernel_tests): built again with -march=native below, and by themselves with RLFD_DISABLE_SIMD
+# (the one-lane paths) in CI.
+set(rlfd_kernel_tests learn/dtw_kernel learn/em_kernels safety/esf safety/esf_batch safety/avoidance
+                      safety/avoidance_culling safety/avoidance_scalar_path)
+add_custom_target(rlfd_kernel_tests)
+
 # One executable per test file: tests/<module>/<name>.test.cpp -> rlfd_test_<module>_<name>.
 # The files mirror include/rlfd/<module>/<name>.hpp; small executables keep builds parallel and
 # let one header's tests build while another header is being edited.
@@ -34,14 +41,46 @@ foreach(module support core learn robot safety control io)
     set(target rlfd_test_${module}_${name})
     add_executable(${target} ${source})
     target_link_libraries(${target} PRIVATE rlfd_testing)
-    catch_discover_tests(${target} TEST_PREFIX "${module}/${name}: " ${rlfd_peer_skip})
+    if("${module}/${name}" IN_LIST rlfd_kernel_tests)
+      catch_discover_tests(${target} TEST_PREFIX "${module}/${name}: " ${rlfd_peer_skip} LABELS kernel)
+      add_dependencies(rlfd_kernel_tests ${target})
+    else()
+      catch_discover_tests(${target} TEST_PREFIX "${module}/${name}: " ${rlfd_peer_skip})
+    endif()
   endforeach()
 endforeach()
+
+# The NaN guards under -ffast-math (where `x - x == 0` and std::isfinite fold to true): the same test
+# file built with the suite's flags and with -ffast-math.
+foreach(variant default fast_math)
+  set(target rlfd_test_nan_guards_${variant})
+  add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/fast_math/nan_guards.test.cpp)
+  target_link_libraries(${target} PRIVATE rlfd_testing)
+  if(variant STREQUAL "fast_math")
+    target_compile_options(${target} PRIVATE -ffast-math)
+  endif()
+  catch_discover_tests(${target} TEST_PREFIX "nan_guards (${variant}): " PROPERTIES LABELS kernel)
+  add_dependencies(rlfd_kernel_tests ${target})
+endforeach()
+
+# Two translation units of one program built for different instruction sets (x86-64 and
+# x86-64-v3), both using the whole-arm avoidance (tests/odr/): separate lane code, one layout,
+# the same results. The x86-64-v3 unit runs only where the CPU has AVX2 and FMA.
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-march=x86-64-v3 rlfd_tests_have_march_v3)
+if(rlfd_tests_have_march_v3 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  rlfd_arch_options(rlfd_odr_wide_options x86-64-v3)
+  add_executable(rlfd_test_odr odr/odr.test.cpp odr/odr_baseline.cpp odr/odr_wide.cpp)
+  target_link_libraries(rlfd_test_odr PRIVATE rlfd_testing)
+  set_source_files_properties(odr/odr_baseline.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64")
+  set_source_files_properties(odr/odr_wide.cpp PROPERTIES COMPILE_OPTIONS "${rlfd_odr_wide_options}")
+  catch_discover_tests(rlfd_test_odr TEST_PREFIX "odr: " PROPERTIES LABELS kernel)
+  add_dependencies(rlfd_kernel_tests rlfd_test_odr)
+endif()
 
 # The SIMD kernels have AVX2/FMA variants that only a -march=native build selects (the benchmarks
 # use them): build their tests a second time with it, so both the baseline and the native paths run
 # (the whole-arm avoidance too: its capsule, bound and pair passes run in the same lanes).
-include(CheckCXXCompilerFlag)
 check_cxx_compiler_flag(-march=native rlfd_tests_have_march_native)
 if(rlfd_tests_have_march_native)
   foreach(kernel_test learn/dtw_kernel learn/em_kernels learn/tpgmm_soa_product safety/esf_batch

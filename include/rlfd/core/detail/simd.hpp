@@ -94,6 +94,11 @@ struct Isa {};
 /// Bytes of the native vector (0: one lane).
 constexpr int kVectorBytes = RLFD_SIMD_BYTES;
 
+#define RLFD_SIMD_STRING2(x) #x
+#define RLFD_SIMD_STRING(x) RLFD_SIMD_STRING2(x)
+/// The name of the inline namespace, i.e. of the instruction set this translation unit's lanes use.
+constexpr const char* kIsaName = RLFD_SIMD_STRING(RLFD_SIMD_ISA);
+
 /// True for the scalars the vector lanes hold (float, double).
 template <typename T>
 constexpr bool kVectorScalar = std::is_same<T, float>::value || std::is_same<T, double>::value;

@@ -36,7 +36,6 @@ inline void sin_cos_batch(const std::array<double, N>& x, std::array<double, N>&
   constexpr double kPio2a = 1.5707962512969970703125;
   constexpr double kPio2b = 7.549789415861596353352069854736328125e-08;
   constexpr double kPio2c = 5.39030285815811905290e-15;
-  constexpr double kRoundMagic = 6755399441055744.0;  // 1.5 * 2^52: adding it rounds to an integer
   constexpr double kFastLimit = 1e5;
   for (std::size_t i = 0; i < N; ++i) {
 #if defined(__FAST_MATH__)
@@ -44,6 +43,7 @@ inline void sin_cos_batch(const std::array<double, N>& x, std::array<double, N>&
     const double k = std::nearbyint(x[i] * kTwoOverPi);
     const std::int64_t bits = std::abs(k) < 1e15 ? static_cast<std::int64_t>(k) : 0;
 #else
+    constexpr double kRoundMagic = 6755399441055744.0;  // 1.5 * 2^52: adding it rounds to an integer
     const double t = x[i] * kTwoOverPi + kRoundMagic;
     std::int64_t bits;
     std::memcpy(&bits, &t, sizeof bits);
