@@ -31,6 +31,8 @@
 #include <Eigen/Core>
 
 #include <cmath>
+#include <cstddef>
+#include <type_traits>
 
 namespace rlfd {
 namespace detail {
@@ -248,21 +250,69 @@ RLFD_SIMD_INLINE typename EsfLanes<Scalar>::V esf_gather_field(const T* const* o
 template <typename Scalar, typename T, typename F>
 RLFD_SIMD_INLINE LaneVector3<Scalar> esf_gather_vector(const T* const* objects, const F& field) noexcept {
   using L = EsfLanes<Scalar>;
-  const Scalar* p[L::kN];
-  for (int l = 0; l < L::kN; ++l) p[l] = field(*objects[l]).data();
-  LaneVector3<Scalar> v;
-  L::gather3(p, v.x, v.y, v.z);
-  return v;
+  return {L::gather([&](int l) { return field(*objects[l]).x(); }), L::gather([&](int l) { return field(*objects[l]).y(); }),
+          L::gather([&](int l) { return field(*objects[l]).z(); })};
 }
 
-/// The obstacles *obstacles[l] gathered into lanes (l = 0..N-1), field by field.
+/// The layout of CapsuleAxis, Obstacle and LinkEsf that the array API relies on: standard-layout
+/// types whose scalars are packed in declaration order (an Eigen 3-vector is three contiguous
+/// scalars), checked here at compile time. Their members are then read and written as rows of
+/// consecutive scalars of one object (simd::Lanes::load_rows, store_rows: one 16-byte access for
+/// 2 doubles or 4 floats instead of one access and one shuffle per scalar).
+template <typename Scalar>
+struct EsfLayout {
+  using K = CapsuleAxis<Scalar>;
+  using O = Obstacle<Scalar>;
+  using E = LinkEsf<Scalar>;
+  static constexpr std::size_t kS = sizeof(Scalar);
+  static constexpr bool kPacked =
+      std::is_standard_layout<K>::value && std::is_standard_layout<O>::value && std::is_standard_layout<E>::value &&
+      sizeof(typename K::Vector3) == 3 * kS && offsetof(K, a) == 0 && offsetof(K, u) == 3 * kS &&
+      offsetof(K, c) == 6 * kS && offsetof(K, velocity_a) == 9 * kS && offsetof(K, length) == 12 * kS &&
+      offsetof(K, radius) == 13 * kS && offsetof(O, center) == 0 && offsetof(O, radius) == 3 * kS &&
+      offsetof(O, velocity) == 4 * kS && offsetof(E, esf) == 0 && offsetof(E, s) == kS && offsetof(E, point) == 2 * kS &&
+      offsetof(E, point_velocity) == 5 * kS && offsetof(E, gradient) == 8 * kS && offsetof(E, distance) == 11 * kS;
+  /// Scalar `index` of object `object` (index counted in scalars from the object's start).
+  template <typename T>
+  static RLFD_SIMD_INLINE const Scalar* row(const T* object, int index) noexcept {
+    return reinterpret_cast<const Scalar*>(reinterpret_cast<const unsigned char*>(object) + kS * static_cast<std::size_t>(index));
+  }
+  static RLFD_SIMD_INLINE Scalar* row(E* object, int index) noexcept {
+    return reinterpret_cast<Scalar*>(reinterpret_cast<unsigned char*>(object) + kS * static_cast<std::size_t>(index));
+  }
+};
+static_assert(EsfLayout<double>::kPacked && EsfLayout<float>::kPacked,
+              "CapsuleAxis, Obstacle and LinkEsf must keep their scalars packed in declaration order");
+
+/// Rows of K scalars from index `index` of every object, as K vectors.
+template <typename Scalar, int K, typename T>
+RLFD_SIMD_INLINE void esf_load_rows(const T* const* objects, int index, typename EsfLanes<Scalar>::V (&out)[K]) noexcept {
+  const Scalar* rows[EsfLanes<Scalar>::kN];
+  for (int l = 0; l < EsfLanes<Scalar>::kN; ++l) rows[l] = EsfLayout<Scalar>::row(objects[l], index);
+  EsfLanes<Scalar>::template load_rows<K>(rows, out);
+}
+
+/// The obstacles *obstacles[l] gathered into lanes (l = 0..N-1).
 template <typename Scalar>
 RLFD_SIMD_INLINE EsfBatchObstacles<Scalar> esf_batch_gather_obstacles(const Obstacle<Scalar>* const* obstacles) noexcept {
+  using L = EsfLanes<Scalar>;
   using O = Obstacle<Scalar>;
+  using V = typename L::V;
   EsfBatchObstacles<Scalar> obs;
-  obs.center = esf_gather_vector<Scalar>(obstacles, [](const O& o) -> const auto& { return o.center; });
-  obs.velocity = esf_gather_vector<Scalar>(obstacles, [](const O& o) -> const auto& { return o.velocity; });
-  obs.radius = esf_gather_field<Scalar>(obstacles, [](const O& o) { return o.radius; });
+  if constexpr (L::kRowScalars == 2) {  // rows (cx cy) (cz r) (vx vy) (vy vz)
+    V p0[2], p1[2], p2[2], p3[2];
+    esf_load_rows<Scalar, 2>(obstacles, 0, p0), esf_load_rows<Scalar, 2>(obstacles, 2, p1);
+    esf_load_rows<Scalar, 2>(obstacles, 4, p2), esf_load_rows<Scalar, 2>(obstacles, 5, p3);
+    obs.center = {p0[0], p0[1], p1[0]}, obs.radius = p1[1], obs.velocity = {p2[0], p2[1], p3[1]};
+  } else if constexpr (L::kRowScalars == 4) {  // rows (cx cy cz r) (r vx vy vz)
+    V p0[4], p1[4];
+    esf_load_rows<Scalar, 4>(obstacles, 0, p0), esf_load_rows<Scalar, 4>(obstacles, 3, p1);
+    obs.center = {p0[0], p0[1], p0[2]}, obs.radius = p0[3], obs.velocity = {p1[1], p1[2], p1[3]};
+  } else {
+    obs.center = esf_gather_vector<Scalar>(obstacles, [](const O& o) -> const auto& { return o.center; });
+    obs.velocity = esf_gather_vector<Scalar>(obstacles, [](const O& o) -> const auto& { return o.velocity; });
+    obs.radius = esf_gather_field<Scalar>(obstacles, [](const O& o) { return o.radius; });
+  }
   return obs;
 }
 
@@ -270,15 +320,60 @@ RLFD_SIMD_INLINE EsfBatchObstacles<Scalar> esf_batch_gather_obstacles(const Obst
 template <typename Scalar>
 RLFD_SIMD_INLINE void esf_batch_gather(const CapsuleAxis<Scalar>* const* links, const Obstacle<Scalar>* const* obstacles,
                                        EsfBatchCapsules<Scalar>& caps, EsfBatchObstacles<Scalar>& obs) noexcept {
+  using L = EsfLanes<Scalar>;
   using K = CapsuleAxis<Scalar>;
-  caps.valid = EsfLanes<Scalar>::gather_mask([&](int l) { return links[l]->valid; });
-  caps.a = esf_gather_vector<Scalar>(links, [](const K& k) -> const auto& { return k.a; });
-  caps.u = esf_gather_vector<Scalar>(links, [](const K& k) -> const auto& { return k.u; });
-  caps.c = esf_gather_vector<Scalar>(links, [](const K& k) -> const auto& { return k.c; });
-  caps.velocity_a = esf_gather_vector<Scalar>(links, [](const K& k) -> const auto& { return k.velocity_a; });
-  caps.length = esf_gather_field<Scalar>(links, [](const K& k) { return k.length; });
-  caps.radius = esf_gather_field<Scalar>(links, [](const K& k) { return k.radius; });
+  using V = typename L::V;
+  caps.valid = L::gather_mask([&](int l) { return links[l]->valid; });
+  if constexpr (L::kRowScalars == 2) {  // rows (ax ay) (az ux) (uy uz) (cx cy) (cz vax) (vay vaz) (length radius)
+    V r[7][2];
+    for (int i = 0; i < 7; ++i) esf_load_rows<Scalar, 2>(links, 2 * i, r[i]);
+    caps.a = {r[0][0], r[0][1], r[1][0]}, caps.u = {r[1][1], r[2][0], r[2][1]};
+    caps.c = {r[3][0], r[3][1], r[4][0]}, caps.velocity_a = {r[4][1], r[5][0], r[5][1]};
+    caps.length = r[6][0], caps.radius = r[6][1];
+  } else if constexpr (L::kRowScalars == 4) {  // rows (ax ay az ux) (uy uz cx cy) (cz vax vay vaz) (vay vaz length radius)
+    V r[4][4];
+    esf_load_rows<Scalar, 4>(links, 0, r[0]), esf_load_rows<Scalar, 4>(links, 4, r[1]);
+    esf_load_rows<Scalar, 4>(links, 8, r[2]), esf_load_rows<Scalar, 4>(links, 10, r[3]);
+    caps.a = {r[0][0], r[0][1], r[0][2]}, caps.u = {r[0][3], r[1][0], r[1][1]};
+    caps.c = {r[1][2], r[1][3], r[2][0]}, caps.velocity_a = {r[2][1], r[2][2], r[2][3]};
+    caps.length = r[3][2], caps.radius = r[3][3];
+  } else {
+    caps.a = esf_gather_vector<Scalar>(links, [](const K& k) -> const auto& { return k.a; });
+    caps.u = esf_gather_vector<Scalar>(links, [](const K& k) -> const auto& { return k.u; });
+    caps.c = esf_gather_vector<Scalar>(links, [](const K& k) -> const auto& { return k.c; });
+    caps.velocity_a = esf_gather_vector<Scalar>(links, [](const K& k) -> const auto& { return k.velocity_a; });
+    caps.length = esf_gather_field<Scalar>(links, [](const K& k) { return k.length; });
+    caps.radius = esf_gather_field<Scalar>(links, [](const K& k) { return k.radius; });
+  }
   obs = esf_batch_gather_obstacles<Scalar>(obstacles);
+}
+
+/// A batched result into *outs[l] (every field; meaningful for the lanes that are not special).
+template <typename Scalar>
+RLFD_SIMD_INLINE void esf_batch_scatter(const EsfBatchResult<Scalar>& r, LinkEsf<Scalar>* const* outs) noexcept {
+  using L = EsfLanes<Scalar>;
+  using V = typename L::V;
+  constexpr int kRow = L::kRowScalars;
+  if constexpr (kRow == 2 || kRow == 4) {
+    Scalar* rows[L::kN];
+    const auto store = [&](int index, const V (&in)[kRow]) RLFD_SIMD_LAMBDA_INLINE {
+      for (int l = 0; l < L::kN; ++l) rows[l] = EsfLayout<Scalar>::row(outs[l], index);
+      L::template store_rows<kRow>(rows, in);
+    };
+    if constexpr (kRow == 2) {  // rows (esf s) (px py) (pz pvx) (pvy pvz) (gx gy) (gz distance)
+      store(0, {r.esf, r.s}), store(2, {r.point.x, r.point.y}), store(4, {r.point.z, r.point_velocity.x});
+      store(6, {r.point_velocity.y, r.point_velocity.z}), store(8, {r.gradient.x, r.gradient.y});
+      store(10, {r.gradient.z, r.distance});
+    } else {  // rows (esf s px py) (pz pvx pvy pvz) (gx gy gz distance)
+      store(0, {r.esf, r.s, r.point.x, r.point.y});
+      store(4, {r.point.z, r.point_velocity.x, r.point_velocity.y, r.point_velocity.z});
+      store(8, {r.gradient.x, r.gradient.y, r.gradient.z, r.distance});
+    }
+    const unsigned pen = L::bits(r.penetration);
+    for (int l = 0; l < L::kN; ++l) outs[l]->status = (pen >> l) & 1u ? EsfStatus::kPenetration : EsfStatus::kOk;
+  } else {
+    L::each([&](int l) RLFD_SIMD_LAMBDA_INLINE { esf_batch_store<Scalar>(r, l, *outs[l]); });
+  }
 }
 
 /// N pairs (*links[l], *obstacles[l]) -> *outs[l] (N = EsfLanes<Scalar>::kN): gather, the lanes,
@@ -292,21 +387,7 @@ RLFD_SIMD_INLINE void link_esf_batch_into(const CapsuleAxis<Scalar>* const* link
   esf_batch_gather<Scalar>(links, obstacles, caps, obs);
   EsfBatchResult<Scalar> r;
   link_esf_batch_lanes<Scalar>(caps, obs, alpha, r);
-  // (the 3-vectors by gather3's inverse, two coordinates per store: element by element, the
-  // array API ran at half the speed)
-  Scalar* p[L::kN];
-  for (int l = 0; l < L::kN; ++l) p[l] = outs[l]->point.data();
-  L::scatter3(p, r.point.x, r.point.y, r.point.z);
-  for (int l = 0; l < L::kN; ++l) p[l] = outs[l]->point_velocity.data();
-  L::scatter3(p, r.point_velocity.x, r.point_velocity.y, r.point_velocity.z);
-  for (int l = 0; l < L::kN; ++l) p[l] = outs[l]->gradient.data();
-  L::scatter3(p, r.gradient.x, r.gradient.y, r.gradient.z);
-  L::each([&](int l) RLFD_SIMD_LAMBDA_INLINE {
-    outs[l]->esf = L::get(r.esf, l);
-    outs[l]->s = L::get(r.s, l);
-    outs[l]->distance = L::get(r.distance, l);
-    outs[l]->status = L::get(r.penetration, l) ? EsfStatus::kPenetration : EsfStatus::kOk;
-  });
+  esf_batch_scatter<Scalar>(r, outs);
   const unsigned special = L::bits(r.special);
   if (special != 0u)
     for (int l = 0; l < L::kN; ++l)
@@ -329,7 +410,15 @@ void link_esf_batch(const CapsuleAxis<Scalar>* links, const Obstacle<Scalar>* ob
   static_assert(std::is_same<Isa, detail::simd::Isa>::value, "the instruction-set tag is the translation unit's own");
   if constexpr (detail::EsfSimd<Scalar>::kEnabled) {
     constexpr int kLanes = detail::EsfLanes<Scalar>::kN;
-    for (int base = 0; base < count; base += kLanes) {
+    int base = 0;
+    for (; base + kLanes <= count; base += kLanes) {  // whole batches
+      const CapsuleAxis<Scalar>* lk[kLanes];
+      const Obstacle<Scalar>* ob[kLanes];
+      LinkEsf<Scalar>* res[kLanes];
+      for (int l = 0; l < kLanes; ++l) lk[l] = links + base + l, ob[l] = obstacles + base + l, res[l] = out + base + l;
+      detail::link_esf_batch_into<Scalar>(lk, ob, alpha, res);
+    }
+    if (base < count) {  // the last, padded with the last pair
       const CapsuleAxis<Scalar>* lk[kLanes];
       const Obstacle<Scalar>* ob[kLanes];
       LinkEsf<Scalar>* res[kLanes];

@@ -271,61 +271,69 @@ struct Lanes {
   static RLFD_SIMD_INLINE void each(const F& f) noexcept {
     each_impl(f, std::make_integer_sequence<int, N>());
   }
-  /// The 3-vectors p[0], ..., p[N-1] (each three contiguous T, e.g. an Eigen 3-vector's data())
-  /// as the vectors x, y, z. With AVX the (x, y) pairs are read 16 (double) or 8 (float) bytes at
-  /// a time and transposed (unpack / shuffle within the 128-bit halves); z element by element.
-  static RLFD_SIMD_INLINE void gather3(const T* const* p, V& x, V& y, V& z) noexcept {
+  /// Rows of K consecutive T, one per lane (rows[l] points to K scalars), as K vectors:
+  /// out[k] = {rows[0][k], ..., rows[N-1][k]}. With AVX, for double K = 2 (a 4 × 2 transpose:
+  /// 16-byte loads, vinsertf128, unpack) and for float K = 4 (8 × 4: 16-byte loads, vinsertf128,
+  /// unpack of floats then of pairs); element by element otherwise.
+  template <int K>
+  static RLFD_SIMD_INLINE void load_rows(const T* const* rows, V (&out)[K]) noexcept {
 #if RLFD_SIMD_X86 && defined(__AVX__)
-    if constexpr (kBytes == 32 && std::is_same<T, double>::value) {
-      const __m256d a = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p[0])), _mm_loadu_pd(p[2]), 1);
-      const __m256d b = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p[1])), _mm_loadu_pd(p[3]), 1);
-      x = V(_mm256_unpacklo_pd(a, b));  // {x0, x1, x2, x3}
-      y = V(_mm256_unpackhi_pd(a, b));
-      z = gather([&](int l) { return p[l][2]; });
+    if constexpr (kBytes == 32 && std::is_same<T, double>::value && K == 2) {
+      const __m256d a = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(rows[0])), _mm_loadu_pd(rows[2]), 1);
+      const __m256d b = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(rows[1])), _mm_loadu_pd(rows[3]), 1);
+      out[0] = V(_mm256_unpacklo_pd(a, b));
+      out[1] = V(_mm256_unpackhi_pd(a, b));
       return;
     }
-    if constexpr (kBytes == 32 && std::is_same<T, float>::value) {
-      // (x, y) of object l as one 64-bit lane: a = {P0, P1 | P4, P5}, b = {P2, P3 | P6, P7}
-      const auto pair = [&](int l) { double d; std::memcpy(&d, p[l], sizeof d); return d; };
-      const __m256 a = _mm256_castpd_ps(_mm256_setr_pd(pair(0), pair(1), pair(4), pair(5)));
-      const __m256 b = _mm256_castpd_ps(_mm256_setr_pd(pair(2), pair(3), pair(6), pair(7)));
-      x = V(_mm256_shuffle_ps(a, b, 0x88));  // {a0, a2, b0, b2} per half: {x0, x1, x2, x3 | x4, ...}
-      y = V(_mm256_shuffle_ps(a, b, 0xDD));
-      z = gather([&](int l) { return p[l][2]; });
+    if constexpr (kBytes == 32 && std::is_same<T, float>::value && K == 4) {
+      const auto row = [&](int l) {  // objects l and l + 4 share a register
+        return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(rows[l])), _mm_loadu_ps(rows[l + 4]), 1);
+      };
+      const __m256 r0 = row(0), r1 = row(1), r2 = row(2), r3 = row(3);
+      const __m256d t0 = _mm256_castps_pd(_mm256_unpacklo_ps(r0, r1)), t1 = _mm256_castps_pd(_mm256_unpackhi_ps(r0, r1));
+      const __m256d t2 = _mm256_castps_pd(_mm256_unpacklo_ps(r2, r3)), t3 = _mm256_castps_pd(_mm256_unpackhi_ps(r2, r3));
+      out[0] = V(_mm256_castpd_ps(_mm256_unpacklo_pd(t0, t2)));
+      out[1] = V(_mm256_castpd_ps(_mm256_unpackhi_pd(t0, t2)));
+      out[2] = V(_mm256_castpd_ps(_mm256_unpacklo_pd(t1, t3)));
+      out[3] = V(_mm256_castpd_ps(_mm256_unpackhi_pd(t1, t3)));
       return;
     }
 #endif
-    x = gather([&](int l) { return p[l][0]; });
-    y = gather([&](int l) { return p[l][1]; });
-    z = gather([&](int l) { return p[l][2]; });
+    for (int k = 0; k < K; ++k) out[k] = gather([&](int l) { return rows[l][k]; });
   }
-  /// The inverse of gather3: lane l of x, y, z to p[l][0], p[l][1], p[l][2].
-  static RLFD_SIMD_INLINE void scatter3(T* const* p, V x, V y, V z) noexcept {
+  /// The inverse of load_rows: lane l of in[0..K-1] to rows[l][0..K-1].
+  template <int K>
+  static RLFD_SIMD_INLINE void store_rows(T* const* rows, const V (&in)[K]) noexcept {
 #if RLFD_SIMD_X86 && defined(__AVX__)
-    if constexpr (kBytes == 32 && std::is_same<T, double>::value) {
-      const __m256d lo = _mm256_unpacklo_pd(__m256d(x), __m256d(y)), hi = _mm256_unpackhi_pd(__m256d(x), __m256d(y));
-      _mm_storeu_pd(p[0], _mm256_castpd256_pd128(lo));
-      _mm_storeu_pd(p[2], _mm256_extractf128_pd(lo, 1));
-      _mm_storeu_pd(p[1], _mm256_castpd256_pd128(hi));
-      _mm_storeu_pd(p[3], _mm256_extractf128_pd(hi, 1));
-      each([&](int l) { p[l][2] = z[l]; });
+    if constexpr (kBytes == 32 && std::is_same<T, double>::value && K == 2) {
+      const __m256d lo = _mm256_unpacklo_pd(__m256d(in[0]), __m256d(in[1]));
+      const __m256d hi = _mm256_unpackhi_pd(__m256d(in[0]), __m256d(in[1]));
+      _mm_storeu_pd(rows[0], _mm256_castpd256_pd128(lo));
+      _mm_storeu_pd(rows[2], _mm256_extractf128_pd(lo, 1));
+      _mm_storeu_pd(rows[1], _mm256_castpd256_pd128(hi));
+      _mm_storeu_pd(rows[3], _mm256_extractf128_pd(hi, 1));
       return;
     }
-    if constexpr (kBytes == 32 && std::is_same<T, float>::value) {
-      const __m256 lo = _mm256_unpacklo_ps(__m256(x), __m256(y));  // {P0, P1 | P4, P5}
-      const __m256 hi = _mm256_unpackhi_ps(__m256(x), __m256(y));  // {P2, P3 | P6, P7}
-      const __m128 l0 = _mm256_castps256_ps128(lo), l1 = _mm256_extractf128_ps(lo, 1);
-      const __m128 h0 = _mm256_castps256_ps128(hi), h1 = _mm256_extractf128_ps(hi, 1);
-      _mm_storel_pi(reinterpret_cast<__m64*>(p[0]), l0), _mm_storeh_pi(reinterpret_cast<__m64*>(p[1]), l0);
-      _mm_storel_pi(reinterpret_cast<__m64*>(p[2]), h0), _mm_storeh_pi(reinterpret_cast<__m64*>(p[3]), h0);
-      _mm_storel_pi(reinterpret_cast<__m64*>(p[4]), l1), _mm_storeh_pi(reinterpret_cast<__m64*>(p[5]), l1);
-      _mm_storel_pi(reinterpret_cast<__m64*>(p[6]), h1), _mm_storeh_pi(reinterpret_cast<__m64*>(p[7]), h1);
-      each([&](int l) { p[l][2] = z[l]; });
+    if constexpr (kBytes == 32 && std::is_same<T, float>::value && K == 4) {
+      const __m256d t0 = _mm256_castps_pd(_mm256_unpacklo_ps(__m256(in[0]), __m256(in[1])));
+      const __m256d t1 = _mm256_castps_pd(_mm256_unpackhi_ps(__m256(in[0]), __m256(in[1])));
+      const __m256d t2 = _mm256_castps_pd(_mm256_unpacklo_ps(__m256(in[2]), __m256(in[3])));
+      const __m256d t3 = _mm256_castps_pd(_mm256_unpackhi_ps(__m256(in[2]), __m256(in[3])));
+      const __m256 r[4] = {_mm256_castpd_ps(_mm256_unpacklo_pd(t0, t2)), _mm256_castpd_ps(_mm256_unpackhi_pd(t0, t2)),
+                           _mm256_castpd_ps(_mm256_unpacklo_pd(t1, t3)), _mm256_castpd_ps(_mm256_unpackhi_pd(t1, t3))};
+      for (int l = 0; l < 4; ++l) {
+        _mm_storeu_ps(rows[l], _mm256_castps256_ps128(r[l]));
+        _mm_storeu_ps(rows[l + 4], _mm256_extractf128_ps(r[l], 1));
+      }
       return;
     }
 #endif
-    each([&](int l) { p[l][0] = x[l], p[l][1] = y[l], p[l][2] = z[l]; });
+    each([&](int l) {
+      for (int k = 0; k < K; ++k) rows[l][k] = in[k][l];
+    });
   }
+  /// Rows of K scalars per lane are read and written a whole row at a time (load_rows, store_rows).
+  static constexpr int kRowScalars = RLFD_SIMD_X86 && kBytes == 32 ? (std::is_same<T, double>::value ? 2 : 4) : 1;
   /// The lanes as float (for double lanes: rounded to nearest).
   static RLFD_SIMD_INLINE typename Lanes<float, N>::V to_float(V x) noexcept {
     return __builtin_convertvector(x, typename Lanes<float, N>::V);
@@ -438,12 +446,15 @@ struct Lanes<T, 1> {
   static RLFD_SIMD_INLINE void each(const F& f) noexcept {
     f(0);
   }
-  static RLFD_SIMD_INLINE void gather3(const T* const* p, V& x, V& y, V& z) noexcept {
-    x = p[0][0], y = p[0][1], z = p[0][2];
+  template <int K>
+  static RLFD_SIMD_INLINE void load_rows(const T* const* rows, V (&out)[K]) noexcept {
+    for (int k = 0; k < K; ++k) out[k] = rows[0][k];
   }
-  static RLFD_SIMD_INLINE void scatter3(T* const* p, const V& x, const V& y, const V& z) noexcept {
-    p[0][0] = x, p[0][1] = y, p[0][2] = z;
+  template <int K>
+  static RLFD_SIMD_INLINE void store_rows(T* const* rows, const V (&in)[K]) noexcept {
+    for (int k = 0; k < K; ++k) rows[0][k] = in[k];
   }
+  static constexpr int kRowScalars = 1;
   static RLFD_SIMD_INLINE float to_float(const V& x) noexcept { return static_cast<float>(x); }
 };
 
