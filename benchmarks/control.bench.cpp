@@ -9,6 +9,7 @@
 //   rlfd_bench_control --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include "rlfd/control/reactive_controller.hpp"
 #include "rlfd/learn/tpgmm.hpp"
+#include "rlfd/learn/tp_gmr.hpp"
 #include "rlfd/robot/yumi.hpp"
 
 #include <benchmark/benchmark.h>

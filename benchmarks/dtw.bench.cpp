@@ -5,6 +5,7 @@
 // and roofline kernels that bound what this core can do: square-root, division and multiply-add throughput over an array, and
 // "two square roots per cell" over the same strips as a DTW.
 #include "rlfd/learn/dtw.hpp"
+#include "rlfd/learn/dtw_weights.hpp"
 
 #include <benchmark/benchmark.h>
 

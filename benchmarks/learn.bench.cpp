@@ -7,6 +7,7 @@
 #include "rlfd/learn/gmr.hpp"
 #include "rlfd/learn/model_selection.hpp"
 #include "rlfd/learn/tpgmm.hpp"
+#include "rlfd/learn/tp_gmr.hpp"
 
 #include <Eigen/Geometry>
 #include <benchmark/benchmark.h>

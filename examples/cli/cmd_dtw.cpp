@@ -6,6 +6,7 @@
 
 #include "rlfd/io/csv.hpp"
 #include "rlfd/learn/dtw.hpp"
+#include "rlfd/learn/dtw_weights.hpp"
 
 #include <filesystem>
 #include <string>

@@ -9,6 +9,7 @@
 #include "rlfd/learn/gmm.hpp"
 #include "rlfd/learn/gmr.hpp"
 #include "rlfd/learn/tpgmm.hpp"
+#include "rlfd/learn/tpgmm_product.hpp"
 
 #include <string>
 #include <vector>

@@ -14,9 +14,11 @@
 #include "rlfd/core/task_frame.hpp"
 #include "rlfd/io/model_io.hpp"
 #include "rlfd/learn/dtw.hpp"
+#include "rlfd/learn/dtw_weights.hpp"
 #include "rlfd/learn/gmr.hpp"
 #include "rlfd/learn/model_selection.hpp"
 #include "rlfd/learn/tpgmm.hpp"
+#include "rlfd/learn/tpgmm_product.hpp"
 
 #include <Eigen/Core>
 

@@ -3,6 +3,7 @@
 #include "convert.hpp"
 
 #include "rlfd/learn/dtw.hpp"
+#include "rlfd/learn/dtw_weights.hpp"
 
 #include <pybind11/stl.h>
 

@@ -2,6 +2,7 @@
 // synthetic pose demonstrations, the loop's bookkeeping, a result whose reference, similarity, weights,
 // alignment and paths belong together, invariance to quaternion signs, errors.
 #include "rlfd/learn/dtw.hpp"
+#include "rlfd/learn/dtw_weights.hpp"
 
 #include "rlfd/core/quaternion.hpp"
 #include "support/approx.hpp"

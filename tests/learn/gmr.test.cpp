@@ -160,7 +160,7 @@ TEST_CASE("GMR prediction and component updates do not allocate", "[learn][gmr][
   SECTION("fixed sizes (time -> 7-D pose)") {
     rlfd::GmrOptions<double> go;
     go.quaternion_output = 3;
-    rlfd::Gmr<double, 1, 7> gmr(g, {0}, {1, 2, 3, 4, 5, 6, 7}, go);
+    rlfd::detail::GmrRegression<double, 1, 7> gmr(g, {0}, {1, 2, 3, 4, 5, 6, 7}, go);
     auto ws = gmr.make_workspace();
     Eigen::Matrix<double, 1, 1> x(0.3);
     Eigen::Matrix<double, 7, 1> m;
@@ -178,7 +178,7 @@ TEST_CASE("GMR prediction and component updates do not allocate", "[learn][gmr][
     CHECK(ok);
   }
   SECTION("dynamic sizes") {
-    rlfd::Gmr<double> gmr(g, {0, 1}, {2, 3, 4, 5, 6, 7});
+    rlfd::detail::GmrRegression<double> gmr(g, {0, 1}, {2, 3, 4, 5, 6, 7});
     auto ws = gmr.make_workspace();
     Eigen::VectorXd x = Eigen::VectorXd::Constant(2, 0.5), m(6);
     Eigen::MatrixXd c(6, 6), jac(6, 2);
@@ -217,12 +217,14 @@ TEMPLATE_TEST_CASE("GMR with one component is Gaussian conditioning", "[learn][g
 }
 
 TEST_CASE("GMR component updates: time-first layout against the indexed gather, and non-finite entries", "[learn][gmr]") {
-  // Gmr<double, 1, 7> with input {0} and outputs {1..7} copies blocks; the dynamic-size Gmr gathers the same
-  // entries index by index. Both must predict the same (the arithmetic after the gather is the same).
+  // The regression state of TpGmr, GmrRegression<double, 1, 7>, with input {0} and outputs {1..7} copies
+  // blocks; the dynamic-size one gathers the same entries index by index. Both must predict the same (the
+  // arithmetic after the gather is the same), and as a Gmr built from the new mixture directly.
   const auto g = rlfd::test::random_mixture(6, 8, 2.0, 31);
   const auto h = rlfd::test::random_mixture(6, 8, 2.0, 32);
-  rlfd::Gmr<double, 1, 7> fixed(g, {0}, {1, 2, 3, 4, 5, 6, 7});
-  rlfd::Gmr<double> indexed(g, {0}, {1, 2, 3, 4, 5, 6, 7});
+  rlfd::detail::GmrRegression<double, 1, 7> fixed(g, {0}, {1, 2, 3, 4, 5, 6, 7});
+  rlfd::detail::GmrRegression<double> indexed(g, {0}, {1, 2, 3, 4, 5, 6, 7});
+  const rlfd::Gmr<double> direct(h, {0}, {1, 2, 3, 4, 5, 6, 7});
   for (int i = 0; i < 6; ++i) {
     const auto s = static_cast<std::size_t>(i);
     REQUIRE(fixed.set_component(i, h.priors(i), h.means[s], h.covariances[s]));
@@ -230,6 +232,7 @@ TEST_CASE("GMR component updates: time-first layout against the indexed gather, 
   }
   auto wf = fixed.make_workspace();
   auto wi = indexed.make_workspace();
+  auto wd = direct.make_workspace();
   for (double t : {-1.0, 0.0, 0.4, 1.3}) {
     Eigen::Matrix<double, 1, 1> x(t);
     Eigen::Matrix<double, 7, 1> mf;
@@ -240,6 +243,11 @@ TEST_CASE("GMR component updates: time-first layout against the indexed gather, 
     REQUIRE(indexed.predict(xi, mi, ci, wi) == rlfd::GmrStatus::ok);
     RLFD_CHECK_APPROX(mf, mi, 1e-13, 1e-13);
     RLFD_CHECK_APPROX(cf, ci, 1e-13, 1e-13);
+    Eigen::VectorXd md(7);
+    Eigen::MatrixXd cd(7, 7);
+    REQUIRE(direct.predict(xi, md, cd, wd) == rlfd::GmrStatus::ok);
+    RLFD_CHECK_APPROX(mi, md, 1e-13, 1e-13);
+    RLFD_CHECK_APPROX(ci, cd, 1e-13, 1e-13);
   }
   // A NaN or an infinity in any entry read (input, output, or the cross block) leaves the component out.
   const double bad[] = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()};

@@ -4,6 +4,7 @@
 // move together.
 #include "rlfd/learn/gmr.hpp"
 #include "rlfd/learn/tpgmm.hpp"
+#include "rlfd/learn/tpgmm_product.hpp"
 #include "support/approx.hpp"
 
 #include <Eigen/Core>

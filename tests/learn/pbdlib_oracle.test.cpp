@@ -103,6 +103,7 @@ TEST_CASE("pbdlib gmr01: GMR mean, covariance and activations match gmr.csv", "[
 // ------------------------------------------------------------------------------------------ TP-GMM
 #include "rlfd/learn/model_selection.hpp"
 #include "rlfd/learn/tpgmm.hpp"
+#include "rlfd/learn/tp_gmr.hpp"
 
 namespace {
 

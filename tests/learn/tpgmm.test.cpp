@@ -6,6 +6,7 @@
 #include "rlfd/core/demonstration.hpp"
 #include "rlfd/core/task_frame.hpp"
 #include "rlfd/learn/tpgmm.hpp"
+#include "rlfd/learn/tp_gmr.hpp"
 #include "support/approx.hpp"
 #include "support/no_alloc.hpp"
 

@@ -7,6 +7,7 @@
 #include "rlfd/learn/detail/linalg.hpp"
 #include "rlfd/learn/detail/random.hpp"
 #include "rlfd/learn/tpgmm.hpp"
+#include "rlfd/learn/tp_gmr.hpp"
 #include "support/approx.hpp"
 #include "support/no_alloc.hpp"
 

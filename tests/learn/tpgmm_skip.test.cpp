@@ -4,6 +4,7 @@
 #include "rlfd/core/quaternion.hpp"
 #include "rlfd/core/task_frame.hpp"
 #include "rlfd/learn/tpgmm.hpp"
+#include "rlfd/learn/tp_gmr.hpp"
 
 #include "support/no_alloc.hpp"
 

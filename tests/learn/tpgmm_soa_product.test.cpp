@@ -9,6 +9,7 @@
 #include "rlfd/learn/detail/random.hpp"
 #include "rlfd/learn/gmr.hpp"
 #include "rlfd/learn/tpgmm.hpp"
+#include "rlfd/learn/tp_gmr.hpp"
 #include "support/approx.hpp"
 #include "support/no_alloc.hpp"
 

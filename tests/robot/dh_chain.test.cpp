@@ -133,6 +133,17 @@ TEMPLATE_TEST_CASE("limit helpers", "[robot][dh_chain][limits]", double, float) 
   CHECK(chain.within_velocity_limits(vel));
   CHECK_FALSE(chain.within_velocity_limits(V(Scalar(0), Scalar(1.5), Scalar(0))));
 
+  // An infinite entry is as invalid as a NaN: the middle of the range, a zero velocity.
+  const Scalar inf = std::numeric_limits<Scalar>::infinity();
+  const V clamped_inf = chain.clamp_position(V(inf, -inf, Scalar(2)));
+  CHECK(clamped_inf(0) == Scalar(0));
+  CHECK(clamped_inf(1) == Scalar(0));
+  CHECK(clamped_inf(2) == Scalar(2));
+  const V vel_inf = chain.clamp_velocity(V(inf, -inf, Scalar(0.25)));
+  CHECK(vel_inf(0) == Scalar(0));
+  CHECK(vel_inf(1) == Scalar(0));
+  CHECK(vel_inf(2) == Scalar(0.25));
+
   // Margin: the smallest distance to a limit, negative outside.
   CHECK(chain.limit_margin(V(Scalar(0), Scalar(0), Scalar(0))) == Scalar(1));
   CHECK(std::abs(chain.limit_margin(V(Scalar(0.75), Scalar(0), Scalar(0))) - Scalar(0.25)) < tol<Scalar>());

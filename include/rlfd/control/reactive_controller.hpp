@@ -31,6 +31,7 @@
 #include "rlfd/core/quaternion.hpp"
 #include "rlfd/core/task_frame.hpp"
 #include "rlfd/learn/gmr.hpp"
+#include "rlfd/learn/tp_gmr.hpp"
 #include "rlfd/learn/tpgmm.hpp"
 #include "rlfd/robot/dh_chain.hpp"
 #include "rlfd/safety/avoidance.hpp"

@@ -74,12 +74,10 @@ class TaskClock {
   Scalar advance(const Scalar& k, const Scalar& dt) noexcept {
     if (!detail::is_finite_value(dt) || !(dt > Scalar(0))) return tau_;
     const Scalar target = target_rate(k);
-    if (!(target > rate_)) {
-      rate_ = target;
-    } else if (params_.resume_time > Scalar(0)) {
+    if (target > rate_ && params_.resume_time > Scalar(0)) {  // rising: by at most dt/resume_time
       const Scalar limit = rate_ + dt / params_.resume_time;
       rate_ = target < limit ? target : limit;
-    } else {
+    } else {  // falling (at once), or no ramp
       rate_ = target;
     }
     tau_ += rate_ * dt;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "rlfd/core/assert.hpp"
+#include "rlfd/core/detail/numeric.hpp"
 #include "rlfd/core/quaternion.hpp"
 #include "rlfd/core/task_frame.hpp"
 
@@ -144,9 +145,9 @@ class Demonstration {
     for (Eigen::Index n = 0; n < n_samples; ++n) {
       for (Eigen::Index r = 0; r < d; ++r) {
         const Scalar v = samples_(r, n);
-        check_argument(!(v != v), label_, ": sample ", n, ", dimension ", r, " is NaN");
-        check_argument(abs(v) <= Eigen::NumTraits<Scalar>::highest(), label_, ": sample ", n, ", dimension ", r,
-                       " is infinite");
+        if (!detail::is_finite_value(v))  // the bits decide; a NaN compares false with everything
+          check_argument(false, label_, ": sample ", n, ", dimension ", r,
+                         v > Scalar(0) || v < Scalar(0) ? " is infinite" : " is NaN");
       }
     }
     if (layout_.time_row >= 0) {

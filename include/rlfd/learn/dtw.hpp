@@ -1,8 +1,8 @@
 #pragma once
 /// \file
 /// Dynamic time warping with the paper's pose cost (Eqs. 1–3): the DTW core, local costs,
-/// reference selection, alignment onto the reference's time base, and (learn/detail/dtw_learned_weights.hpp,
-/// included at the end) the learned-weights loop.
+/// reference selection, and alignment onto the reference's time base. The learned-weights loop, which
+/// fits a GMM and a GMR on the aligned set, is learn/dtw_weights.hpp.
 ///
 /// Conventions
 /// - A sequence is a matrix whose columns are samples. The first sequence ("reference", index i,
@@ -670,4 +670,3 @@ DtwAlignment<Scalar> align_pose(const std::vector<Eigen::Matrix<Scalar, Eigen::D
 
 }  // namespace rlfd
 
-#include "rlfd/learn/detail/dtw_learned_weights.hpp"

@@ -1,10 +1,11 @@
 #pragma once
 /// \file
-/// Part of learn/dtw.hpp (included at its end): the learned-weights loop, the paper's "similarity
-/// metric" (Eqs. 1–3 iterated): equal weights → reference (Eq. 3) → alignment → time-input GMM and
-/// GMR on the aligned set → new weights from the GMR inverse covariance (Eq. 2) → repeat.
+/// DTW with learned weights, the paper's "similarity metric" (Eqs. 1–3 iterated): equal weights →
+/// reference (Eq. 3) → alignment → time-input GMM and GMR on the aligned set → new weights from the GMR
+/// inverse covariance (Eq. 2) → repeat.
 
 #include "rlfd/core/quaternion.hpp"
+#include "rlfd/learn/dtw.hpp"
 #include "rlfd/learn/gmm.hpp"
 #include "rlfd/learn/gmr.hpp"
 

@@ -48,12 +48,14 @@ struct GmrOptions {
   int quaternion_output = -1;
 };
 
-/// GMR from the input dimensions to the output dimensions of a Gaussian mixture.
-/// For each component, h_i(x) ∝ π_i N(x | μ_i^I, Σ_i^II), μ̂_i(x) = μ_i^O + Σ_i^OI (Σ_i^II)⁻¹ (x − μ_i^I),
-/// Σ_i^cond = Σ_i^OO − Σ_i^OI (Σ_i^II)⁻¹ Σ_i^IO; the output is μ̂ = Σ h_i μ̂_i and
-/// Σ̂ = Σ h_i (Σ_i^cond + μ̂_i μ̂_iᵀ) − μ̂ μ̂ᵀ (evaluated as Σ h_i (Σ_i^cond + (μ̂_i − μ̂)(μ̂_i − μ̂)ᵀ)).
+namespace detail {
+
+/// The regression state of GMR: per component the input mean and Cholesky factor, the regression
+/// matrix Σ_OI (Σ_II)⁻¹ and the conditional covariance, and the evaluation (see Gmr). Gmr holds one built
+/// once from a mixture and never changed; TpGmr holds its own and refreshes components from the product
+/// of frames online (set_component, noexcept and allocation-free).
 template <typename Scalar, int InDim = Eigen::Dynamic, int OutDim = Eigen::Dynamic>
-class Gmr {
+class GmrRegression {
  public:
   using InVector = Eigen::Matrix<Scalar, InDim, 1>;
   using OutVector = Eigen::Matrix<Scalar, OutDim, 1>;
@@ -77,8 +79,8 @@ class Gmr {
   /// Builds the regression for `model` (any fixed or dynamic dimension) with the given input and output
   /// dimension indices (disjoint, in [0, D)). Throws std::invalid_argument on bad indices or a bad model.
   template <int Dim>
-  Gmr(const GaussianMixture<Scalar, Dim>& model, const std::vector<int>& input_dims, const std::vector<int>& output_dims,
-      const GmrOptions<Scalar>& options = {})
+  GmrRegression(const GaussianMixture<Scalar, Dim>& model, const std::vector<int>& input_dims,
+                const std::vector<int>& output_dims, const GmrOptions<Scalar>& options = {})
       : in_idx_(input_dims), out_idx_(output_dims), options_(options) {
     if (model.num_components() < 1) throw std::invalid_argument("Gmr: the mixture has no components");
     const int d = model.dim();
@@ -409,7 +411,7 @@ class Gmr {
         // Lower triangle only, one fused pass per active component (entry (r, c) += w Σcond_rc + (w q_c) q_r),
         // then mirrored: half the work of the full symmetric update and no out-of-line Eigen loops.
         Scalar* out = cov->data();
-        for (Eigen::Index e = 0; e < OutDim * OutDim; ++e) out[e] = Scalar(0);
+        for (Eigen::Index e = 0; e < Eigen::Index{OutDim} * OutDim; ++e) out[e] = Scalar(0);
         for (Eigen::Index i = 0; i < k; ++i) {
           const std::size_t s = static_cast<std::size_t>(i);
           const Scalar w = ws.h(i);
@@ -500,6 +502,71 @@ class Gmr {
   std::vector<Scalar> log_prior_, log_prior_arg_;  ///< cached ln π_i and the π_i it was computed for
   Scalar log_cut_ = Scalar(0);  ///< ln(ε/K): activations below e^cut of the largest are not exponentiated
   std::vector<bool> valid_;
+};
+
+}  // namespace detail
+
+/// GMR from the input dimensions to the output dimensions of a Gaussian mixture.
+/// For each component, h_i(x) ∝ π_i N(x | μ_i^I, Σ_i^II), μ̂_i(x) = μ_i^O + Σ_i^OI (Σ_i^II)⁻¹ (x − μ_i^I),
+/// Σ_i^cond = Σ_i^OO − Σ_i^OI (Σ_i^II)⁻¹ Σ_i^IO; the output is μ̂ = Σ h_i μ̂_i and
+/// Σ̂ = Σ h_i (Σ_i^cond + μ̂_i μ̂_iᵀ) − μ̂ μ̂ᵀ (evaluated as Σ h_i (Σ_i^cond + (μ̂_i − μ̂)(μ̂_i − μ̂)ᵀ)).
+/// The model never changes after construction; predict is const, noexcept and allocation-free with a
+/// workspace from make_workspace().
+template <typename Scalar, int InDim = Eigen::Dynamic, int OutDim = Eigen::Dynamic>
+class Gmr {
+ public:
+  using Regression = detail::GmrRegression<Scalar, InDim, OutDim>;
+  using InVector = typename Regression::InVector;
+  using OutVector = typename Regression::OutVector;
+  using InMatrix = typename Regression::InMatrix;
+  using OutMatrix = typename Regression::OutMatrix;
+  using Jacobian = typename Regression::Jacobian;  ///< ∂μ̂/∂x
+  using VectorX = typename Regression::VectorX;
+  using Workspace = typename Regression::Workspace;
+  using Prediction = typename Regression::Prediction;
+
+  /// Builds the regression for `model` (any fixed or dynamic dimension) with the given input and output
+  /// dimension indices (disjoint, in [0, D)). Throws std::invalid_argument on bad indices or a bad model.
+  template <int Dim>
+  Gmr(const GaussianMixture<Scalar, Dim>& model, const std::vector<int>& input_dims, const std::vector<int>& output_dims,
+      const GmrOptions<Scalar>& options = {})
+      : regression_(model, input_dims, output_dims, options) {}
+
+  /// Number of components K.
+  int num_components() const noexcept { return regression_.num_components(); }
+  /// Number of input dimensions.
+  int input_dim() const noexcept { return regression_.input_dim(); }
+  /// Number of output dimensions.
+  int output_dim() const noexcept { return regression_.output_dim(); }
+  const GmrOptions<Scalar>& options() const noexcept { return regression_.options(); }
+  /// A workspace sized for this regression (allocates; call at setup).
+  Workspace make_workspace() const { return regression_.make_workspace(); }
+  /// Whether component i takes part in the regression (its input covariance is positive definite).
+  bool component_active(int i) const noexcept { return regression_.component_active(i); }
+  /// ln(π_i N(x | μ_i^I, Σ_i^II)), the unnormalised log activation of component i at x (−inf when inactive).
+  Scalar log_activation(int i, const InVector& x) const noexcept { return regression_.log_activation(i, x); }
+  /// ln(ε/K): a component whose activation is below e^cut of the largest one's gets activation 0.
+  Scalar log_cut() const noexcept { return regression_.log_cut(); }
+
+  /// GMR at input x: output mean and covariance; activations in ws.h. noexcept, allocation-free.
+  GmrStatus predict(const InVector& x, OutVector& mean, OutMatrix& covariance, Workspace& ws) const noexcept {
+    return regression_.predict(x, mean, covariance, ws);
+  }
+  /// GMR at x with the derivative ∂μ̂/∂x = Σ_i h_i [Σ_i^OI (Σ_i^II)⁻¹ + (μ̂_i − μ̂) g_iᵀ], g_i = −(Σ_i^II)⁻¹(x − μ_i^I)
+  /// (usable as feed-forward). With a quaternion block, its rows are those of the re-normalised mean.
+  GmrStatus predict(const InVector& x, OutVector& mean, OutMatrix& covariance, Jacobian& dmean_dx,
+                    Workspace& ws) const noexcept {
+    return regression_.predict(x, mean, covariance, dmean_dx, ws);
+  }
+  /// GMR mean only.
+  GmrStatus predict_mean(const InVector& x, OutVector& mean, Workspace& ws) const noexcept {
+    return regression_.predict_mean(x, mean, ws);
+  }
+  /// Offline convenience: allocates a workspace and returns everything.
+  Prediction predict(const InVector& x) const { return regression_.predict(x); }
+
+ private:
+  Regression regression_;
 };
 
 }  // namespace rlfd

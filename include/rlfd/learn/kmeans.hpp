@@ -47,8 +47,7 @@ void require_finite_data(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dyna
                          const char* what = "data") {
   for (Eigen::Index n = 0; n < data.cols(); ++n)
     for (Eigen::Index d = 0; d < data.rows(); ++d) {
-      const Scalar v = data(d, n);
-      if (!(v == v) || !(v < Eigen::NumTraits<Scalar>::highest()) || !(v > Eigen::NumTraits<Scalar>::lowest())) {
+      if (!detail::is_finite_value(data(d, n))) {
         std::ostringstream os;
         os << who << ": " << what << " sample " << n << ", dimension " << d << " is not finite";
         throw std::invalid_argument(os.str());

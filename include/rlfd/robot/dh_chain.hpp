@@ -22,6 +22,7 @@
 /// transform applied; DH frame k = after joint k (joints 1..k move it); the tool point is
 /// frame dof times the tool transform. Joint i turns about the z axis of frame i-1.
 
+#include "rlfd/core/detail/numeric.hpp"
 #include "rlfd/robot/detail/dh_kernels.hpp"
 #include "rlfd/robot/detail/sin_cos.hpp"
 #include "rlfd/robot/link_geometry.hpp"
@@ -69,7 +70,7 @@ template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 3> to_rotation(const FixedTransform& t) {
   Eigen::Matrix<Scalar, 3, 3> R;
   for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) R(r, c) = Scalar(t.rotation[static_cast<std::size_t>(3 * r + c)]);
+    for (int c = 0; c < 3; ++c) R(r, c) = Scalar(t.rotation[3 * static_cast<std::size_t>(r) + static_cast<std::size_t>(c)]);
   return R;
 }
 
@@ -330,21 +331,21 @@ class SerialChain {
     return true;
   }
 
-  /// q clamped into [q_min, q_max]; a NaN entry becomes the middle of its range.
+  /// q clamped into [q_min, q_max]; a NaN or infinite entry becomes the middle of its range.
   JointVector clamp_position(const JointVector& q) const noexcept {
     JointVector out;
     for (int i = 0; i < dof; ++i) {
-      if (!(q(i) == q(i))) out(i) = Scalar(0.5) * (q_min_(i) + q_max_(i));
+      if (!detail::is_finite_value(q(i))) out(i) = Scalar(0.5) * (q_min_(i) + q_max_(i));
       else out(i) = q(i) < q_min_(i) ? q_min_(i) : (q(i) > q_max_(i) ? q_max_(i) : q(i));
     }
     return out;
   }
 
-  /// qdot clamped per joint into [−qd_max, qd_max]; a NaN entry becomes 0.
+  /// qdot clamped per joint into [−qd_max, qd_max]; a NaN or infinite entry becomes 0.
   JointVector clamp_velocity(const JointVector& qdot) const noexcept {
     JointVector out;
     for (int i = 0; i < dof; ++i) {
-      if (!(qdot(i) == qdot(i))) out(i) = Scalar(0);
+      if (!detail::is_finite_value(qdot(i))) out(i) = Scalar(0);
       else out(i) = qdot(i) < -qd_max_(i) ? -qd_max_(i) : (qdot(i) > qd_max_(i) ? qd_max_(i) : qdot(i));
     }
     return out;

@@ -8,6 +8,7 @@
 #include "rlfd/learn/detail/em_exp.hpp"
 #include "rlfd/learn/detail/em_kernels.hpp"
 #include "rlfd/learn/detail/linalg.hpp"
+#include "rlfd/learn/em.hpp"
 #include "rlfd/learn/kmeans.hpp"
 
 #include <Eigen/Core>
@@ -22,42 +23,6 @@
 #include <vector>
 
 namespace rlfd {
-
-/// How EM is initialised.
-enum class EmInit {
-  kmeans,            ///< k-means++ clustering of the (stacked) data, several restarts (default)
-  time_bins,         ///< K equal time bins over `time_row`; every sample is binned (last bin closed)
-  time_bins_pbdlib,  ///< pbdlib's exact binning: half-open bins, samples at the maximum time are dropped
-  given              ///< start from a given model
-};
-
-/// Outcome of an EM run.
-enum class EmStatus {
-  converged,       ///< the average log-likelihood gained less than the tolerance
-  max_iterations,  ///< the iteration cap was reached first
-  degenerate       ///< a component collapsed or a covariance lost positive definiteness; the last valid model is returned
-};
-
-/// Human-readable name of an EmStatus.
-inline const char* to_string(EmStatus s) noexcept {
-  switch (s) {
-    case EmStatus::converged: return "converged";
-    case EmStatus::max_iterations: return "max_iterations";
-    case EmStatus::degenerate: return "degenerate";
-  }
-  return "unknown";
-}
-
-/// Numerical outcome of EM (not an exception: a fit that hit its cap says so here).
-template <typename Scalar>
-struct EmResult {
-  EmStatus status = EmStatus::converged;
-  int iterations = 0;                          ///< M-steps performed
-  Scalar log_likelihood = Scalar(0);           ///< total log-likelihood Σ_n ln p(x_n) of the returned model
-  Scalar average_log_likelihood = Scalar(0);   ///< log_likelihood / N
-  std::vector<Scalar> log_likelihood_history;  ///< average LL of the parameters before each M-step
-  std::string message;                         ///< what went wrong when status == degenerate
-};
 
 namespace detail {
 
@@ -192,8 +157,7 @@ class EmEngine {
       nk_ += r.rowwise().sum();
       s1_.noalias() += x_.middleCols(start, cols) * r.transpose();
     }
-    if (!(total == total) || !(total < Eigen::NumTraits<Scalar>::highest()) ||
-        !(total > Eigen::NumTraits<Scalar>::lowest())) {
+    if (!is_finite_value(total)) {
       message = "the log-likelihood is not finite (a sample has zero density under every component)";
       return false;
     }
@@ -334,8 +298,7 @@ class EmEngine {
     }
     for (Eigen::Index f = 0; f < nf_; ++f)
       for (int i = 0; i < K_; ++i) g_(f, i) = em_reduce_packet(gacc_.data() + (f * K_ + i) * EmPacket<Scalar>::size);
-    if (!(total == total) || !(total < Eigen::NumTraits<Scalar>::highest()) ||
-        !(total > Eigen::NumTraits<Scalar>::lowest())) {
+    if (!is_finite_value(total)) {
       message = "the log-likelihood is not finite (a sample has zero density under every component)";
       return false;
     }

@@ -4,6 +4,8 @@
 /// inverses. Written as plain loops over Eigen expressions so that they never allocate (usable on the
 /// online path with fixed or preallocated dynamic matrices) and work with any Scalar type.
 
+#include "rlfd/core/detail/numeric.hpp"
+
 #include <Eigen/Core>
 
 #include <cmath>
@@ -202,28 +204,11 @@ void contiguous_blocks(const Eigen::MatrixBase<Derived>& m, int* first, int* las
   }
 }
 
-/// True when every coefficient is finite (no NaN, no infinity).
+/// True when every coefficient is finite (no NaN, no infinity): the library's finiteness test
+/// (core/detail/numeric.hpp, by the exponent bits, so it holds under -ffast-math) for matrix expressions.
 template <typename Derived>
 bool all_finite(const Eigen::MatrixBase<Derived>& m) noexcept {
-  using Scalar = typename Derived::Scalar;
-  if constexpr (std::is_floating_point<Scalar>::value) {
-    // branch-free (a NaN fails both comparisons), vectorisable; the same test as the loop below
-    const Scalar hi = Eigen::NumTraits<Scalar>::highest(), lo = Eigen::NumTraits<Scalar>::lowest();
-    bool ok = true;
-    for (Eigen::Index j = 0; j < m.cols(); ++j)
-      for (Eigen::Index i = 0; i < m.rows(); ++i) {
-        const Scalar v = m(i, j);
-        ok = ok & (v < hi) & (v > lo);
-      }
-    return ok;
-  }
-  for (Eigen::Index j = 0; j < m.cols(); ++j)
-    for (Eigen::Index i = 0; i < m.rows(); ++i) {
-      const Scalar v = m(i, j);
-      if (!(v == v) || !(v < Eigen::NumTraits<Scalar>::highest()) || !(v > Eigen::NumTraits<Scalar>::lowest()))
-        return false;
-    }
-  return true;
+  return all_finite_values(m);
 }
 
 /// ln(2π) as Scalar.
