@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
@@ -35,6 +36,13 @@ std::array<std::string, 7> arm_joints(char side) {
 
 /// The right arm's parked pose (physical order) [rad]: folded beside the body, away from the left arm's task.
 constexpr std::array<double, 7> kRightParked{0.0, -130 * kDeg, 135 * kDeg, 30 * kDeg, 0.0, 40 * kDeg, 0.0};
+
+/// MuJoCo's XML reader keeps the last model it read in one global copy (for mj_saveLastXML): every read
+/// and that save go through this lock, so that plants on several threads do not see each other's scenes.
+std::mutex& xml_lock() {
+  static std::mutex m;
+  return m;
+}
 
 /// MuJoCo's error text on one line.
 std::string one_line(const char* text) {
@@ -149,7 +157,11 @@ struct MujocoPlant::Impl {
     const int f = mj_findFileVFS(vfs.get(), name);
     std::copy(text.begin(), text.end(), static_cast<char*>(vfs->filedata[f]));
     char error[1024] = "";
-    mjModel* model = mj_loadXML(name, vfs.get(), error, sizeof error);
+    mjModel* model = nullptr;
+    {
+      const std::lock_guard<std::mutex> lock(xml_lock());
+      model = mj_loadXML(name, vfs.get(), error, sizeof error);
+    }
     mj_deleteVFS(vfs.get());
     if (!model) throw std::runtime_error(what + ": " + one_line(error));
     return model;
@@ -173,12 +185,17 @@ MujocoPlant::MujocoPlant(const std::string& urdf_path, const PlantSettings& sett
     if (!fs::exists(mesh)) throw std::runtime_error(mesh.string() + ": missing mesh (named by " + urdf_path + ")");
   }
   char error[1024] = "";
-  mjModel* robot = mj_loadXML(urdf_path.c_str(), nullptr, error, sizeof error);
-  if (!robot) throw std::runtime_error(urdf_path + ": " + one_line(error));
   // MuJoCo writes the model it read as MJCF; the trial's objects are added to that text.
   const fs::path tmp = fs::temp_directory_path() / ("rlfd_yumi_" + std::to_string(::getpid()) + "_" +
                                                     std::to_string(reinterpret_cast<std::uintptr_t>(this)) + ".xml");
-  const int saved = mj_saveLastXML(tmp.string().c_str(), robot, error, sizeof error);
+  mjModel* robot = nullptr;
+  int saved = 0;
+  {
+    const std::lock_guard<std::mutex> lock(xml_lock());
+    robot = mj_loadXML(urdf_path.c_str(), nullptr, error, sizeof error);
+    if (robot) saved = mj_saveLastXML(tmp.string().c_str(), robot, error, sizeof error);
+  }
+  if (!robot) throw std::runtime_error(urdf_path + ": " + one_line(error));
   mjData* data = mj_makeData(robot);
   mj_forward(robot, data);
   const int body = mj_name2id(robot, mjOBJ_BODY, "yumi_body");

@@ -60,7 +60,11 @@ pp::TrialSetup generalisation_trial(const pp::Chain& chain, const pp::Scene& sce
 
 }  // namespace
 
-TEST_CASE("the YuMi's meshes lie inside rlfd's link capsules", "[mujoco]") {
+// The capsules of rlfd/robot/yumi.hpp are the tightest cylinders fitted to these meshes, written to 0.1 mm:
+// a vertex may lie outside by up to half that digit (links 1 and 2 do, by 0.006 and 0.020 mm).
+constexpr double kCapsuleDigit = 0.05e-3;
+
+TEST_CASE("the YuMi's meshes lie inside rlfd's link capsules to the capsules' last digit", "[mujoco]") {
   const pp::Chain chain;
   const pp::Scene scene;
   pp::MujocoPlant plant(pp::default_yumi_urdf());
@@ -74,7 +78,7 @@ TEST_CASE("the YuMi's meshes lie inside rlfd's link capsules", "[mujoco]") {
     REQUIRE(protrusions.size() == 10);  // links 1–7, the gripper's base and two fingers
     for (const auto& p : protrusions) {
       INFO(p.geom << " protrudes " << p.protrusion << " m from capsule " << p.capsule);
-      CHECK(p.protrusion <= 0.0);
+      CHECK(p.protrusion <= kCapsuleDigit);
     }
   }
 }
