@@ -355,6 +355,51 @@ struct Lanes {
 #endif  // RLFD_SIMD_VECTOR
 };
 
+/// K vectors transposed once so that lane l's K values can be added to K consecutive scalars:
+/// acc[k] += in[k][l]. With AVX and double (K even) the vectors are unpacked into pairs per lane
+/// (no lane crossing), so that a lane adds with K/2 two-wide additions instead of K extracts and
+/// scalar additions; the sums are the same, lane by lane in the same order.
+template <typename T, int N, int K>
+struct LaneRows {
+  using L = Lanes<T, N>;
+  using V = typename L::V;
+#if RLFD_SIMD_X86 && defined(__AVX__)
+  static constexpr bool kPairs = std::is_same<T, double>::value && N == 4 && K % 2 == 0;
+#else
+  static constexpr bool kPairs = false;
+#endif
+  RLFD_SIMD_INLINE explicit LaneRows(const V (&in)[K]) noexcept {
+#if RLFD_SIMD_X86 && defined(__AVX__)
+    if constexpr (kPairs) {
+      for (int k = 0; k < K; k += 2) {  // unpacklo: lanes 0 (low half) and 2 (high half); unpackhi: 1 and 3
+        const __m256d lo = _mm256_unpacklo_pd(__m256d(in[k]), __m256d(in[k + 1]));
+        const __m256d hi = _mm256_unpackhi_pd(__m256d(in[k]), __m256d(in[k + 1]));
+        pairs_[0][k / 2] = _mm256_castpd256_pd128(lo), pairs_[2][k / 2] = _mm256_extractf128_pd(lo, 1);
+        pairs_[1][k / 2] = _mm256_castpd256_pd128(hi), pairs_[3][k / 2] = _mm256_extractf128_pd(hi, 1);
+      }
+      return;
+    }
+#endif
+    for (int k = 0; k < K; ++k) in_[k] = in[k];
+  }
+  /// acc[k] += lane l of in[k], k = 0..K-1 (l a constant: Lanes::each).
+  RLFD_SIMD_INLINE void add_to(int l, T* acc) const noexcept {
+#if RLFD_SIMD_X86 && defined(__AVX__)
+    if constexpr (kPairs) {
+      for (int k = 0; k < K / 2; ++k) _mm_storeu_pd(acc + 2 * k, _mm_add_pd(_mm_loadu_pd(acc + 2 * k), pairs_[l][k]));
+      return;
+    }
+#endif
+    for (int k = 0; k < K; ++k) acc[k] += L::get(in_[k], l);
+  }
+
+ private:
+#if RLFD_SIMD_X86 && defined(__AVX__)
+  __m128d pairs_[kPairs ? 4 : 1][kPairs ? K / 2 : 1];
+#endif
+  V in_[kPairs ? 1 : K];
+};
+
 /// The mask of one lane.
 struct Mask1 {
   bool b;

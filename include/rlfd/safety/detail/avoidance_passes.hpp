@@ -96,13 +96,26 @@ struct WholeArmWorkspace {
   struct CullPairs {
     std::vector<float> d2, reach;
   };
-  /// The exact results of the evaluated pairs, by their position in the list (eval_list).
+  /// The exact results of the evaluated pairs, batch by batch: batch b (of `lanes` lanes, the
+  /// width of the passes that ran) holds field f of lane l at blocks[(b kFields + f) lanes + l]; a
+  /// pair's slot is b lanes + l.
   struct PairResults {
-    std::vector<Scalar> esf, s, distance;
-    Xyz<std::vector<Scalar>> point, point_velocity, gradient;
-    std::vector<unsigned char> status;  ///< EsfStatus
-    std::vector<unsigned> special;      ///< at a batch's first position: its lanes for the scalar kernel
-    std::vector<unsigned> penetration;  ///< at a batch's first position: its lanes with status kPenetration
+    static constexpr int kFields = 12;  // esf, s, distance, point, point_velocity, gradient
+    enum Field { kEsf = 0, kS = 1, kDistance = 2, kPoint = 3, kPointVelocity = 6, kGradient = 9 };
+    std::vector<Scalar> blocks;
+    std::vector<unsigned char> status;  ///< EsfStatus, by slot
+    std::vector<unsigned> special;      ///< per batch: its lanes for the scalar kernel
+    std::vector<unsigned> penetration;  ///< per batch: its lanes with status kPenetration
+    int lanes = 1;
+    int batches = 0;  ///< batches used by this evaluation
+    Scalar& at(int slot, int field) noexcept {
+      const int b = slot / lanes, l = slot % lanes;
+      return blocks[static_cast<std::size_t>((b * kFields + field) * lanes + l)];
+    }
+    const Scalar& at(int slot, int field) const noexcept {
+      const int b = slot / lanes, l = slot % lanes;
+      return blocks[static_cast<std::size_t>((b * kFields + field) * lanes + l)];
+    }
   };
 
   CapsuleModel model;
@@ -113,7 +126,7 @@ struct WholeArmWorkspace {
   PairResults results;
   std::vector<unsigned char> pair_evaluated;  ///< per pair index (obstacle-major)
   std::vector<int> eval_list;                 ///< pair indices of the evaluated pairs, in order
-  std::vector<int> pair_position;             ///< per pair index: its position in eval_list
+  std::vector<int> pair_position;             ///< per pair index: its slot in results
   /// Per DH frame k (0..dof): Σ Δp_S (force, [0..2]) and Σ S × Δp_S (moment, [3..5]) of the points S
   /// on the capsules of frame k, Eq. (12); [6..7] pad a row to 8 scalars.
   std::array<std::array<Scalar, 8>, static_cast<std::size_t>(DoF) + 1> frame_sums{};
@@ -129,31 +142,32 @@ struct WholeArmWorkspace {
     cull_obstacles.reach.assign(n_padded, 0.0f);
     cull_pairs.d2.assign(n * kCapsPadded, 0.0f);
     cull_pairs.reach.assign(n * kCapsPadded, 0.0f);
-    results.esf.assign(room, Scalar(0));
-    results.s.assign(room, Scalar(0));
-    results.distance.assign(room, Scalar(0));
-    results.point.assign(room);
-    results.point_velocity.assign(room);
-    results.gradient.assign(room);
-    results.status.assign(room, 0);
-    results.special.assign(room, 0u);
-    results.penetration.assign(room, 0u);
+    // Batches of any width up to the widest build's: every pair once, and each of the (at most three)
+    // calls of the pair pass pads one batch.
+    const std::size_t slots = pairs + 3 * static_cast<std::size_t>(simd::kMaxFloatLanes);
+    results.blocks.assign(slots * static_cast<std::size_t>(PairResults::kFields), Scalar(0));
+    results.status.assign(slots, 0);
+    results.special.assign(slots, 0u);
+    results.penetration.assign(slots, 0u);
     pair_evaluated.assign(pairs, 0);
     eval_list.assign(room, 0);
     pair_position.assign(pairs, 0);
   }
 
-  /// The exact ESF of the evaluated pair at list position `slot` as a LinkEsf.
+  /// The exact ESF of the evaluated pair in `slot` as a LinkEsf.
   LinkEsf<Scalar> pair_result(int slot) const noexcept {
-    const auto i = static_cast<std::size_t>(slot);
+    using F = typename PairResults::Field;
+    const auto v3 = [&](int f) {
+      return Eigen::Matrix<Scalar, 3, 1>(results.at(slot, f), results.at(slot, f + 1), results.at(slot, f + 2));
+    };
     LinkEsf<Scalar> out;
-    out.esf = results.esf[i];
-    out.s = results.s[i];
-    out.point = results.point.template at<Scalar>(i);
-    out.point_velocity = results.point_velocity.template at<Scalar>(i);
-    out.gradient = results.gradient.template at<Scalar>(i);
-    out.distance = results.distance[i];
-    out.status = static_cast<EsfStatus>(results.status[i]);
+    out.esf = results.at(slot, F::kEsf);
+    out.s = results.at(slot, F::kS);
+    out.point = v3(F::kPoint);
+    out.point_velocity = v3(F::kPointVelocity);
+    out.gradient = v3(F::kGradient);
+    out.distance = results.at(slot, F::kDistance);
+    out.status = static_cast<EsfStatus>(results.status[static_cast<std::size_t>(slot)]);
     return out;
   }
   /// Capsule c prepared as a CapsuleAxis (what the scalar kernel takes).
@@ -228,6 +242,8 @@ struct WholeArmPasses {
   RLFD_SIMD_NOINLINE static ArmPassOutcome<Scalar> run(const Settings& set, Workspace& w, const Data& data,
                                     const Obstacle<Scalar>* obstacles, int num_obstacles) noexcept {
     ArmPassOutcome<Scalar> out;
+    w.results.lanes = kLanes;
+    w.results.batches = 0;
     if (!prepare_capsules(set, w, data) || !prepare_obstacles(set, w, obstacles, num_obstacles)) {
       out.invalid = true;
       return out;
@@ -543,7 +559,10 @@ struct WholeArmPasses {
     const Scalar alpha = set.alpha;
     auto& res = w.results;
     const int* const list = w.eval_list.data();
-    // Loop 1: the kernel, batch by batch (a tight loop: the results go straight to the arrays).
+    using F = typename Workspace::PairResults::Field;
+    constexpr int kFields = Workspace::PairResults::kFields;
+    const int first_batch = res.batches;
+    // Loop 1: the kernel, batch by batch (a tight loop: the results go straight to their block).
     if constexpr (kBatchKernel) {
       const auto& motion = w.motion;
       for (int k = begin; k < end; k += kLanes) {
@@ -570,92 +589,96 @@ struct WholeArmPasses {
         const EsfBatchObstacles<Scalar> obs = esf_batch_gather_obstacles<Scalar>(ob);
         EsfBatchResult<Scalar> r;
         link_esf_batch_lanes<Scalar>(caps, obs, alpha, r);
-        const auto i = static_cast<std::size_t>(k);
+        const int batch = res.batches++;
+        Scalar* const block = res.blocks.data() + static_cast<std::size_t>(batch) * kFields * kLanes;
+        const auto put = [&](int field, const V& v) RLFD_SIMD_LAMBDA_INLINE { L::store(block + field * kLanes, v); };
         // (a special lane's ESF stored as +highest, so that the lanes' running minimum below skips
         // it; the scalar kernel's result replaces it)
-        L::store(&res.esf[i], L::sel(r.special, highest, r.esf)), L::store(&res.s[i], r.s), L::store(&res.distance[i], r.distance);
-        L::store(&res.point.x[i], r.point.x), L::store(&res.point.y[i], r.point.y), L::store(&res.point.z[i], r.point.z);
-        L::store(&res.point_velocity.x[i], r.point_velocity.x), L::store(&res.point_velocity.y[i], r.point_velocity.y);
-        L::store(&res.point_velocity.z[i], r.point_velocity.z);
-        L::store(&res.gradient.x[i], r.gradient.x), L::store(&res.gradient.y[i], r.gradient.y);
-        L::store(&res.gradient.z[i], r.gradient.z);
-        res.special[i] = L::bits(r.special);
-        res.penetration[i] = L::bits(r.penetration);
+        put(F::kEsf, L::sel(r.special, highest, r.esf)), put(F::kS, r.s), put(F::kDistance, r.distance);
+        put(F::kPoint, r.point.x), put(F::kPoint + 1, r.point.y), put(F::kPoint + 2, r.point.z);
+        put(F::kPointVelocity, r.point_velocity.x), put(F::kPointVelocity + 1, r.point_velocity.y);
+        put(F::kPointVelocity + 2, r.point_velocity.z);
+        put(F::kGradient, r.gradient.x), put(F::kGradient + 1, r.gradient.y), put(F::kGradient + 2, r.gradient.z);
+        res.special[static_cast<std::size_t>(batch)] = L::bits(r.special);
+        res.penetration[static_cast<std::size_t>(batch)] = L::bits(r.penetration);
       }
     } else {
-      for (int k = begin; k < end; ++k) {
-        const auto i = static_cast<std::size_t>(k);
-        res.special[i] = 1u, res.penetration[i] = 0u, res.esf[i] = Eigen::NumTraits<Scalar>::highest();
+      for (int k = begin; k < end; k += kLanes) {
+        const int batch = res.batches++;
+        res.special[static_cast<std::size_t>(batch)] = 1u, res.penetration[static_cast<std::size_t>(batch)] = 0u;
+        res.blocks[static_cast<std::size_t>(batch) * kFields * kLanes + F::kEsf * kLanes] = Eigen::NumTraits<Scalar>::highest();
       }
     }
     // Loop 2: per batch, the uncertified lanes by the scalar kernel, Δp_S, the statuses, ESF_min.
     V best = highest;
-    V best_position = L::splat(Scalar(-1));
+    V best_slot = L::splat(Scalar(-1));
     const V iota = L::gather([](int l) { return Scalar(l); });
     int* const positions = w.pair_position.data();
     unsigned char* const statuses = res.status.data();
     static_assert(static_cast<int>(EsfStatus::kOk) == 0 && static_cast<int>(EsfStatus::kPenetration) == 1,
                   "a batch's statuses are stored as the byte form of its penetration lanes");
-    for (int k = begin; k < end; k += kLanes) {
+    for (int k = begin, batch = first_batch; k < end; k += kLanes, ++batch) {
       const int left = end - k;
-      const auto i = static_cast<std::size_t>(k);
+      const Scalar* const block = res.blocks.data() + static_cast<std::size_t>(batch) * kFields * kLanes;
+      const auto get = [&](int field) RLFD_SIMD_LAMBDA_INLINE { return L::load(block + field * kLanes); };
       // Δp_S = η (ρ0 − ESF)² ∂ESF/∂x where ESF <= ρ0 (Eq. (12)), and S × Δp_S, in the lanes.
-      const V esf = L::load(&res.esf[i]);
+      const V esf = get(F::kEsf);
       const M act = L::ge(rho0, esf);  // ESF <= ρ0
       const V gap = rho0 - esf;
       const V weight = eta * gap * gap;
-      const V gx = L::load(&res.gradient.x[i]), gy = L::load(&res.gradient.y[i]), gz = L::load(&res.gradient.z[i]);
+      const V gx = get(F::kGradient), gy = get(F::kGradient + 1), gz = get(F::kGradient + 2);
       // (each sum formed as a whole vector, hidden from the compiler: a lane's sums added to the
       // frame's below must round alike whichever lane the pair is in, so no product may be
       // contracted into an FMA with the addition of one lane)
       const V dpx = L::opaque(L::sel(act, weight * gx, zero)), dpy = L::opaque(L::sel(act, weight * gy, zero)),
               dpz = L::opaque(L::sel(act, weight * gz, zero));
-      const V px = L::load(&res.point.x[i]), py = L::load(&res.point.y[i]), pz = L::load(&res.point.z[i]);
+      const V px = get(F::kPoint), py = get(F::kPoint + 1), pz = get(F::kPoint + 2);
       const V mx = L::opaque(py * dpz - pz * dpy), my = L::opaque(pz * dpx - px * dpz), mz = L::opaque(px * dpy - py * dpx);
-      // The lanes by bit sets: the list positions, in decreasing lane order so that a padding lane
-      // (a repeat of the last pair) never overrides the pair's own; the statuses of the whole batch
-      // from the penetration lanes (the special lanes' overwritten below); the count of active lanes.
+      // The lanes by bit sets: the slots of the batch's pairs, in decreasing lane order so that a
+      // padding lane (a repeat of the last pair) never overrides the pair's own; the statuses of the
+      // whole batch from the penetration lanes (the special lanes' overwritten below); the count of
+      // active lanes.
       const unsigned real = left >= kLanes ? (1u << kLanes) - 1u : (1u << left) - 1u;
-      const unsigned special = res.special[i] & real;
+      const unsigned special = res.special[static_cast<std::size_t>(batch)] & real;
       const unsigned active_lanes = L::bits(act) & real & ~special;
-      // ESF_min per lane by list position (within one call the list is in increasing pair index,
-      // so the first of equal values is the smallest index); padding lanes do not count.
-      const V position = L::splat(Scalar(k)) + iota;
+      // ESF_min per lane by slot (within one call the list is in increasing pair index, and so are
+      // the slots, so the first of equal values is the smallest index); padding lanes do not count.
+      const V slot = L::splat(Scalar(batch * kLanes)) + iota;
       const M take = L::lt(iota, L::splat(Scalar(left))) & L::lt(esf, best);
       best = L::sel(take, esf, best);
-      best_position = L::sel(take, position, best_position);
-      for (int l = kLanes - 1; l >= 0; --l) positions[list[k + (l < left ? l : left - 1)]] = k + l;
-      const std::uint64_t status_bytes = simd::kByteForm.bytes[res.penetration[i] & 0xFFu];
-      std::memcpy(statuses + i, &status_bytes, static_cast<std::size_t>(kLanes));
+      best_slot = L::sel(take, slot, best_slot);
+      for (int l = kLanes - 1; l >= 0; --l) positions[list[k + (l < left ? l : left - 1)]] = batch * kLanes + l;
+      const std::uint64_t status_bytes = simd::kByteForm.bytes[res.penetration[static_cast<std::size_t>(batch)] & 0xFFu];
+      std::memcpy(statuses + static_cast<std::size_t>(batch) * kLanes, &status_bytes, static_cast<std::size_t>(kLanes));
       out.active += simd::popcount(active_lanes);
       // Δp_S of the active lanes into their frames' sums and the special lanes by the scalar kernel,
       // in lane order (the sums' rounding then depends only on the list's order); none of either in
       // most batches of a clear or sparse scene.
       if ((active_lanes | special) == 0u) continue;
       const unsigned pending = active_lanes | special;  // the lanes with work left
+      const simd::LaneRows<Scalar, kLanes, 6> sums({dpx, dpy, dpz, mx, my, mz});  // (force, moment) by lane
       L::each([&](int l) RLFD_SIMD_LAMBDA_INLINE {  // (unrolled: in a busy scene most lanes are active)
         if (((pending >> l) & 1u) == 0u) return;
         const int idx = list[k + l];
         const int c = static_cast<int>(static_cast<unsigned>(idx) % static_cast<unsigned>(kCapsules));
-        if (((special >> l) & 1u) != 0u) {  // the scalar kernel, its result stored in the arrays
+        if (((special >> l) & 1u) != 0u) {  // the scalar kernel, its result stored in the block
           LinkEsf<Scalar> e;
           link_esf_into(w.axis(c), obstacles[idx / kCapsules], alpha, e);
-          store_result(w, k + l, e);
+          store_result(w, batch * kLanes + l, e);
           out.invalid = out.invalid || e.status == EsfStatus::kInvalidInput;
           accumulate_pair(set, w, c, e, out.active);
-          closest.offer(e.esf, idx, k + l);
+          closest.offer(e.esf, idx, batch * kLanes + l);
           return;
         }
-        Scalar* const acc = frame_row(w, c);
-        acc[0] += L::get(dpx, l), acc[1] += L::get(dpy, l), acc[2] += L::get(dpz, l);
-        acc[3] += L::get(mx, l), acc[4] += L::get(my, l), acc[5] += L::get(mz, l);
+        sums.add_to(l, frame_row(w, c));
       });
     }
     L::each([&](int l) RLFD_SIMD_LAMBDA_INLINE {
-      const Scalar p = L::get(best_position, l);
+      const Scalar p = L::get(best_slot, l);
       if (p >= Scalar(0)) {
-        const int slot = static_cast<int>(p);
-        closest.offer(L::get(best, l), list[slot], slot);
+        const int s = static_cast<int>(p);
+        const int b = s / kLanes;
+        closest.offer(L::get(best, l), list[begin + (b - first_batch) * kLanes + s % kLanes], s);
       }
     });
   }
@@ -665,17 +688,19 @@ struct WholeArmPasses {
     return w.frame_sums[static_cast<std::size_t>(w.model.frame[static_cast<std::size_t>(c)])].data();
   }
 
-  /// A scalar-kernel result stored at list position `slot`.
+  /// A scalar-kernel result stored in `slot`.
   static void store_result(Workspace& w, int slot, const LinkEsf<Scalar>& e) noexcept {
+    using F = typename Workspace::PairResults::Field;
     auto& res = w.results;
-    const auto i = static_cast<std::size_t>(slot);
-    res.esf[i] = e.esf;
-    res.s[i] = e.s;
-    res.point.set(i, e.point);
-    res.point_velocity.set(i, e.point_velocity);
-    res.gradient.set(i, e.gradient);
-    res.distance[i] = e.distance;
-    res.status[i] = static_cast<unsigned char>(e.status);
+    res.at(slot, F::kEsf) = e.esf;
+    res.at(slot, F::kS) = e.s;
+    res.at(slot, F::kDistance) = e.distance;
+    for (int i = 0; i < 3; ++i) {
+      res.at(slot, F::kPoint + i) = e.point(i);
+      res.at(slot, F::kPointVelocity + i) = e.point_velocity(i);
+      res.at(slot, F::kGradient + i) = e.gradient(i);
+    }
+    res.status[static_cast<std::size_t>(slot)] = static_cast<unsigned char>(e.status);
   }
 
   /// Δp_S of one pair (Eq. (12)) added to the force of its capsule's DH frame, and S × Δp_S to that
