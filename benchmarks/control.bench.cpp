@@ -84,7 +84,7 @@ const rlfd::TaskParameterizedGmm<double>& learned_model() {
       }
     }
     rlfd::EmOptions<double> o;
-    o.init = rlfd::EmInit::time_bins;
+    o.init = rlfd::EmInit::kTimeBins;
     o.regularization = 1e-6;
     return rlfd::fit_tpgmm(fd, 10, o).model;
   }();

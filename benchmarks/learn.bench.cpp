@@ -138,7 +138,7 @@ BENCHMARK(BM_BicSweep1to15)->Unit(benchmark::kMillisecond);
 void BM_TpgmmFitP3K10(benchmark::State& state) {
   static const auto fd = make_frame_data(3);
   auto o = sklearn_like();
-  o.init = rlfd::EmInit::time_bins;
+  o.init = rlfd::EmInit::kTimeBins;
   o.tolerance = 0.0;
   o.max_iterations = 50;
   int iterations = 0;

@@ -21,7 +21,7 @@ int main() {
   const rlfd::Gmr<double, 1, 3> gmr(fit.model, {0}, {1, 2, 3});     // time -> position
   auto gmr_ws = gmr.make_workspace();                               // allocated once
   std::printf("GMM: %d components, %d EM iterations, status %s\n", fit.model.num_components(),
-              fit.result.iterations, fit.result.status == rlfd::EmStatus::converged ? "converged" : "not converged");
+              fit.result.iterations, fit.result.status == rlfd::EmStatus::kConverged ? "converged" : "not converged");
 
   // Online: every 4 ms, the GMR target at t and a resolved-rate step of the YuMi TCP towards it.
   const rlfd::SerialChain<rlfd::YumiLeftArm, double> arm;           // compile-time DH model, TCP tool
@@ -35,7 +35,7 @@ int main() {
     const Eigen::Matrix<double, 1, 1> t(std::min(1.0, step * dt / 1.5));
     Eigen::Vector3d x_target;
     Eigen::Matrix3d sigma_target;
-    if (gmr.predict(t, x_target, sigma_target, gmr_ws) != rlfd::GmrStatus::ok) return 1;
+    if (gmr.predict(t, x_target, sigma_target, gmr_ws) != rlfd::GmrStatus::kOk) return 1;
     arm.forward_kinematics(q, kin);
     arm.tool_jacobian(kin, J);
     const Eigen::Vector3d e = x_target - kin.p_tool;

@@ -129,7 +129,7 @@ int run_align(const std::vector<std::string>& tokens, std::ostream& out) {
     s.add("similarity_" + std::to_string(k + 1), result.similarity(k));
   }
   s.add("iterations", result.iterations);
-  s.add("status", result.status == rlfd::DtwLearnedWeightsStatus::converged ? "converged" : "max_iterations");
+  s.add("status", result.status == rlfd::DtwLearnedWeightsStatus::kConverged ? "converged" : "max_iterations");
   s.add("out", dir);
   s.print(out, args.flag("json"));
   return 0;

@@ -48,11 +48,11 @@ rlfd::EmOptions<double> em_options(const Args& args) {
   rlfd::EmOptions<double> o;
   const std::string init = args.value("init", "kmeans");
   if (init == "kmeans") {
-    o.init = rlfd::EmInit::kmeans;
+    o.init = rlfd::EmInit::kKmeans;
   } else if (init == "time") {
-    o.init = rlfd::EmInit::time_bins;
+    o.init = rlfd::EmInit::kTimeBins;
   } else if (init == "time-pbdlib") {
-    o.init = rlfd::EmInit::time_bins_pbdlib;
+    o.init = rlfd::EmInit::kTimeBinsPbdlib;
   } else {
     throw UsageError("--init must be kmeans, time or time-pbdlib, got '" + init + "'");
   }
@@ -74,9 +74,9 @@ rlfd::EmOptions<double> em_options(const Args& args) {
 
 const char* status_name(rlfd::EmStatus s) {
   switch (s) {
-    case rlfd::EmStatus::converged: return "converged";
-    case rlfd::EmStatus::max_iterations: return "max_iterations";
-    case rlfd::EmStatus::degenerate: return "degenerate";
+    case rlfd::EmStatus::kConverged: return "converged";
+    case rlfd::EmStatus::kMaxIterations: return "max_iterations";
+    case rlfd::EmStatus::kDegenerate: return "degenerate";
   }
   return "unknown";
 }
@@ -148,7 +148,7 @@ int run_gmm_fit(const std::vector<std::string>& tokens, std::ostream& out) {
     s.add("model", args.value("out"));
   }
   s.print(out, args.flag("json"));
-  return fit.result.status == rlfd::EmStatus::degenerate ? 1 : 0;
+  return fit.result.status == rlfd::EmStatus::kDegenerate ? 1 : 0;
 }
 
 int run_tpgmm_fit(const std::vector<std::string>& tokens, std::ostream& out) {
@@ -208,11 +208,11 @@ int run_tpgmm_fit(const std::vector<std::string>& tokens, std::ostream& out) {
     settings.input_min[0] = std::min(settings.input_min[0], d.row(0).minCoeff());
     settings.input_max[0] = std::max(settings.input_max[0], d.row(0).maxCoeff());
   }
-  settings.frame_layout = pose_layout ? rlfd::FrameLayout::pose : rlfd::FrameLayout::affine;
+  settings.frame_layout = pose_layout ? rlfd::FrameLayout::kPose : rlfd::FrameLayout::kAffine;
   rlfd::save_model(model_path, rlfd::to_model_file(fit.model, settings));
   s.add("model", model_path);
   s.print(out, args.flag("json"));
-  return fit.result.status == rlfd::EmStatus::degenerate ? 1 : 0;
+  return fit.result.status == rlfd::EmStatus::kDegenerate ? 1 : 0;
 }
 
 }  // namespace rlfd_cli

@@ -36,9 +36,9 @@ void forward_kinematics(const std::vector<double>& joints, bool with_jacobian, S
 template <rlfd::YumiSide Side, rlfd::YumiGeometry Geometry>
 void by_frame(const std::string& frame, const std::vector<double>& q, bool jac, Summary& s) {
   if (frame == "tcp") {
-    forward_kinematics<rlfd::YumiArm<Side, Geometry, rlfd::YumiTool::tcp>>(q, jac, s);
+    forward_kinematics<rlfd::YumiArm<Side, Geometry, rlfd::YumiTool::kTcp>>(q, jac, s);
   } else {
-    forward_kinematics<rlfd::YumiArm<Side, Geometry, rlfd::YumiTool::tool0>>(q, jac, s);
+    forward_kinematics<rlfd::YumiArm<Side, Geometry, rlfd::YumiTool::kTool0>>(q, jac, s);
   }
 }
 
@@ -46,9 +46,9 @@ template <rlfd::YumiSide Side>
 void by_geometry(const std::string& geometry, const std::string& frame, const std::vector<double>& q, bool jac,
                  Summary& s) {
   if (geometry == "urdf") {
-    by_frame<Side, rlfd::YumiGeometry::urdf>(frame, q, jac, s);
+    by_frame<Side, rlfd::YumiGeometry::kUrdf>(frame, q, jac, s);
   } else {
-    by_frame<Side, rlfd::YumiGeometry::abb>(frame, q, jac, s);
+    by_frame<Side, rlfd::YumiGeometry::kAbb>(frame, q, jac, s);
   }
 }
 
@@ -75,9 +75,9 @@ int run_fk(const std::vector<std::string>& tokens, std::ostream& out) {
   summary.add("geometry", geometry);
   summary.add("frame", frame);
   if (arm == "yumi-left") {
-    by_geometry<rlfd::YumiSide::left>(geometry, frame, q, args.flag("jacobian"), summary);
+    by_geometry<rlfd::YumiSide::kLeft>(geometry, frame, q, args.flag("jacobian"), summary);
   } else {
-    by_geometry<rlfd::YumiSide::right>(geometry, frame, q, args.flag("jacobian"), summary);
+    by_geometry<rlfd::YumiSide::kRight>(geometry, frame, q, args.flag("jacobian"), summary);
   }
   summary.print(out, args.flag("json"));
   return 0;

@@ -50,7 +50,7 @@ int run_reproduce(const std::vector<std::string>& tokens, std::ostream& out) {
   rlfd::GmrOptions<double> gmr_options;
   gmr_options.output_regularization = args.number("reg", 0.0);
   if (gmr_options.output_regularization < 0) throw UsageError("--reg must be >= 0");
-  if (file.settings.frame_layout == rlfd::FrameLayout::pose && D == 8 && inputs[0] == 0) {
+  if (file.settings.frame_layout == rlfd::FrameLayout::kPose && D == 8 && inputs[0] == 0) {
     gmr_options.quaternion_output = 3;  // outputs x, y, z, qw, qx, qy, qz: re-normalise the quaternion
   }
   rlfd::GaussianMixture<double> mixture;
@@ -90,7 +90,7 @@ int run_reproduce(const std::vector<std::string>& tokens, std::ostream& out) {
   for (Eigen::Index k = 0; k < times.size(); ++k) {
     x(0) = times(k);
     const rlfd::GmrStatus status = gmr.predict(x, mean, cov, ws);
-    if (status != rlfd::GmrStatus::ok) ++failures;
+    if (status != rlfd::GmrStatus::kOk) ++failures;
     rows(k, 0) = times(k);
     rows.row(k).segment(1, O) = mean.transpose();
     Eigen::Index col = 1 + O;

@@ -66,7 +66,7 @@ Learned demonstrate_and_learn(const Options& opt, const Chain& chain, const Scen
     summary.add("dtw_reference_equal_weights", static_cast<long>(task.equal_reference + 1));
     summary.add("dtw_reference", static_cast<long>(ref + 1));
     summary.add("dtw_iterations", static_cast<long>(task.dtw.iterations));
-    summary.add("dtw_status", std::string(task.dtw.status == rlfd::DtwLearnedWeightsStatus::converged ? "converged" : "max_iterations"));
+    summary.add("dtw_status", std::string(task.dtw.status == rlfd::DtwLearnedWeightsStatus::kConverged ? "converged" : "max_iterations"));
     summary.add("dtw_alpha_min", task.dtw.alpha.minCoeff());
     summary.add("dtw_alpha_mean", task.dtw.alpha.mean());
     summary.add("dtw_alpha_max", task.dtw.alpha.maxCoeff());

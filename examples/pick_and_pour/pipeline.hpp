@@ -106,7 +106,7 @@ inline LearnedTask learn_task(const Scene& scene, const std::vector<DemoResult>&
                          "aligned demonstration " + std::to_string(d + 1));
   }
   rlfd::EmOptions<double> em;
-  em.init = rlfd::EmInit::time_bins;
+  em.init = rlfd::EmInit::kTimeBins;
   em.time_row = 0;
   em.regularization = s.regularization;
   em.init_regularization = s.regularization;
@@ -123,7 +123,7 @@ inline rlfd::ModelFile model_file(const LearnedTask& task) {
   settings.input_dims = {0};
   settings.input_min = {0.0};
   settings.input_max = {task.duration};
-  settings.frame_layout = rlfd::FrameLayout::pose;
+  settings.frame_layout = rlfd::FrameLayout::kPose;
   settings.regularization = task.regularization;
   return rlfd::to_model_file(task.model, settings);
 }

@@ -301,7 +301,7 @@ std::unique_ptr<ControllerApi> make_controller(const rlfd::TaskParameterizedGmm<
   if (model.dim() != 8) {
     bad_argument(fn, "model", "must be an 8-D TP-GMM [t, x, y, z, qw, qx, qy, qz], got dimension " + std::to_string(model.dim()));
   }
-  if (yumi_side(arm, fn) == rlfd::YumiSide::left) return std::make_unique<Controller<rlfd::YumiLeftArm>>(model, s);
+  if (yumi_side(arm, fn) == rlfd::YumiSide::kLeft) return std::make_unique<Controller<rlfd::YumiLeftArm>>(model, s);
   return std::make_unique<Controller<rlfd::YumiRightArm>>(model, s);
 }
 

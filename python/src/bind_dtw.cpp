@@ -292,7 +292,7 @@ void bind_dtw(py::module_& m) {
 
   py::class_<rlfd::DtwLearnedWeightsResult<double>>(m, "DtwLearnedWeights", "The result of learn_dtw_weights.")
       .def_property_readonly("status", [](const rlfd::DtwLearnedWeightsResult<double>& r) {
-            return std::string(r.status == rlfd::DtwLearnedWeightsStatus::converged ? "converged" : "max_iterations");
+            return std::string(r.status == rlfd::DtwLearnedWeightsStatus::kConverged ? "converged" : "max_iterations");
           }, "'converged' (reference unchanged, weights settled) or 'max_iterations'.")
       .def_readonly("iterations", &rlfd::DtwLearnedWeightsResult<double>::iterations, "Rounds run.")
       .def_property_readonly("reference", [](const rlfd::DtwLearnedWeightsResult<double>& r) { return static_cast<long long>(r.reference); },

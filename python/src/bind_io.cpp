@@ -41,11 +41,11 @@ rlfd::ModelSettings settings_arg(const py::object& columns, const std::vector<in
     }
   }
   if (layout == "none") {
-    s.frame_layout = rlfd::FrameLayout::none;
+    s.frame_layout = rlfd::FrameLayout::kNone;
   } else if (layout == "affine") {
-    s.frame_layout = rlfd::FrameLayout::affine;
+    s.frame_layout = rlfd::FrameLayout::kAffine;
   } else if (layout == "pose") {
-    s.frame_layout = rlfd::FrameLayout::pose;
+    s.frame_layout = rlfd::FrameLayout::kPose;
   } else {
     bad_argument(fn, "frame_layout", "must be 'none', 'affine' or 'pose', got '" + layout + "'");
   }

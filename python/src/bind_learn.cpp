@@ -152,17 +152,17 @@ rlfd::EmOptions<double> em_options(const EmKwargs& a, const char* fn, bool allow
   if (py::isinstance<py::str>(a.init)) {
     const std::string s = py::cast<std::string>(a.init);
     if (s == "kmeans") {
-      o.init = rlfd::EmInit::kmeans;
+      o.init = rlfd::EmInit::kKmeans;
     } else if (s == "time_bins") {
-      o.init = rlfd::EmInit::time_bins;
+      o.init = rlfd::EmInit::kTimeBins;
     } else if (s == "time_bins_pbdlib") {
-      o.init = rlfd::EmInit::time_bins_pbdlib;
+      o.init = rlfd::EmInit::kTimeBinsPbdlib;
     } else {
       bad_argument(fn, "init", "must be 'kmeans', 'time_bins', 'time_bins_pbdlib'" +
                                    std::string(allow_given ? " or an initial model" : "") + ", got '" + s + "'");
     }
   } else if (allow_given) {
-    o.init = rlfd::EmInit::given;
+    o.init = rlfd::EmInit::kGiven;
   } else {
     bad_argument(fn, "init", "must be 'kmeans', 'time_bins' or 'time_bins_pbdlib' (a sweep over K cannot start from one model)");
   }
@@ -200,7 +200,7 @@ void check_components(int k, Eigen::Index n, const char* fn, const char* name) {
 }
 
 void check_time_column(const rlfd::EmOptions<double>& o, Eigen::Index dims, const char* fn) {
-  if ((o.init == rlfd::EmInit::time_bins || o.init == rlfd::EmInit::time_bins_pbdlib) && o.time_row >= dims) {
+  if ((o.init == rlfd::EmInit::kTimeBins || o.init == rlfd::EmInit::kTimeBinsPbdlib) && o.time_row >= dims) {
     bad_argument(fn, "time_column", "(" + std::to_string(o.time_row) + ") is not a column of the data (" +
                                         std::to_string(dims) + " columns)");
   }
@@ -212,7 +212,7 @@ rlfd::GmmFit<double> fit_gmm_py(const py::handle& x_obj, const py::object& k_obj
   rlfd::EmOptions<double> o = em_options(kw, fn, true);
   check_time_column(o, x.rows(), fn);
   int k = 0;
-  if (o.init == rlfd::EmInit::given) {
+  if (o.init == rlfd::EmInit::kGiven) {
     if (!py::isinstance<Gmm>(kw.init)) bad_argument(fn, "init", "must be a string or a GaussianMixture");
     o.initial_model = py::cast<Gmm>(kw.init);
     k = o.initial_model.num_components();
@@ -242,7 +242,7 @@ rlfd::TpgmmFit<double> fit_tpgmm_py(const py::handle& data_obj, const py::object
     }
   const rlfd::EmOptions<double> o = em_options(kw, fn, true);
   check_time_column(o, data[0].rows(), fn);
-  if (o.init == rlfd::EmInit::given) {
+  if (o.init == rlfd::EmInit::kGiven) {
     if (!py::isinstance<TpGmm>(kw.init)) bad_argument(fn, "init", "must be a string or a TaskParameterizedGmm");
     const TpGmm initial = py::cast<TpGmm>(kw.init);
     if (initial.num_frames() != static_cast<int>(data.size()) || initial.dim() != data[0].rows()) {
@@ -459,9 +459,9 @@ rlfd::GmrOptions<double> gmr_options(double reg, int quat, int n_out, const char
 
 const char* product_status_name(rlfd::ProductStatus s) {
   switch (s) {
-    case rlfd::ProductStatus::ok: return "ok";
-    case rlfd::ProductStatus::invalid_frame: return "invalid_frame";
-    case rlfd::ProductStatus::degenerate: return "degenerate";
+    case rlfd::ProductStatus::kOk: return "ok";
+    case rlfd::ProductStatus::kInvalidFrame: return "invalid_frame";
+    case rlfd::ProductStatus::kDegenerate: return "degenerate";
   }
   return "unknown";
 }

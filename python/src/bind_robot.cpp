@@ -104,14 +104,14 @@ class Arm final : public ArmApi {
 
 template <rlfd::YumiSide S, rlfd::YumiGeometry G>
 std::unique_ptr<ArmApi> arm_with_tool(rlfd::YumiTool t) {
-  if (t == rlfd::YumiTool::tcp) return std::make_unique<Arm<rlfd::YumiArm<S, G, rlfd::YumiTool::tcp>>>();
-  return std::make_unique<Arm<rlfd::YumiArm<S, G, rlfd::YumiTool::tool0>>>();
+  if (t == rlfd::YumiTool::kTcp) return std::make_unique<Arm<rlfd::YumiArm<S, G, rlfd::YumiTool::kTcp>>>();
+  return std::make_unique<Arm<rlfd::YumiArm<S, G, rlfd::YumiTool::kTool0>>>();
 }
 
 template <rlfd::YumiSide S>
 std::unique_ptr<ArmApi> arm_with_geometry(rlfd::YumiGeometry g, rlfd::YumiTool t) {
-  if (g == rlfd::YumiGeometry::urdf) return arm_with_tool<S, rlfd::YumiGeometry::urdf>(t);
-  return arm_with_tool<S, rlfd::YumiGeometry::abb>(t);
+  if (g == rlfd::YumiGeometry::kUrdf) return arm_with_tool<S, rlfd::YumiGeometry::kUrdf>(t);
+  return arm_with_tool<S, rlfd::YumiGeometry::kAbb>(t);
 }
 
 struct PyArm {
@@ -124,17 +124,17 @@ std::unique_ptr<PyArm> make_arm(const std::string& side, const std::string& geom
   const auto s = yumi_side(side, fn);
   rlfd::YumiGeometry g;
   if (geometry == "urdf") {
-    g = rlfd::YumiGeometry::urdf;
+    g = rlfd::YumiGeometry::kUrdf;
   } else if (geometry == "abb") {
-    g = rlfd::YumiGeometry::abb;
+    g = rlfd::YumiGeometry::kAbb;
   } else {
     bad_argument(fn, "geometry", "must be 'urdf' or 'abb', got '" + geometry + "'");
   }
   rlfd::YumiTool t;
   if (tool == "tcp") {
-    t = rlfd::YumiTool::tcp;
+    t = rlfd::YumiTool::kTcp;
   } else if (tool == "tool0") {
-    t = rlfd::YumiTool::tool0;
+    t = rlfd::YumiTool::kTool0;
   } else {
     bad_argument(fn, "tool", "must be 'tcp' or 'tool0', got '" + tool + "'");
   }
@@ -142,7 +142,7 @@ std::unique_ptr<PyArm> make_arm(const std::string& side, const std::string& geom
   p->side = side;
   p->geometry = geometry;
   p->tool = tool;
-  p->arm = s == rlfd::YumiSide::left ? arm_with_geometry<rlfd::YumiSide::left>(g, t) : arm_with_geometry<rlfd::YumiSide::right>(g, t);
+  p->arm = s == rlfd::YumiSide::kLeft ? arm_with_geometry<rlfd::YumiSide::kLeft>(g, t) : arm_with_geometry<rlfd::YumiSide::kRight>(g, t);
   return p;
 }
 
@@ -160,8 +160,8 @@ py::array_t<double> frame_rotations_out(const std::vector<Eigen::Matrix3d>& r) {
 }  // namespace
 
 rlfd::YumiSide yumi_side(const std::string& side, const char* fn) {
-  if (side == "left") return rlfd::YumiSide::left;
-  if (side == "right") return rlfd::YumiSide::right;
+  if (side == "left") return rlfd::YumiSide::kLeft;
+  if (side == "right") return rlfd::YumiSide::kRight;
   bad_argument(fn, "arm", "must be 'left' or 'right', got '" + side + "'");
 }
 

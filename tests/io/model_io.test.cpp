@@ -31,7 +31,7 @@ rlfd::ModelFile random_model(int K, int P, int D, unsigned seed) {
   }
   m.settings.input_dims = {0};
   m.settings.regularization = 1e-4;
-  m.settings.frame_layout = P == 1 ? rlfd::FrameLayout::none : rlfd::FrameLayout::affine;
+  m.settings.frame_layout = P == 1 ? rlfd::FrameLayout::kNone : rlfd::FrameLayout::kAffine;
   return m;
 }
 

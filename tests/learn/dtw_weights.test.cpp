@@ -139,7 +139,7 @@ TEST_CASE("learned weights favour orientation where orientation is constrained (
   RLFD_CHECK_APPROX(r.history[0].similarity, first.similarity, 0, 1e-12);
 
   // Stopping rule.
-  if (r.status == rlfd::DtwLearnedWeightsStatus::converged) {
+  if (r.status == rlfd::DtwLearnedWeightsStatus::kConverged) {
     REQUIRE(r.history.size() >= 2u);
     CHECK(r.history.back().reference == r.history[r.history.size() - 2].reference);
     CHECK(r.history.back().weight_change < options.weight_tolerance);
@@ -162,7 +162,7 @@ TEST_CASE("learned weights: reference, similarity, weights, alignment and paths 
     options.max_iterations = cap;
     const auto r = rlfd::learn_dtw_weights<double>(demos, options);
     INFO("max_iterations " << cap << ", reference " << r.reference);
-    REQUIRE(r.status == rlfd::DtwLearnedWeightsStatus::max_iterations);
+    REQUIRE(r.status == rlfd::DtwLearnedWeightsStatus::kMaxIterations);
     REQUIRE(r.iterations == cap);
     const auto rs = static_cast<std::size_t>(r.reference);
     // The weights are the last round's Eq. (2), not the ones that round started from.

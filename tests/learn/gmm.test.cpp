@@ -45,7 +45,7 @@ TEMPLATE_TEST_CASE("fit_gmm recovers a well-separated 8-D mixture, error ~ 1/sqr
     rlfd::EmOptions<Scalar> options;
     options.seed = 3;
     const auto fit = rlfd::fit_gmm<Scalar>(x.cast<Scalar>(), 4, options);
-    REQUIRE(fit.result.status == rlfd::EmStatus::converged);
+    REQUIRE(fit.result.status == rlfd::EmStatus::kConverged);
     rlfd::GaussianMixture<double> fd(4, 8);
     fd.priors = fit.model.priors.template cast<double>();
     for (int i = 0; i < 4; ++i) {
@@ -75,7 +75,7 @@ TEMPLATE_TEST_CASE("fit_gmm: permuting the samples does not change the converged
   for (std::size_t i = perm.size() - 1; i > 0; --i) std::swap(perm[i], perm[rng.uniform_int(i + 1)]);
   MatrixX xp(x.rows(), x.cols());
   for (Eigen::Index j = 0; j < x.cols(); ++j) xp.col(j) = x.col(perm[static_cast<std::size_t>(j)]);
-  for (rlfd::EmInit init : {rlfd::EmInit::time_bins, rlfd::EmInit::given}) {
+  for (rlfd::EmInit init : {rlfd::EmInit::kTimeBins, rlfd::EmInit::kGiven}) {
     rlfd::EmOptions<Scalar> options;
     options.init = init;
     options.tolerance = Scalar(0);  // run the same number of iterations
@@ -113,14 +113,14 @@ TEST_CASE("fit_gmm: stopping rule, iteration cap and the result struct", "[learn
   start.means[1] = x.rowwise().mean() - Eigen::Vector3d(0.1, 0, 0);
   for (auto& c : start.covariances) c *= 40.0;
   const auto capped = rlfd::fit_gmm(x, start, o);
-  CHECK(capped.result.status == rlfd::EmStatus::max_iterations);
+  CHECK(capped.result.status == rlfd::EmStatus::kMaxIterations);
   CHECK(capped.result.iterations == 7);
   CHECK(capped.result.log_likelihood_history.size() == 7);
   o.tolerance = 1e-3;
   o.max_iterations = 500;
   o.min_iterations = 3;
   const auto conv = rlfd::fit_gmm(x, 2, o);
-  CHECK(conv.result.status == rlfd::EmStatus::converged);
+  CHECK(conv.result.status == rlfd::EmStatus::kConverged);
   const auto& h = conv.result.log_likelihood_history;
   REQUIRE(h.size() >= 3);
   CHECK(h[h.size() - 1] - h[h.size() - 2] < 1e-3);
@@ -159,12 +159,12 @@ TEST_CASE("fit_gmm: bad input gives a clear error or a status, never a NaN model
   }
   SECTION("a constant dimension stays positive definite through the regularisation") {
     x.row(1).setConstant(3.0);
-    for (rlfd::EmInit init : {rlfd::EmInit::kmeans, rlfd::EmInit::time_bins}) {
+    for (rlfd::EmInit init : {rlfd::EmInit::kKmeans, rlfd::EmInit::kTimeBins}) {
       rlfd::EmOptions<double> o;
       o.init = init;
       o.regularization = 1e-6;
       const auto fit = rlfd::fit_gmm(x, 2, o);
-      CHECK(fit.result.status != rlfd::EmStatus::degenerate);
+      CHECK(fit.result.status != rlfd::EmStatus::kDegenerate);
       for (const auto& c : fit.model.covariances) {
         CHECK(c.allFinite());
         CHECK(Eigen::LLT<Eigen::MatrixXd>(c).info() == Eigen::Success);
@@ -179,7 +179,7 @@ TEST_CASE("fit_gmm: bad input gives a clear error or a status, never a NaN model
     o.regularization = 0.0;
     o.init_regularization = 0.0;
     const auto fit = rlfd::fit_gmm(x, 2, o);
-    CHECK(fit.result.status == rlfd::EmStatus::degenerate);
+    CHECK(fit.result.status == rlfd::EmStatus::kDegenerate);
     CHECK_FALSE(fit.result.message.empty());
     for (const auto& m : fit.model.means) CHECK(m.allFinite());
     for (const auto& c : fit.model.covariances) CHECK(c.allFinite());
@@ -187,14 +187,14 @@ TEST_CASE("fit_gmm: bad input gives a clear error or a status, never a NaN model
   }
   SECTION("an initial model of the wrong size") {
     rlfd::EmOptions<double> o;
-    o.init = rlfd::EmInit::given;
+    o.init = rlfd::EmInit::kGiven;
     o.initial_model = rlfd::GaussianMixture<double>(2, 4);
     CHECK_THROWS_WITH(rlfd::fit_gmm(x, 2, o), Catch::Contains("initial model"));
   }
   SECTION("time-based init on a constant time row") {
     x.row(0).setConstant(1.0);
     rlfd::EmOptions<double> o;
-    o.init = rlfd::EmInit::time_bins;
+    o.init = rlfd::EmInit::kTimeBins;
     CHECK_THROWS_WITH(rlfd::fit_gmm(x, 2, o), Catch::Contains("constant"));
   }
 }
@@ -211,12 +211,12 @@ TEST_CASE("time-based initialisation bins every sample; the pbdlib variant drops
   o.min_iterations = 1;
   o.regularization = 0.0;
   o.init_regularization = 0.0;
-  o.init = rlfd::EmInit::time_bins;
+  o.init = rlfd::EmInit::kTimeBins;
   // one EM step from the init; compare the priors of the init through a zero-change check instead:
   // with K equal bins over well-separated times the first E-step is (almost) hard, so priors stay.
   const auto all = rlfd::fit_gmm(x, 2, o);
   CHECK(all.model.priors(0) == Approx(0.5).margin(2e-2));
-  o.init = rlfd::EmInit::time_bins_pbdlib;
+  o.init = rlfd::EmInit::kTimeBinsPbdlib;
   const auto pb = rlfd::fit_gmm(x, 2, o);
   CHECK(pb.model.priors.sum() == Approx(1.0));
   CHECK(pb.result.log_likelihood_history[0] != Approx(all.result.log_likelihood_history[0]));

@@ -55,7 +55,7 @@ TEST_CASE("GMR mean and variance equal the conditional moments by dense quadratu
     }
     const double mean = m1 / m0, var = m2 / m0 - mean * mean;
     Eigen::Matrix<double, 1, 1> in(x), out, cov;
-    REQUIRE(gmr.predict(in, out, cov, ws) == rlfd::GmrStatus::ok);
+    REQUIRE(gmr.predict(in, out, cov, ws) == rlfd::GmrStatus::kOk);
     INFO("x = " << x);
     CHECK(out(0) == Approx(mean).epsilon(1e-7).margin(1e-8));
     CHECK(cov(0, 0) == Approx(var).epsilon(1e-6));
@@ -83,7 +83,7 @@ TEMPLATE_TEST_CASE("GMR derivative of the mean matches central finite difference
     const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> fd = rlfd::test::central_jacobian<Scalar>(mean_of, x);
     VectorX m(3);
     Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> c(3, 3), jac(3, 2);
-    REQUIRE(gmr.predict(x, m, c, jac, ws) == rlfd::GmrStatus::ok);
+    REQUIRE(gmr.predict(x, m, c, jac, ws) == rlfd::GmrStatus::kOk);
     const Scalar scale = Scalar(1) + fd.cwiseAbs().maxCoeff();
     const Scalar tol = std::is_same<Scalar, float>::value ? Scalar(2e-2) : Scalar(1e-6);
     RLFD_CHECK_APPROX(jac, fd, tol * scale, tol);
@@ -102,7 +102,7 @@ TEST_CASE("GMR over a quaternion block returns a unit quaternion and its derivat
     data.col(j).tail<4>() = q.normalized();
   }
   rlfd::EmOptions<double> o;
-  o.init = rlfd::EmInit::time_bins;
+  o.init = rlfd::EmInit::kTimeBins;
   const auto fit = rlfd::fit_gmm(data, 5, o);
   rlfd::GmrOptions<double> go;
   go.quaternion_output = 0;
@@ -113,7 +113,7 @@ TEST_CASE("GMR over a quaternion block returns a unit quaternion and its derivat
     Eigen::Vector4d q;
     Eigen::Matrix4d cov;
     Eigen::Matrix<double, 4, 1> jac;
-    REQUIRE(gmr.predict(x, q, cov, jac, ws) == rlfd::GmrStatus::ok);
+    REQUIRE(gmr.predict(x, q, cov, jac, ws) == rlfd::GmrStatus::kOk);
     CHECK(q.norm() == Approx(1.0).epsilon(1e-14));
     const double h = 1e-5;
     Eigen::Vector4d qp, qm;
@@ -131,7 +131,7 @@ TEST_CASE("GMR bad input gives a safe output and a status", "[learn][gmr]") {
   Eigen::VectorXd x(1), m(2), jm(2);
   Eigen::MatrixXd c(2, 2), jac(2, 1);
   x(0) = std::numeric_limits<double>::quiet_NaN();
-  CHECK(gmr.predict(x, m, c, jac, ws) == rlfd::GmrStatus::non_finite_input);
+  CHECK(gmr.predict(x, m, c, jac, ws) == rlfd::GmrStatus::kNonFiniteInput);
   CHECK(m.allFinite());
   CHECK(c.allFinite());
   CHECK(jac.isZero());
@@ -140,10 +140,10 @@ TEST_CASE("GMR bad input gives a safe output and a status", "[learn][gmr]") {
   for (int i = 0; i < 3; ++i) marginal += g.priors(i) * g.means[static_cast<std::size_t>(i)].tail<2>();
   RLFD_CHECK_APPROX(m, marginal, 1e-12, 1e-12);
   x(0) = std::numeric_limits<double>::infinity();
-  CHECK(gmr.predict(x, m, c, ws) == rlfd::GmrStatus::non_finite_input);
+  CHECK(gmr.predict(x, m, c, ws) == rlfd::GmrStatus::kNonFiniteInput);
   // very far input: log-space activations still pick the nearest component, no NaN
   x(0) = 1e150;
-  CHECK(gmr.predict(x, m, c, ws) == rlfd::GmrStatus::ok);
+  CHECK(gmr.predict(x, m, c, ws) == rlfd::GmrStatus::kOk);
   CHECK(m.allFinite());
   CHECK(ws.h.allFinite());
   // construction errors name the problem
@@ -173,8 +173,8 @@ TEST_CASE("GMR prediction and component updates do not allocate", "[learn][gmr][
       s2 = gmr.predict(x, m, c, jac, ws);
       ok = gmr.set_component(2, 0.1, g.means[3], g.covariances[3]);
     }
-    CHECK(s1 == rlfd::GmrStatus::ok);
-    CHECK(s2 == rlfd::GmrStatus::ok);
+    CHECK(s1 == rlfd::GmrStatus::kOk);
+    CHECK(s2 == rlfd::GmrStatus::kOk);
     CHECK(ok);
   }
   SECTION("dynamic sizes") {
@@ -189,7 +189,7 @@ TEST_CASE("GMR prediction and component updates do not allocate", "[learn][gmr][
       x(0) = std::numeric_limits<double>::quiet_NaN();
       gmr.predict(x, m, c, jac, ws);
     }
-    CHECK(s == rlfd::GmrStatus::ok);
+    CHECK(s == rlfd::GmrStatus::kOk);
   }
 }
 
@@ -210,7 +210,7 @@ TEMPLATE_TEST_CASE("GMR with one component is Gaussian conditioning", "[learn][g
   const Eigen::Matrix<Scalar, 2, 2> expected_cov = soo - soi * sii.inverse() * soi.transpose();
   Eigen::Matrix<Scalar, 2, 1> m;
   Eigen::Matrix<Scalar, 2, 2> c;
-  REQUIRE(gmr.predict(x, m, c, ws) == rlfd::GmrStatus::ok);
+  REQUIRE(gmr.predict(x, m, c, ws) == rlfd::GmrStatus::kOk);
   const Scalar tol = Scalar(100) * rlfd::test::default_tolerance<Scalar>();
   RLFD_CHECK_APPROX(m, expected_mean, tol, tol);
   RLFD_CHECK_APPROX(c, expected_cov, tol, tol);
@@ -239,13 +239,13 @@ TEST_CASE("GMR component updates: time-first layout against the indexed gather, 
     Eigen::Matrix<double, 7, 7> cf;
     Eigen::VectorXd mi(7), xi = Eigen::VectorXd::Constant(1, t);
     Eigen::MatrixXd ci(7, 7);
-    REQUIRE(fixed.predict(x, mf, cf, wf) == rlfd::GmrStatus::ok);
-    REQUIRE(indexed.predict(xi, mi, ci, wi) == rlfd::GmrStatus::ok);
+    REQUIRE(fixed.predict(x, mf, cf, wf) == rlfd::GmrStatus::kOk);
+    REQUIRE(indexed.predict(xi, mi, ci, wi) == rlfd::GmrStatus::kOk);
     RLFD_CHECK_APPROX(mf, mi, 1e-13, 1e-13);
     RLFD_CHECK_APPROX(cf, ci, 1e-13, 1e-13);
     Eigen::VectorXd md(7);
     Eigen::MatrixXd cd(7, 7);
-    REQUIRE(direct.predict(xi, md, cd, wd) == rlfd::GmrStatus::ok);
+    REQUIRE(direct.predict(xi, md, cd, wd) == rlfd::GmrStatus::kOk);
     RLFD_CHECK_APPROX(mi, md, 1e-13, 1e-13);
     RLFD_CHECK_APPROX(ci, cd, 1e-13, 1e-13);
   }

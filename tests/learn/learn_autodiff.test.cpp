@@ -41,8 +41,8 @@ TEST_CASE("TpgmmProduct and Gmr with an autodiff scalar", "[learn][autodiff]") {
   rlfd::TpgmmProduct<AD, 3> pa(gad, true);
   REQUIRE(pd.set_frame(0, a, b));
   REQUIRE(pa.set_frame(0, Eigen::Matrix<AD, 3, 3>(a.cast<AD>()), bad));
-  REQUIRE(pd.update() == rlfd::ProductStatus::ok);
-  REQUIRE(pa.update() == rlfd::ProductStatus::ok);
+  REQUIRE(pd.update() == rlfd::ProductStatus::kOk);
+  REQUIRE(pa.update() == rlfd::ProductStatus::kOk);
   for (std::size_t i = 0; i < 3; ++i)
     for (int r = 0; r < 3; ++r) {
       CHECK(pa.product().means[i](r).value() == Approx(pd.product().means[i](r)).epsilon(1e-12));
@@ -66,8 +66,8 @@ TEST_CASE("TpgmmProduct and Gmr with an autodiff scalar", "[learn][autodiff]") {
     Eigen::Matrix<double, 2, 1> jd;
     Eigen::Matrix<AD, 2, 1> ma;
     Eigen::Matrix<AD, 2, 2> ca;
-    REQUIRE(gmr_d.predict(xd, md, cd, jd, wsd) == rlfd::GmrStatus::ok);
-    REQUIRE(gmr_a.predict(xa, ma, ca, wsa) == rlfd::GmrStatus::ok);
+    REQUIRE(gmr_d.predict(xd, md, cd, jd, wsd) == rlfd::GmrStatus::kOk);
+    REQUIRE(gmr_a.predict(xa, ma, ca, wsa) == rlfd::GmrStatus::kOk);
     for (int r = 0; r < 2; ++r) {
       CHECK(ma(r).value() == Approx(md(r)).epsilon(1e-10).margin(1e-12));
       // Translation equivariance: shifting the frame origin b and the input together leaves the outputs

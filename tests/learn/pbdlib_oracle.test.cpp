@@ -48,7 +48,7 @@ TEST_CASE("pbdlib gmr01: EM from the time-based init matches model_em.csv", "[le
   const auto expected = rlfd::test::mixture_from_csv(read_csv(dir + "/gmr01/model_em.csv"), 3);
   const auto fit = rlfd::fit_gmm(data, init, rlfd::EmOptions<double>::pbdlib_gmm());
   const Csv hist = read_csv(dir + "/gmr01/em_LL_history.csv");
-  CHECK(fit.result.status == rlfd::EmStatus::converged);
+  CHECK(fit.result.status == rlfd::EmStatus::kConverged);
   CHECK(fit.result.iterations == static_cast<int>(hist.rows.size()));
   CHECK(fit.result.iterations == 33);
   REQUIRE(fit.result.log_likelihood_history.size() == hist.rows.size());
@@ -88,7 +88,7 @@ TEST_CASE("pbdlib gmr01: GMR mean, covariance and activations match gmr.csv", "[
     t << r[1];
     Eigen::Vector2d mean;
     Eigen::Matrix2d cov;
-    REQUIRE(gmr.predict(t, mean, cov, ws) == rlfd::GmrStatus::ok);
+    REQUIRE(gmr.predict(t, mean, cov, ws) == rlfd::GmrStatus::kOk);
     const Eigen::Vector2d em(r[2], r[3]);
     Eigen::Matrix2d ec;
     ec << r[4], r[5], r[6], r[7];
@@ -185,7 +185,7 @@ TEST_CASE("pbdlib tpgmr01: frame data, time-based init and EM match", "[learn][p
     check_tpgmm_close(ours.model, theirs.model, 1e-10);
   }
   const auto fit = rlfd::fit_tpgmm(fd, init, options);
-  CHECK(fit.result.status == rlfd::EmStatus::converged);
+  CHECK(fit.result.status == rlfd::EmStatus::kConverged);
   CHECK(fit.result.iterations == 6);
   CHECK(fit.result.log_likelihood_history.front() == Approx(1.7796722839066255).epsilon(1e-10));
   check_tpgmm_close(fit.model, expected, 1e-8);
@@ -210,7 +210,7 @@ TEST_CASE("pbdlib tpgmr01: per-frame GMR and both reproduction methods match", "
       Eigen::Matrix<double, 1, 1> t(row[2]);
       Eigen::Vector2d mean;
       Eigen::Matrix2d cov;
-      REQUIRE(gmr.predict(t, mean, cov, ws) == rlfd::GmrStatus::ok);
+      REQUIRE(gmr.predict(t, mean, cov, ws) == rlfd::GmrStatus::kOk);
       Eigen::Matrix2d ec;
       ec << row[5], row[6], row[7], row[8];
       INFO("frame " << p << ", k " << row[1]);
@@ -238,7 +238,7 @@ TEST_CASE("pbdlib tpgmr01: per-frame GMR and both reproduction methods match", "
       REQUIRE(per_frame.set_frame(p, frames[n][static_cast<std::size_t>(p)]));
       REQUIRE(product.set_frame(p, frames[n][static_cast<std::size_t>(p)]));
     }
-    REQUIRE(product.update() == rlfd::ProductStatus::ok);
+    REQUIRE(product.update() == rlfd::ProductStatus::kOk);
     // the product GMM itself
     char name[64];
     std::snprintf(name, sizeof name, "/tpgmr01/repro%02d_product_gmm.csv", static_cast<int>(n + 1));
@@ -251,7 +251,7 @@ TEST_CASE("pbdlib tpgmr01: per-frame GMR and both reproduction methods match", "
         Eigen::Vector2d mean;
         Eigen::Matrix2d cov;
         const auto st = csv == &gtp ? per_frame.predict(t, mean, cov, ws1) : product.predict(t, mean, cov, ws2);
-        REQUIRE(st == rlfd::GmrStatus::ok);
+        REQUIRE(st == rlfd::GmrStatus::kOk);
         Eigen::Matrix2d ec;
         ec << row[5], row[6], row[7], row[8];
         INFO((csv == &gtp ? "gmr-then-product" : "product-then-gmr") << ", k " << row[1]);

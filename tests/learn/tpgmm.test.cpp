@@ -92,7 +92,7 @@ void naive_product(const rlfd::TaskParameterizedGmm<double>& model, const std::v
 
 rlfd::EmOptions<double> time_options() {
   rlfd::EmOptions<double> o;
-  o.init = rlfd::EmInit::time_bins;
+  o.init = rlfd::EmInit::kTimeBins;
   o.regularization = 1e-6;
   return o;
 }
@@ -128,7 +128,7 @@ TEST_CASE("frame_data sees every sample from every frame, constant and moving fr
 
 TEST_CASE("the product of Gaussians (Eq. 4) matches a dense-inverse oracle; orthogonal shortcut agrees", "[learn][tpgmm]") {
   const auto fit = rlfd::fit_tpgmm(rlfd::frame_data(make_demos(2)), 4, time_options());
-  REQUIRE(fit.result.status != rlfd::EmStatus::degenerate);
+  REQUIRE(fit.result.status != rlfd::EmStatus::kDegenerate);
   rlfd::detail::Rng rng(6);
   for (int trial = 0; trial < 5; ++trial) {
     std::vector<rlfd::TaskFrame<double>> frames;
@@ -143,7 +143,7 @@ TEST_CASE("the product of Gaussians (Eq. 4) matches a dense-inverse oracle; orth
     const auto prod_general = rlfd::product_of_frames(fit.model, general);
     rlfd::TpgmmProduct<double, 8> ortho(fit.model, true);
     for (int p = 0; p < 2; ++p) REQUIRE(ortho.set_frame(p, frames[static_cast<std::size_t>(p)]));
-    REQUIRE(ortho.update() == rlfd::ProductStatus::ok);
+    REQUIRE(ortho.update() == rlfd::ProductStatus::kOk);
     for (int i = 0; i < 4; ++i) {
       Eigen::VectorXd mu;
       Eigen::MatrixXd sigma;
@@ -195,10 +195,10 @@ TEST_CASE("a rigid transform of data and frames leaves the model and the reprodu
     Eigen::Matrix<double, 1, 1> x(t);
     Eigen::Matrix<double, 7, 1> m1, m2, n1, n2;
     Eigen::Matrix<double, 7, 7> c1, c2, d1, d2;
-    REQUIRE(r1.predict(x, m1, c1, w1) == rlfd::GmrStatus::ok);
-    REQUIRE(r2.predict(x, m2, c2, w2) == rlfd::GmrStatus::ok);
-    REQUIRE(q1.predict(x, n1, d1, v1) == rlfd::GmrStatus::ok);
-    REQUIRE(q2.predict(x, n2, d2, v2) == rlfd::GmrStatus::ok);
+    REQUIRE(r1.predict(x, m1, c1, w1) == rlfd::GmrStatus::kOk);
+    REQUIRE(r2.predict(x, m2, c2, w2) == rlfd::GmrStatus::kOk);
+    REQUIRE(q1.predict(x, n1, d1, v1) == rlfd::GmrStatus::kOk);
+    REQUIRE(q2.predict(x, n2, d2, v2) == rlfd::GmrStatus::kOk);
     INFO("t = " << t);
     RLFD_CHECK_APPROX(m2, (g_out * m1 + b_out).eval(), 1e-9, 1e-9);
     RLFD_CHECK_APPROX(c2, (g_out * c1 * g_out.transpose()).eval(), 1e-12, 1e-8);
@@ -242,8 +242,8 @@ TEST_CASE("online TP-GMR: cached product, agreement with the offline path, no al
     v_after_move = online.product().version();
   }
   CHECK(set_ok);
-  CHECK(ps == rlfd::ProductStatus::ok);
-  CHECK(gs == rlfd::GmrStatus::ok);
+  CHECK(ps == rlfd::ProductStatus::kOk);
+  CHECK(gs == rlfd::GmrStatus::kOk);
   CHECK(v_after_same == v_before);
   CHECK(v_after_move == v_before + 1);
   // offline oracle: product_of_frames then a freshly built Gmr
@@ -268,8 +268,8 @@ TEST_CASE("online TP-GMR: cached product, agreement with the offline path, no al
     dynamic_product.set_frame(0, ad, bd);
     dps = dynamic_product.update();
   }
-  CHECK(pgs == rlfd::GmrStatus::ok);
-  CHECK(dps == rlfd::ProductStatus::ok);
+  CHECK(pgs == rlfd::GmrStatus::kOk);
+  CHECK(dps == rlfd::ProductStatus::kOk);
 }
 
 TEST_CASE("TP-GMM bad input: mismatched frames, NaN, K > N, bad frames online", "[learn][tpgmm]") {
@@ -308,7 +308,7 @@ TEST_CASE("TP-GMM bad input: mismatched frames, NaN, K > N, bad frames online", 
     a(2, 2) = 0.0;  // singular
     CHECK_FALSE(prod.set_frame(0, a, b));
     CHECK_FALSE(prod.set_frame(5, Mat8::Identity(), b));
-    CHECK(prod.update() == rlfd::ProductStatus::ok);
+    CHECK(prod.update() == rlfd::ProductStatus::kOk);
     RLFD_CHECK_APPROX(prod.product().means[0], before, 0.0, 0.0);
     std::vector<rlfd::TaskFrame<double>> one{pose_frame(Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero())};
     CHECK_THROWS_WITH(rlfd::product_of_frames(fit.model, one), Catch::Contains("1 frames given"));
@@ -333,7 +333,7 @@ TEST_CASE("TP-GMM EM recovers a known two-frame mixture", "[learn][tpgmm]") {
     }
   }
   const auto fit = rlfd::fit_tpgmm(fd, 3);
-  REQUIRE(fit.result.status == rlfd::EmStatus::converged);
+  REQUIRE(fit.result.status == rlfd::EmStatus::kConverged);
   for (int i = 0; i < 3; ++i) {
     int best = 0;
     for (int j = 1; j < 3; ++j)
@@ -352,7 +352,7 @@ TEST_CASE("TP-GMM in float agrees with double at float precision", "[learn][tpgm
   for (const auto& m : fd) fdf.push_back(m.cast<float>());
   auto od = time_options();
   rlfd::EmOptions<float> of;
-  of.init = rlfd::EmInit::time_bins;
+  of.init = rlfd::EmInit::kTimeBins;
   of.regularization = 1e-5f;
   od.regularization = 1e-5;
   of.max_iterations = od.max_iterations = 15;
@@ -360,7 +360,7 @@ TEST_CASE("TP-GMM in float agrees with double at float precision", "[learn][tpgm
   od.tolerance = 0.0;
   const auto a = rlfd::fit_tpgmm(fd, 3, od);
   const auto b = rlfd::fit_tpgmm(fdf, 3, of);
-  REQUIRE(b.result.status != rlfd::EmStatus::degenerate);
+  REQUIRE(b.result.status != rlfd::EmStatus::kDegenerate);
   CHECK(static_cast<double>(b.result.average_log_likelihood) == Approx(a.result.average_log_likelihood).epsilon(1e-3));
   rlfd::TpGmr<float, 8, 1, 7> online(b.model, {0}, {1, 2, 3, 4, 5, 6, 7});
   rlfd::TpGmr<double, 8, 1, 7> reference(a.model, {0}, {1, 2, 3, 4, 5, 6, 7});
@@ -378,8 +378,8 @@ TEST_CASE("TP-GMM in float agrees with double at float precision", "[learn][tpgm
   Eigen::Matrix<double, 7, 1> md;
   Eigen::Matrix<double, 7, 7> cd;
   for (double t = 0.05; t < 1.0; t += 0.15) {
-    REQUIRE(online.predict(Eigen::Matrix<float, 1, 1>(static_cast<float>(t)), mf, cf, wf) == rlfd::GmrStatus::ok);
-    REQUIRE(reference.predict(Eigen::Matrix<double, 1, 1>(t), md, cd, wd) == rlfd::GmrStatus::ok);
+    REQUIRE(online.predict(Eigen::Matrix<float, 1, 1>(static_cast<float>(t)), mf, cf, wf) == rlfd::GmrStatus::kOk);
+    REQUIRE(reference.predict(Eigen::Matrix<double, 1, 1>(t), md, cd, wd) == rlfd::GmrStatus::kOk);
     RLFD_CHECK_APPROX(mf.cast<double>().eval(), md, 2e-2, 2e-2);
   }
 }

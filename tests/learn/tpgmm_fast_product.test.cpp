@@ -98,7 +98,7 @@ void check_product(const rlfd::TaskParameterizedGmm<double>& model, const std::v
     }
   rlfd::TpgmmProduct<Scalar, Dim> prod(ms, orthogonal);
   for (std::size_t p = 0; p < a.size(); ++p) REQUIRE(prod.set_frame(static_cast<int>(p), M(a[p].cast<Scalar>()), b[p].cast<Scalar>()));
-  REQUIRE(prod.update() == rlfd::ProductStatus::ok);
+  REQUIRE(prod.update() == rlfd::ProductStatus::kOk);
   // float: the product amplifies the input rounding by the conditioning of the precisions
   const double tol = std::is_same<Scalar, float>::value ? 2e-3 : 1e-9;
   for (int i = 0; i < model.num_components(); ++i) {
@@ -234,8 +234,8 @@ TEST_CASE("Fast product: changing block structure between updates, TpGmr<double,
       b[p] = b0 * (1.0 + 0.1 * p + 0.05 * round);
     }
     bool ok = true;
-    rlfd::ProductStatus s1 = rlfd::ProductStatus::degenerate, s2 = s1;
-    rlfd::GmrStatus g1 = rlfd::GmrStatus::no_component_active, g2 = g1;
+    rlfd::ProductStatus s1 = rlfd::ProductStatus::kDegenerate, s2 = s1;
+    rlfd::GmrStatus g1 = rlfd::GmrStatus::kNoComponentActive, g2 = g1;
     RLFD_REQUIRE_NO_ALLOC {
       for (int p = 0; p < 3; ++p) {
         ok = fixed.set_frame(p, a[p], b[p]) && ok;
@@ -249,10 +249,10 @@ TEST_CASE("Fast product: changing block structure between updates, TpGmr<double,
       g2 = tpgmr_dyn.predict(t_dyn, mean_dyn, cov_dyn, ws_dyn);
     }
     REQUIRE(ok);
-    REQUIRE(s1 == rlfd::ProductStatus::ok);
-    REQUIRE(s2 == rlfd::ProductStatus::ok);
-    REQUIRE(g1 == rlfd::GmrStatus::ok);
-    REQUIRE(g2 == rlfd::GmrStatus::ok);
+    REQUIRE(s1 == rlfd::ProductStatus::kOk);
+    REQUIRE(s2 == rlfd::ProductStatus::kOk);
+    REQUIRE(g1 == rlfd::GmrStatus::kOk);
+    REQUIRE(g2 == rlfd::GmrStatus::kOk);
     std::vector<MatX> av(a, a + 3);
     std::vector<VecX> bv(b, b + 3);
     for (int i = 0; i < 10; ++i) {

@@ -83,8 +83,8 @@ Diff compare_run(const rlfd::TaskParameterizedGmm<double>& model, bool mix_time,
       REQUIRE(skip.set_frame(p, f));
     }
     Eigen::Matrix<double, 1, 1> x(t);
-    REQUIRE(full.predict(x, mf, cf, jf, wf) == rlfd::GmrStatus::ok);
-    REQUIRE(skip.predict(x, ms, cs, js, ws) == rlfd::GmrStatus::ok);
+    REQUIRE(full.predict(x, mf, cf, jf, wf) == rlfd::GmrStatus::kOk);
+    REQUIRE(skip.predict(x, ms, cs, js, ws) == rlfd::GmrStatus::kOk);
     d.mean = std::max(d.mean, (mf - ms).norm() / (1 + mf.norm()));
     d.cov = std::max(d.cov, (cf - cs).norm() / (1 + cf.norm()));
     d.jac = std::max(d.jac, (jf - js).norm() / (1 + jf.norm()));

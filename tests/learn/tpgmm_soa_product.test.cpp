@@ -137,7 +137,7 @@ void check_against_oracle(const rlfd::TaskParameterizedGmm<double>& model, const
   const auto ms = cast_model<Scalar>(model);
   rlfd::TpgmmProduct<Scalar, Dim> prod(ms, orthogonal);
   for (std::size_t p = 0; p < a.size(); ++p) REQUIRE(prod.set_frame(static_cast<int>(p), M(a[p].cast<Scalar>()), b[p].cast<Scalar>()));
-  REQUIRE(prod.update() == rlfd::ProductStatus::ok);
+  REQUIRE(prod.update() == rlfd::ProductStatus::kOk);
   CHECK(prod.fast_path_used() == expect_fast);
   for (int i = 0; i < model.num_components(); ++i) {
     MatL cov;
@@ -233,11 +233,11 @@ TEMPLATE_TEST_CASE("SoA product: overflowing components are invalid with finite 
     const V8 b0 = V8::Zero();
     // first a regular product (identity frames), so that the invalid components have previous outputs
     for (int f = 0; f < 3; ++f) REQUIRE(prod.set_frame(f, a0, b0));
-    REQUIRE(prod.update() == rlfd::ProductStatus::ok);
+    REQUIRE(prod.update() == rlfd::ProductStatus::kOk);
     const V8 previous_mean = prod.product().means[0];
     if (variant == 1) prod.set_fast_path_enabled(false);  // the generic kernel must agree on the statuses
     for (int f = 0; f < 3; ++f) REQUIRE(prod.set_frame(f, M8(a[static_cast<std::size_t>(f)].cast<Scalar>()), V8(b[static_cast<std::size_t>(f)].cast<Scalar>())));
-    CHECK(prod.update() == rlfd::ProductStatus::degenerate);
+    CHECK(prod.update() == rlfd::ProductStatus::kDegenerate);
     CHECK(prod.fast_path_used() == (variant == 0));
     for (int i = 0; i < 10; ++i) {
       INFO("variant " << variant << ", component " << i);
@@ -288,8 +288,8 @@ TEMPLATE_TEST_CASE("Frames outside the rigid layout fall back to the generic ker
       REQUIRE(fixed.set_frame(f, M(a[static_cast<std::size_t>(f)].cast<Scalar>()), b[static_cast<std::size_t>(f)].cast<Scalar>()));
       REQUIRE(dynamic.set_frame(f, M(a[static_cast<std::size_t>(f)].cast<Scalar>()), b[static_cast<std::size_t>(f)].cast<Scalar>()));
     }
-    REQUIRE(fixed.update() == rlfd::ProductStatus::ok);
-    REQUIRE(dynamic.update() == rlfd::ProductStatus::ok);
+    REQUIRE(fixed.update() == rlfd::ProductStatus::kOk);
+    REQUIRE(dynamic.update() == rlfd::ProductStatus::kOk);
     INFO("round " << round);
     CHECK(fixed.fast_path_used() == rigid);
     CHECK(dynamic.fast_path_used() == rigid);
@@ -339,10 +339,10 @@ TEMPLATE_TEST_CASE("SoA product updates and TpGmr steps do not allocate", "[lear
         ok = dynamic.set_frame(f, a[s][f], b[s][f]) && ok;
         ok = tpgmr.set_frame(f, a[s][f], b[s][f]) && ok;
       }
-      ok = fixed.update() == rlfd::ProductStatus::ok && ok;
-      ok = dynamic.update() == rlfd::ProductStatus::ok && ok;
+      ok = fixed.update() == rlfd::ProductStatus::kOk && ok;
+      ok = dynamic.update() == rlfd::ProductStatus::kOk && ok;
       t(0) = Scalar(0.25) * static_cast<Scalar>(step);
-      ok = tpgmr.predict(t, mean, cov, ws) == rlfd::GmrStatus::ok && ok;
+      ok = tpgmr.predict(t, mean, cov, ws) == rlfd::GmrStatus::kOk && ok;
     }
   }
   CHECK(ok);
@@ -418,7 +418,7 @@ TEMPLATE_TEST_CASE("Fixed-size GMR (conditional and covariance accumulation) equ
       Eigen::Matrix<Scalar, 2, 1> xs = x.cast<Scalar>();
       Eigen::Matrix<Scalar, 3, 1> got_mean;
       Eigen::Matrix<Scalar, 3, 3> got_cov;
-      REQUIRE(gmr.predict(xs, got_mean, got_cov, ws) == rlfd::GmrStatus::ok);
+      REQUIRE(gmr.predict(xs, got_mean, got_cov, ws) == rlfd::GmrStatus::kOk);
       INFO("trial " << trial << ", sample " << n);
       const VecX wm = mean.cast<double>();
       const MatX wc = cov.cast<double>();

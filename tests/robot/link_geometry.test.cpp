@@ -49,14 +49,14 @@ double worst_cylinder_distance(const rlfd::CapsuleSpec& cap, const Eigen::Vector
 
 TEST_CASE("capsule_from_cylinder places the segment along the signed axis", "[robot][link_geometry]") {
   using rlfd::LinkAxis;
-  const auto c = rlfd::capsule_from_cylinder(3, LinkAxis::minus_y, {0.1, 0.2, 0.3}, -0.5, 0.25, 0.07);
+  const auto c = rlfd::capsule_from_cylinder(3, LinkAxis::kMinusY, {0.1, 0.2, 0.3}, -0.5, 0.25, 0.07);
   CHECK(c.frame == 3);
   CHECK(c.radius == 0.07);
   RLFD_CHECK_APPROX(vec(c.p0), Eigen::Vector3d(0.1, 0.7, 0.3), 1e-15, 0.0);
   RLFD_CHECK_APPROX(vec(c.p1), Eigen::Vector3d(0.1, -0.05, 0.3), 1e-15, 0.0);
-  constexpr auto z = rlfd::capsule_from_cylinder(1, LinkAxis::plus_z, {0.0, 0.0, 0.0}, 0.0, 1.0, 0.1);
+  constexpr auto z = rlfd::capsule_from_cylinder(1, LinkAxis::kPlusZ, {0.0, 0.0, 0.0}, 0.0, 1.0, 0.1);
   static_assert(z.p1[2] == 1.0, "capsule_from_cylinder is constexpr");
-  const auto x = rlfd::capsule_from_cylinder(0, LinkAxis::minus_x, {0.0, 0.0, 0.0}, 0.0, 2.0, 0.1);
+  const auto x = rlfd::capsule_from_cylinder(0, LinkAxis::kMinusX, {0.0, 0.0, 0.0}, 0.0, 2.0, 0.1);
   CHECK(x.p1[0] == -2.0);
 }
 

@@ -91,7 +91,7 @@ Scalar jacobian_tolerance() {
 template <typename Model, typename Scalar>
 void check_against_kdl(const std::string& file) {
   using Tcp = rlfd::SerialChain<Model, Scalar>;
-  using Tool0 = rlfd::SerialChain<rlfd::YumiArm<Model::side, Model::geometry, rlfd::YumiTool::tool0>, Scalar>;
+  using Tool0 = rlfd::SerialChain<rlfd::YumiArm<Model::side, Model::geometry, rlfd::YumiTool::kTool0>, Scalar>;
   const Tcp tcp_chain;
   const Tool0 tool0_chain;
   typename Tcp::Data data;
@@ -298,7 +298,7 @@ namespace {
 
 template <typename Model>
 void robotstudio_errors(const std::vector<std::vector<double>>& rows, double& worst_mm, double& worst_deg) {
-  using C = rlfd::SerialChain<rlfd::YumiArm<Model::side, Model::geometry, rlfd::YumiTool::tool0>>;
+  using C = rlfd::SerialChain<rlfd::YumiArm<Model::side, Model::geometry, rlfd::YumiTool::kTool0>>;
   const C chain;
   typename C::Data d;
   const double deg = 3.14159265358979323846 / 180.0;

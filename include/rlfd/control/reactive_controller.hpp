@@ -249,7 +249,7 @@ class ReactiveController {
       if (!tp_gmr_.set_frame(p, frames[p].A, frames[p].b)) s = ControlStatus::kInvalidFrame;
     }
     const ProductStatus ps = tp_gmr_.update();
-    if (s == ControlStatus::kOk && ps == ProductStatus::degenerate) s = ControlStatus::kDegenerateProduct;
+    if (s == ControlStatus::kOk && ps == ProductStatus::kDegenerate) s = ControlStatus::kDegenerateProduct;
     return s;
   }
   /// The same for a container with data() and size().
@@ -410,8 +410,8 @@ class ReactiveController {
     Eigen::Matrix<Scalar, 1, 1> in;
     in(0) = t;
     const GmrStatus gs = tp_gmr_.predict(in, mean_, cov_, dmean_, ws_);
-    if (gs != GmrStatus::ok) return fail(ControlStatus::kGmrFailure);
-    if (tp_gmr_.status() == ProductStatus::degenerate) status = ControlStatus::kDegenerateProduct;
+    if (gs != GmrStatus::kOk) return fail(ControlStatus::kGmrFailure);
+    if (tp_gmr_.status() == ProductStatus::kDegenerate) status = ControlStatus::kDegenerateProduct;
     const Vector3 x_n = mean_.template head<3>();
     const Vector4 q_n = mean_.template tail<4>();
 

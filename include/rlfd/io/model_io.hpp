@@ -47,7 +47,7 @@ namespace rlfd {
 inline constexpr int kModelFormatVersion = 1;
 
 /// How a TP-GMM's task frames are given when it is used (informative for tools; a GMM says none).
-enum class FrameLayout { none, affine, pose };
+enum class FrameLayout { kNone, kAffine, kPose };
 
 /// Settings saved beside a model: what is needed to use it as it was learned.
 struct ModelSettings {
@@ -55,7 +55,7 @@ struct ModelSettings {
   std::vector<int> input_dims{0};    ///< GMR input dimensions (0-based)
   std::vector<double> input_min;     ///< per input dimension, the training data's minimum (optional)
   std::vector<double> input_max;     ///< per input dimension, the training data's maximum (optional)
-  FrameLayout frame_layout = FrameLayout::none;
+  FrameLayout frame_layout = FrameLayout::kNone;
   double regularization = 0.0;       ///< the diagonal regularisation used by EM
 };
 
@@ -98,9 +98,9 @@ namespace detail {
 
 inline const char* frame_layout_name(FrameLayout layout) {
   switch (layout) {
-    case FrameLayout::none: return "none";
-    case FrameLayout::affine: return "affine";
-    case FrameLayout::pose: return "pose";
+    case FrameLayout::kNone: return "none";
+    case FrameLayout::kAffine: return "affine";
+    case FrameLayout::kPose: return "pose";
   }
   return "none";
 }
@@ -338,9 +338,9 @@ inline ModelFile parse_model(std::string_view text, const std::string& source) {
   t.keyword("frame_layout");
   {
     const std::string layout(t.word("the frame layout"));
-    if (layout == "none") m.settings.frame_layout = FrameLayout::none;
-    else if (layout == "affine") m.settings.frame_layout = FrameLayout::affine;
-    else if (layout == "pose") m.settings.frame_layout = FrameLayout::pose;
+    if (layout == "none") m.settings.frame_layout = FrameLayout::kNone;
+    else if (layout == "affine") m.settings.frame_layout = FrameLayout::kAffine;
+    else if (layout == "pose") m.settings.frame_layout = FrameLayout::kPose;
     else t.fail("unknown frame_layout '" + layout + "' (expected none, affine or pose)");
   }
   t.keyword("regularization");

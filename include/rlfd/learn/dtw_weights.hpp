@@ -34,7 +34,7 @@ struct DtwLearnedWeightsOptions {
   /// EM settings used by default: time-bin initialisation on the phase row, 1e-6 regularisation.
   static EmOptions<Scalar> default_em() {
     EmOptions<Scalar> o;
-    o.init = EmInit::time_bins;
+    o.init = EmInit::kTimeBins;
     o.time_row = 0;
     return o;
   }
@@ -42,8 +42,8 @@ struct DtwLearnedWeightsOptions {
 
 /// How the loop ended.
 enum class DtwLearnedWeightsStatus {
-  converged,       ///< reference unchanged and weights changed less than the tolerance
-  max_iterations,  ///< the iteration cap was reached first
+  kConverged,      ///< reference unchanged and weights changed less than the tolerance
+  kMaxIterations,  ///< the iteration cap was reached first
 };
 
 /// One round of the loop.
@@ -54,7 +54,7 @@ struct DtwLearnedWeightsIteration {
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> alpha;       ///< new weights on the reference's samples
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> beta;
   Scalar weight_change = Scalar(0);  ///< max_n |alpha_new − alpha_used| on the reference's samples
-  EmStatus em_status = EmStatus::converged;
+  EmStatus em_status = EmStatus::kConverged;
   int em_iterations = 0;
   int gmr_fallbacks = 0;  ///< samples where GMR failed and equal weights were used
 };
@@ -64,7 +64,7 @@ struct DtwLearnedWeightsIteration {
 /// alignment and paths computed with those weights — one consistent set however the loop stopped.
 template <typename Scalar>
 struct DtwLearnedWeightsResult {
-  DtwLearnedWeightsStatus status = DtwLearnedWeightsStatus::max_iterations;
+  DtwLearnedWeightsStatus status = DtwLearnedWeightsStatus::kMaxIterations;
   int iterations = 0;                                   ///< rounds run (GMM fits)
   Eigen::Index reference = 0;                           ///< the reference chosen with the final weights
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> similarity;  ///< Eq. (3) scores with the final weights
@@ -173,7 +173,7 @@ DtwLearnedWeightsResult<Scalar> learn_dtw_weights(
     const Index r = choice.reference;
     const auto rs = static_cast<std::size_t>(r);
     DtwAlignment<Scalar> alignment = align_pose<Scalar>(demos, r, alpha[rs], beta[rs], options.batch);
-    if (it == options.max_iterations || result.status == DtwLearnedWeightsStatus::converged) {
+    if (it == options.max_iterations || result.status == DtwLearnedWeightsStatus::kConverged) {
       result.reference = r;
       result.similarity = choice.similarity;
       result.alpha = alpha[rs];
@@ -220,7 +220,7 @@ DtwLearnedWeightsResult<Scalar> learn_dtw_weights(
         Scalar a = Scalar(0.5);
         Scalar b = Scalar(0.5);
         const GmrStatus status = gmr.predict(x, mean, sigma, ws);
-        if (status != GmrStatus::ok ||
+        if (status != GmrStatus::kOk ||
             !detail::dtw_weights_from_covariance<Scalar>(Eigen::Matrix<Scalar, 6, 6>(sigma), a, b)) {
           ++round.gmr_fallbacks;
         }
@@ -240,7 +240,7 @@ DtwLearnedWeightsResult<Scalar> learn_dtw_weights(
     alpha = std::move(new_alpha);
     beta = std::move(new_beta);
     previous_reference = r;
-    if (converged) result.status = DtwLearnedWeightsStatus::converged;
+    if (converged) result.status = DtwLearnedWeightsStatus::kConverged;
   }
   return result;
 }

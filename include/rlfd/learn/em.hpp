@@ -14,25 +14,25 @@ namespace rlfd {
 
 /// How EM is initialised.
 enum class EmInit {
-  kmeans,            ///< k-means++ clustering of the (stacked) data, several restarts (default)
-  time_bins,         ///< K equal time bins over `time_row`; every sample is binned (last bin closed)
-  time_bins_pbdlib,  ///< pbdlib's exact binning: half-open bins, samples at the maximum time are dropped
-  given              ///< start from a given model
+  kKmeans,          ///< k-means++ clustering of the (stacked) data, several restarts (default)
+  kTimeBins,        ///< K equal time bins over `time_row`; every sample is binned (last bin closed)
+  kTimeBinsPbdlib,  ///< pbdlib's exact binning: half-open bins, samples at the maximum time are dropped
+  kGiven            ///< start from a given model
 };
 
 /// Outcome of an EM run.
 enum class EmStatus {
-  converged,       ///< the average log-likelihood gained less than the tolerance
-  max_iterations,  ///< the iteration cap was reached first
-  degenerate       ///< a component collapsed or a covariance lost positive definiteness; the last valid model is returned
+  kConverged,      ///< the average log-likelihood gained less than the tolerance
+  kMaxIterations,  ///< the iteration cap was reached first
+  kDegenerate      ///< a component collapsed or a covariance lost positive definiteness; the last valid model is returned
 };
 
 /// Human-readable name of an EmStatus.
 inline const char* to_string(EmStatus s) noexcept {
   switch (s) {
-    case EmStatus::converged: return "converged";
-    case EmStatus::max_iterations: return "max_iterations";
-    case EmStatus::degenerate: return "degenerate";
+    case EmStatus::kConverged: return "converged";
+    case EmStatus::kMaxIterations: return "max_iterations";
+    case EmStatus::kDegenerate: return "degenerate";
   }
   return "unknown";
 }
@@ -40,7 +40,7 @@ inline const char* to_string(EmStatus s) noexcept {
 /// Numerical outcome of EM (not an exception: a fit that hit its cap says so here).
 template <typename Scalar>
 struct EmResult {
-  EmStatus status = EmStatus::converged;
+  EmStatus status = EmStatus::kConverged;
   int iterations = 0;                          ///< M-steps performed
   Scalar log_likelihood = Scalar(0);           ///< total log-likelihood Σ_n ln p(x_n) of the returned model
   Scalar average_log_likelihood = Scalar(0);   ///< log_likelihood / N
@@ -56,12 +56,12 @@ struct EmOptions {
   Scalar tolerance = Scalar(1e-4);            ///< stop when the average log-likelihood gains less than this
   int min_iterations = 5;                     ///< M-steps before the tolerance is checked
   int max_iterations = 200;                   ///< M-step cap
-  EmInit init = EmInit::kmeans;               ///< initialisation
+  EmInit init = EmInit::kKmeans;               ///< initialisation
   std::uint64_t seed = 1;                     ///< seed of the k-means++ initialisation
   int kmeans_restarts = 3;                    ///< k-means restarts in the initialisation
   int time_row = 0;                           ///< the time row for time-based initialisation
   Scalar init_regularization = Scalar(1e-6);  ///< added to the initial covariances
-  GaussianMixture<Scalar> initial_model;      ///< the start for EmInit::given (fit_gmm)
+  GaussianMixture<Scalar> initial_model;      ///< the start for EmInit::kGiven (fit_gmm)
 
   /// pbdlib's EM_GMM settings: time-based init (its binning), 1e-4 regularisation, LL gain < 1e-4, EM stops
   /// at the first iteration n > 5 with a small gain, at most 99 M-steps (its nbMaxSteps − 1).
@@ -71,7 +71,7 @@ struct EmOptions {
     o.tolerance = Scalar(1e-4);
     o.min_iterations = 6;
     o.max_iterations = 99;
-    o.init = EmInit::time_bins_pbdlib;
+    o.init = EmInit::kTimeBinsPbdlib;
     o.init_regularization = Scalar(1e-4);
     return o;
   }

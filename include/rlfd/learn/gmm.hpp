@@ -67,15 +67,15 @@ GmmFit<Scalar> fit_gmm(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynami
   detail::StackedMixture<Scalar> model;
   model.resize(num_components, 1, static_cast<int>(data.rows()));
   switch (options.init) {
-    case EmInit::kmeans:
+    case EmInit::kKmeans:
       detail::init_kmeans(data, options.seed, options.kmeans_restarts, options.init_regularization, model);
       break;
-    case EmInit::time_bins:
-    case EmInit::time_bins_pbdlib:
-      detail::init_time_bins(data, options.time_row, options.init == EmInit::time_bins_pbdlib,
+    case EmInit::kTimeBins:
+    case EmInit::kTimeBinsPbdlib:
+      detail::init_time_bins(data, options.time_row, options.init == EmInit::kTimeBinsPbdlib,
                              options.init_regularization, model);
       break;
-    case EmInit::given:
+    case EmInit::kGiven:
       options.initial_model.validate("fit_gmm: initial model");
       if (options.initial_model.num_components() != num_components || options.initial_model.dim() != data.rows())
         throw std::invalid_argument("fit_gmm: the initial model has " +
@@ -91,11 +91,11 @@ GmmFit<Scalar> fit_gmm(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynami
   return fit;
 }
 
-/// Fits from a given initial model (EmInit::given with `initial` as the start).
+/// Fits from a given initial model (EmInit::kGiven with `initial` as the start).
 template <typename Scalar>
 GmmFit<Scalar> fit_gmm(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& data,
                        const GaussianMixture<Scalar>& initial, EmOptions<Scalar> options = {}) {
-  options.init = EmInit::given;
+  options.init = EmInit::kGiven;
   options.initial_model = initial;
   return fit_gmm(data, initial.num_components(), options);
 }

@@ -21,19 +21,19 @@ namespace rlfd {
 
 /// Outcome of a GMR prediction.
 enum class GmrStatus {
-  ok,                   ///< regular prediction
-  no_component_active,  ///< no component has a finite activation; the output is the mixture's marginal
-  non_finite_input,     ///< the input has a NaN or an infinity; the output is the mixture's marginal
-  degenerate_quaternion ///< the quaternion block of the mean is (almost) zero and was not re-normalised
+  kOk,                   ///< regular prediction
+  kNoComponentActive,    ///< no component has a finite activation; the output is the mixture's marginal
+  kNonFiniteInput,       ///< the input has a NaN or an infinity; the output is the mixture's marginal
+  kDegenerateQuaternion  ///< the quaternion block of the mean is (almost) zero and was not re-normalised
 };
 
 /// Human-readable name of a GmrStatus.
 inline const char* to_string(GmrStatus s) noexcept {
   switch (s) {
-    case GmrStatus::ok: return "ok";
-    case GmrStatus::no_component_active: return "no_component_active";
-    case GmrStatus::non_finite_input: return "non_finite_input";
-    case GmrStatus::degenerate_quaternion: return "degenerate_quaternion";
+    case GmrStatus::kOk: return "ok";
+    case GmrStatus::kNoComponentActive: return "no_component_active";
+    case GmrStatus::kNonFiniteInput: return "non_finite_input";
+    case GmrStatus::kDegenerateQuaternion: return "degenerate_quaternion";
   }
   return "unknown";
 }
@@ -357,7 +357,7 @@ class GmrRegression {
     const Eigen::Index ni = input_dim(), no = output_dim();
     if (!detail::all_finite(x)) {
       marginal(mean, cov, jac, ws);
-      return GmrStatus::non_finite_input;
+      return GmrStatus::kNonFiniteInput;
     }
     Scalar max_log = -std::numeric_limits<Scalar>::infinity();
     for (Eigen::Index i = 0; i < k; ++i) {
@@ -373,7 +373,7 @@ class GmrRegression {
     }
     if (!(max_log > -std::numeric_limits<Scalar>::infinity()) || !(max_log < std::numeric_limits<Scalar>::infinity())) {
       marginal(mean, cov, jac, ws);
-      return GmrStatus::no_component_active;
+      return GmrStatus::kNoComponentActive;
     }
     // Deviation: activations by log-sum-exp (pbdlib divides densities plus realmin; identical unless they underflow).
     Scalar sum(0);
@@ -456,7 +456,7 @@ class GmrRegression {
     if constexpr (OutDim == Eigen::Dynamic || OutDim >= 4) {
       if (options_.quaternion_output >= 0) return normalize_quaternion<WithJac>(mean, jac, ws);
     }
-    return GmrStatus::ok;
+    return GmrStatus::kOk;
   }
 
   template <bool WithJac>
@@ -465,11 +465,11 @@ class GmrRegression {
     {
       using std::sqrt;
       const Eigen::Index q0 = options_.quaternion_output;
-      if (q0 < 0 || q0 + 4 > mean.size()) return GmrStatus::ok;  // validated at construction
+      if (q0 < 0 || q0 + 4 > mean.size()) return GmrStatus::kOk;  // validated at construction
       Scalar n2(0);
       for (Eigen::Index r = 0; r < 4; ++r) n2 += mean(q0 + r) * mean(q0 + r);
       const Scalar n = sqrt(n2);
-      if (!(n > Scalar(64) * std::numeric_limits<Scalar>::epsilon())) return GmrStatus::degenerate_quaternion;
+      if (!(n > Scalar(64) * std::numeric_limits<Scalar>::epsilon())) return GmrStatus::kDegenerateQuaternion;
       for (Eigen::Index r = 0; r < 4; ++r) mean(q0 + r) /= n;
       if (WithJac) {
         // d(q/‖q‖) = (I − q̂ q̂ᵀ) dq / ‖q‖
@@ -487,7 +487,7 @@ class GmrRegression {
         }
       }
     }
-    return GmrStatus::ok;
+    return GmrStatus::kOk;
   }
 
   std::vector<int> in_idx_, out_idx_;

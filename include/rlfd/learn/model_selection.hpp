@@ -83,7 +83,7 @@ void sweep(int k_min, int k_max, Eigen::Index n, int dim, int frames, FitFn&& fi
     curve.bic.push_back(b);
     curve.status.push_back(f.result.status);
     curve.iterations.push_back(f.result.iterations);
-    if (f.result.status != EmStatus::degenerate && b < best_bic) {
+    if (f.result.status != EmStatus::kDegenerate && b < best_bic) {
       best_bic = b;
       found = true;
       curve.best_num_components = k;
@@ -96,13 +96,13 @@ void sweep(int k_min, int k_max, Eigen::Index n, int dim, int frames, FitFn&& fi
 
 }  // namespace detail
 
-/// Fits a GMM for every K in [k_min, k_max] (options as for fit_gmm; EmInit::given is not allowed) and
+/// Fits a GMM for every K in [k_min, k_max] (options as for fit_gmm; EmInit::kGiven is not allowed) and
 /// picks the K of minimum BIC. Throws std::invalid_argument on a bad range (k_max > N) or bad data.
 template <typename Scalar>
 GmmSelection<Scalar> select_gmm_components(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& data, int k_min,
                                            int k_max, const EmOptions<Scalar>& options = {}) {
   detail::check_k_range(k_min, k_max, data.cols(), "select_gmm_components");
-  if (options.init == EmInit::given) throw std::invalid_argument("select_gmm_components: EmInit::given cannot sweep K");
+  if (options.init == EmInit::kGiven) throw std::invalid_argument("select_gmm_components: EmInit::kGiven cannot sweep K");
   GmmSelection<Scalar> out;
   detail::sweep<Scalar>(k_min, k_max, data.cols(), static_cast<int>(data.rows()), 1,
                         [&](int k) { return fit_gmm(data, k, options); }, out.curve, out.best, "select_gmm_components");
@@ -116,7 +116,7 @@ TpgmmSelection<Scalar> select_tpgmm_components(
     const EmOptions<Scalar>& options = {}) {
   if (frame_data_in.empty()) throw std::invalid_argument("select_tpgmm_components: no task frames");
   detail::check_k_range(k_min, k_max, frame_data_in[0].cols(), "select_tpgmm_components");
-  if (options.init == EmInit::given) throw std::invalid_argument("select_tpgmm_components: EmInit::given cannot sweep K");
+  if (options.init == EmInit::kGiven) throw std::invalid_argument("select_tpgmm_components: EmInit::kGiven cannot sweep K");
   TpgmmSelection<Scalar> out;
   detail::sweep<Scalar>(k_min, k_max, frame_data_in[0].cols(), static_cast<int>(frame_data_in[0].rows()),
                         static_cast<int>(frame_data_in.size()), [&](int k) { return fit_tpgmm(frame_data_in, k, options); },

@@ -199,7 +199,7 @@ class TpGmr {
     for (int p = 0; p < np; ++p)
       if (!product_.is_scalar_block(p, t)) return false;
     product_.begin_partial_update();
-    status_ = ProductStatus::ok;
+    status_ = ProductStatus::kOk;
     for (int i = 0; i < k; ++i) {
       const std::size_t s = static_cast<std::size_t>(i);
       Scalar lambda_tt(0), s_sum(0), s0(0);
@@ -269,7 +269,7 @@ class TpGmr {
       if (j < 0) break;
       const std::size_t sj = static_cast<std::size_t>(j);
       if (best > ninf && bound_[sj] < best + margin) break;
-      if (!product_.update_component(j)) status_ = ProductStatus::degenerate;
+      if (!product_.update_component(j)) status_ = ProductStatus::kDegenerate;
       formed(j);
       bound_[sj] = exact_log_activation(sj, xt);
       if (bound_[sj] > best) best = bound_[sj];
@@ -285,7 +285,7 @@ class TpGmr {
 
   TpgmmProduct<Scalar, Dim> product_;
   GmrType gmr_;
-  ProductStatus status_ = ProductStatus::ok;
+  ProductStatus status_ = ProductStatus::kOk;
   bool lazy_ = false;  ///< one-dimensional input: regressions set up as needed
   bool skip_ = false;  ///< skip_negligible_components in effect
   int input_ = 0;
@@ -391,7 +391,7 @@ class TpGmrPerFrame {
   /// positive definite returns no_component_active with the outputs left unspecified but finite-safe
   /// callers should not use them.
   GmrStatus predict(const InVector& x, OutVector& mean, OutMatrix& covariance, Workspace& ws) const noexcept {
-    GmrStatus status = GmrStatus::ok;
+    GmrStatus status = GmrStatus::kOk;
     ws.acc.setZero();
     ws.eta.setZero();
     for (int p = 0; p < num_frames(); ++p) {
@@ -399,20 +399,20 @@ class TpGmrPerFrame {
       ws.x_shift = x - b_in_[s];
       ws.x_local.noalias() = a_in_inv_[s].lazyProduct(ws.x_shift);
       const GmrStatus st = gmrs_[s].predict(ws.x_local, ws.mu, ws.sigma, ws.gmr[s]);
-      if (st != GmrStatus::ok) status = st;
+      if (st != GmrStatus::kOk) status = st;
       // world: μ' = A μ + b, Σ' = A Σ Aᵀ; then accumulate Σ'⁻¹ and Σ'⁻¹ μ'
       ws.tmp.noalias() = a_out_[s].lazyProduct(ws.mu);
       ws.tmp += b_out_[s];
       ws.work.noalias() = a_out_[s].lazyProduct(ws.sigma);
       ws.lam.noalias() = ws.work.lazyProduct(a_out_[s].transpose());
-      if (!detail::cholesky_in_place(ws.lam)) return GmrStatus::no_component_active;
+      if (!detail::cholesky_in_place(ws.lam)) return GmrStatus::kNoComponentActive;
       detail::forward_substitute(ws.lam, ws.tmp);
       detail::backward_substitute_transposed(ws.lam, ws.tmp);  // Σ'⁻¹ μ'
       ws.eta += ws.tmp;
       detail::spd_inverse_from_cholesky(ws.lam, ws.work, ws.work2);
       ws.acc += ws.work2;
     }
-    if (!detail::cholesky_in_place(ws.acc)) return GmrStatus::no_component_active;
+    if (!detail::cholesky_in_place(ws.acc)) return GmrStatus::kNoComponentActive;
     detail::spd_inverse_from_cholesky(ws.acc, ws.work, covariance);
     mean.noalias() = covariance.lazyProduct(ws.eta);
     if constexpr (OutDim == Eigen::Dynamic || OutDim >= 4) {
@@ -421,7 +421,7 @@ class TpGmrPerFrame {
         Scalar n2(0);
         for (Eigen::Index r = 0; r < 4; ++r) n2 += mean(quaternion_output_ + r) * mean(quaternion_output_ + r);
         const Scalar n = sqrt(n2);
-        if (!(n > Scalar(64) * std::numeric_limits<Scalar>::epsilon())) return GmrStatus::degenerate_quaternion;
+        if (!(n > Scalar(64) * std::numeric_limits<Scalar>::epsilon())) return GmrStatus::kDegenerateQuaternion;
         for (Eigen::Index r = 0; r < 4; ++r) mean(quaternion_output_ + r) /= n;
       }
     }

@@ -190,18 +190,18 @@ TpgmmFit<Scalar> fit_tpgmm(const std::vector<Eigen::Matrix<Scalar, Eigen::Dynami
   detail::StackedMixture<Scalar> model;
   model.resize(num_components, p_count, d);
   switch (options.init) {
-    case EmInit::kmeans:
+    case EmInit::kKmeans:
       detail::init_kmeans(x, options.seed, options.kmeans_restarts, options.init_regularization, model);
       break;
-    case EmInit::time_bins:
-    case EmInit::time_bins_pbdlib:
+    case EmInit::kTimeBins:
+    case EmInit::kTimeBinsPbdlib:
       if (options.time_row < 0 || options.time_row >= d)
         throw std::invalid_argument("fit_tpgmm: time_row " + std::to_string(options.time_row) + " outside the dimension " +
                                     std::to_string(d));
-      detail::init_time_bins(x, options.time_row, options.init == EmInit::time_bins_pbdlib, options.init_regularization, model);
+      detail::init_time_bins(x, options.time_row, options.init == EmInit::kTimeBinsPbdlib, options.init_regularization, model);
       break;
-    case EmInit::given:
-      throw std::invalid_argument("fit_tpgmm: EmInit::given needs the overload fit_tpgmm(frame_data, initial_model, options)");
+    case EmInit::kGiven:
+      throw std::invalid_argument("fit_tpgmm: EmInit::kGiven needs the overload fit_tpgmm(frame_data, initial_model, options)");
   }
   TpgmmFit<Scalar> fit;
   fit.result = detail::run_em(x, model, settings);

@@ -23,9 +23,9 @@ namespace rlfd {
 
 /// Outcome of a frame update or product.
 enum class ProductStatus {
-  ok,             ///< product up to date
-  invalid_frame,  ///< a frame was rejected (non-finite or singular A); the previous frame is kept
-  degenerate      ///< a product precision was not positive definite; that component is inactive
+  kOk,            ///< product up to date
+  kInvalidFrame,  ///< a frame was rejected (non-finite or singular A); the previous frame is kept
+  kDegenerate     ///< a product precision was not positive definite; that component is inactive
 };
 
 /// The product of the frame Gaussians mapped into the world for the current frames, per component (Eq. 4):
@@ -163,14 +163,14 @@ class TpgmmProduct {
   /// precision is not positive definite (it is then marked inactive, prior 0).
   ProductStatus update() noexcept {
     if (!dirty_) return last_status_;
-    last_status_ = ProductStatus::ok;
+    last_status_ = ProductStatus::kOk;
     fast_path_used_ = false;
     if constexpr (kHasFastPath) {
       bool rigid = fast_path_enabled_ && d_ == 8;
       for (int p = 0; p < p_ && rigid; ++p) rigid = rigid_[static_cast<std::size_t>(p)] != 0;
       if (rigid) {
         if (!soa_.compute(bt_.data(), c_.data(), product_.means.data(), product_.covariances.data(), valid_))
-          last_status_ = ProductStatus::degenerate;
+          last_status_ = ProductStatus::kDegenerate;
         fast_path_used_ = true;
         dirty_ = false;
         ++version_;
@@ -178,7 +178,7 @@ class TpgmmProduct {
       }
     }
     for (int i = 0; i < k_; ++i)
-      if (!update_component(i)) last_status_ = ProductStatus::degenerate;
+      if (!update_component(i)) last_status_ = ProductStatus::kDegenerate;
     dirty_ = false;
     ++version_;
     return last_status_;
@@ -248,7 +248,7 @@ class TpgmmProduct {
   void begin_partial_update() noexcept {
     dirty_ = false;
     fast_path_used_ = false;
-    last_status_ = ProductStatus::ok;
+    last_status_ = ProductStatus::kOk;
     ++version_;
   }
   /// Frame p's B_p = A_p⁻ᵀ and c_p = A_p⁻¹ b_p (as used by the product).
@@ -300,7 +300,7 @@ class TpgmmProduct {
   std::conditional_t<kHasFastPath, detail::RigidProductSoa<Scalar>, NoFastPath> soa_;
   bool fast_path_enabled_ = true, fast_path_used_ = false;
   bool dirty_ = true;
-  ProductStatus last_status_ = ProductStatus::ok;
+  ProductStatus last_status_ = ProductStatus::kOk;
   unsigned long version_ = 0;
 };
 
@@ -316,7 +316,7 @@ GaussianMixture<Scalar> product_of_frames(const TaskParameterizedGmm<Scalar>& mo
   for (std::size_t p = 0; p < frames.size(); ++p)
     if (!prod.set_frame(static_cast<int>(p), frames[p].A, frames[p].b))
       throw std::invalid_argument("product_of_frames: frame " + std::to_string(p) + " is invalid (size, non-finite or singular A)");
-  if (prod.update() != ProductStatus::ok) throw std::runtime_error("product_of_frames: a product covariance is not positive definite");
+  if (prod.update() != ProductStatus::kOk) throw std::runtime_error("product_of_frames: a product covariance is not positive definite");
   return prod.product();
 }
 

@@ -117,14 +117,14 @@ constexpr bool limits_ordered(const std::array<double, N>& lo, const std::array<
 }
 
 /// Twist angles the compile-time chain specialises on (exact double values only).
-enum class AlphaKind { zero, plus_half_pi, minus_half_pi, general };
+enum class AlphaKind { kZero, kPlusHalfPi, kMinusHalfPi, kGeneral };
 
 constexpr AlphaKind alpha_kind(double alpha) {
   constexpr double kHalfPi = 1.5707963267948966;  // the double nearest pi/2
-  if (alpha == 0.0) return AlphaKind::zero;
-  if (alpha == kHalfPi) return AlphaKind::plus_half_pi;
-  if (alpha == -kHalfPi) return AlphaKind::minus_half_pi;
-  return AlphaKind::general;
+  if (alpha == 0.0) return AlphaKind::kZero;
+  if (alpha == kHalfPi) return AlphaKind::kPlusHalfPi;
+  if (alpha == -kHalfPi) return AlphaKind::kMinusHalfPi;
+  return AlphaKind::kGeneral;
 }
 
 constexpr bool is_identity_rotation(const FixedTransform& t) {
@@ -387,13 +387,13 @@ class SerialChain {
       const Scalar xn = c[K] * x + s[K] * y;  // Rz(theta): new x
       const Scalar yt = c[K] * y - s[K] * x;  // Rz(theta): new y before Rx(alpha)
       Rn(r, 0) = xn;
-      if constexpr (kind == detail::AlphaKind::zero) {
+      if constexpr (kind == detail::AlphaKind::kZero) {
         Rn(r, 1) = yt;
         Rn(r, 2) = z;
-      } else if constexpr (kind == detail::AlphaKind::plus_half_pi) {
+      } else if constexpr (kind == detail::AlphaKind::kPlusHalfPi) {
         Rn(r, 1) = z;
         Rn(r, 2) = -yt;
-      } else if constexpr (kind == detail::AlphaKind::minus_half_pi) {
+      } else if constexpr (kind == detail::AlphaKind::kMinusHalfPi) {
         Rn(r, 1) = -z;
         Rn(r, 2) = yt;
       } else {

@@ -20,7 +20,7 @@ struct CapsuleSpec {
 };
 
 /// A straight axis of a link in its DH frame: the six signed axis directions of the frame.
-enum class LinkAxis { plus_x, minus_x, plus_y, minus_y, plus_z, minus_z };
+enum class LinkAxis { kPlusX, kMinusX, kPlusY, kMinusY, kPlusZ, kMinusZ };
 
 /// The capsule that envelopes a cylinder fitted around a link: the cylinder's axis passes through
 /// `line_point` (DH frame `frame`) along `axis`, spans [s_min, s_max] along it and has `radius`.
@@ -30,12 +30,12 @@ constexpr CapsuleSpec capsule_from_cylinder(int frame, LinkAxis axis, std::array
                                             double s_min, double s_max, double radius) noexcept {
   std::array<double, 3> u{0.0, 0.0, 0.0};
   switch (axis) {
-    case LinkAxis::plus_x: u[0] = 1.0; break;
-    case LinkAxis::minus_x: u[0] = -1.0; break;
-    case LinkAxis::plus_y: u[1] = 1.0; break;
-    case LinkAxis::minus_y: u[1] = -1.0; break;
-    case LinkAxis::plus_z: u[2] = 1.0; break;
-    case LinkAxis::minus_z: u[2] = -1.0; break;
+    case LinkAxis::kPlusX: u[0] = 1.0; break;
+    case LinkAxis::kMinusX: u[0] = -1.0; break;
+    case LinkAxis::kPlusY: u[1] = 1.0; break;
+    case LinkAxis::kMinusY: u[1] = -1.0; break;
+    case LinkAxis::kPlusZ: u[2] = 1.0; break;
+    case LinkAxis::kMinusZ: u[2] = -1.0; break;
   }
   CapsuleSpec c{frame, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, radius};
   for (std::size_t i = 0; i < 3; ++i) {

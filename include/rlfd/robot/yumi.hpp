@@ -11,11 +11,11 @@
 /// frame of yumi.urdf.xacro add z + 0.1 m. Units: metres, radians, rad/s.
 ///
 /// Variants (pick with YumiArm<side, geometry, tool>, or the aliases at the bottom):
-/// - YumiGeometry::urdf: the numbers of the public URDF (elbow a_3 = 41.88 mm, d_3 = 251.56 mm).
-/// - YumiGeometry::abb: ABB-nominal elbow (a_3 = 40.5 mm, d_3 = 251.5 mm), which reproduces ten
+/// - YumiGeometry::kUrdf: the numbers of the public URDF (elbow a_3 = 41.88 mm, d_3 = 251.56 mm).
+/// - YumiGeometry::kAbb: ABB-nominal elbow (a_3 = 40.5 mm, d_3 = 251.5 mm), which reproduces ten
 ///   RobotStudio flange poses to 0.008 mm (the URDF values miss them by 1.4 mm).
-/// - YumiTool::tool0: the ABB flange tool0 (= URDF gripper_<side>_base) = DH frame 7.
-/// - YumiTool::tcp: the Smart Gripper tool point, tool0 + 0.1142 m along tool0's z.
+/// - YumiTool::kTool0: the ABB flange tool0 (= URDF gripper_<side>_base) = DH frame 7.
+/// - YumiTool::kTcp: the Smart Gripper tool point, tool0 + 0.1142 m along tool0's z.
 /// Defaults: YumiLeftArm / YumiRightArm = URDF geometry with the TCP.
 ///
 /// Provenance (all in the project's reference data, /work/shared/data/yumi): DH table, base
@@ -31,11 +31,11 @@
 namespace rlfd {
 
 /// Which arm.
-enum class YumiSide { left, right };
+enum class YumiSide { kLeft, kRight };
 /// Which elbow geometry: the public URDF's or ABB's nominal one.
-enum class YumiGeometry { urdf, abb };
+enum class YumiGeometry { kUrdf, kAbb };
 /// Which tool point: the flange (tool0) or the Smart Gripper TCP (tool0 + 0.1142 m z).
-enum class YumiTool { tool0, tcp };
+enum class YumiTool { kTool0, kTcp };
 
 namespace detail {
 
@@ -46,8 +46,8 @@ constexpr std::array<DhRow, 7> yumi_dh(YumiGeometry g) noexcept {
   return {{
       {-0.03, -kYumiHalfPi, 0.1, 0.0},                                            // joint_1
       {0.03, kYumiHalfPi, 0.0, 0.0},                                              // joint_2
-      {g == YumiGeometry::urdf ? 0.04188 : 0.0405, -kYumiHalfPi,                  // joint_7
-       g == YumiGeometry::urdf ? 0.25156 : 0.2515, 0.0},
+      {g == YumiGeometry::kUrdf ? 0.04188 : 0.0405, -kYumiHalfPi,                  // joint_7
+       g == YumiGeometry::kUrdf ? 0.25156 : 0.2515, 0.0},
       {-0.0405, kYumiHalfPi, 0.0, kYumiHalfPi},                                   // joint_3
       {0.027, -kYumiHalfPi, 0.265, 0.0},                                          // joint_4
       {-0.027, kYumiHalfPi, 0.0, 0.0},                                            // joint_5
@@ -59,7 +59,7 @@ constexpr std::array<DhRow, 7> yumi_dh(YumiGeometry g) noexcept {
 /// Left: xyz (0.05355, 0.0725, 0.41492), rpy (0.9781, -0.5716, 2.318).
 /// Right: xyz (0.05355, -0.0725, 0.41492), rpy (-0.9795, -0.5682, -2.3155).
 constexpr FixedTransform yumi_base(YumiSide s) noexcept {
-  return s == YumiSide::left
+  return s == YumiSide::kLeft
              ? FixedTransform{{0.5715600334470412, 0.10484681413680653, 0.81383430360938858,    //
                                -0.61697771433947779, 0.70878713901555546, 0.34199311626782281,  //
                                -0.54097839899061606, -0.697587225464676, 0.46980254862446713},
@@ -78,14 +78,14 @@ constexpr FixedTransform yumi_base(YumiSide s) noexcept {
 /// finger cylinder (radius 0.0121 about the z axis, up to 0.1359 m): sqrt(0.042² − 0.016²) = 0.0388.
 constexpr std::array<CapsuleSpec, 8> yumi_capsules() noexcept {
   return {{
-      capsule_from_cylinder(1, LinkAxis::minus_y, {0.0161, 0.0, 0.0158}, -0.1000, 0.0489, 0.0825),
-      capsule_from_cylinder(2, LinkAxis::plus_z, {-0.0154, -0.0190, 0.0}, -0.0483, 0.1728, 0.0793),
-      capsule_from_cylinder(3, LinkAxis::minus_y, {-0.0228, 0.0, 0.0210}, -0.0787, 0.0482, 0.0759),
-      capsule_from_cylinder(4, LinkAxis::plus_z, {0.0195, -0.0201, 0.0}, -0.0482, 0.1646, 0.0747),
-      capsule_from_cylinder(5, LinkAxis::minus_y, {-0.0139, 0.0, 0.0172}, -0.1004, 0.0320, 0.0631),
-      capsule_from_cylinder(6, LinkAxis::plus_z, {0.0124, -0.0170, 0.0}, -0.0663, 0.0328, 0.0584),
-      capsule_from_cylinder(7, LinkAxis::plus_z, {0.0, 0.0, 0.0}, -0.0180, 0.0055, 0.0315),
-      capsule_from_cylinder(7, LinkAxis::plus_z, {0.0, 0.0039, 0.0}, 0.0, 0.0971, 0.0420),  // gripper
+      capsule_from_cylinder(1, LinkAxis::kMinusY, {0.0161, 0.0, 0.0158}, -0.1000, 0.0489, 0.0825),
+      capsule_from_cylinder(2, LinkAxis::kPlusZ, {-0.0154, -0.0190, 0.0}, -0.0483, 0.1728, 0.0793),
+      capsule_from_cylinder(3, LinkAxis::kMinusY, {-0.0228, 0.0, 0.0210}, -0.0787, 0.0482, 0.0759),
+      capsule_from_cylinder(4, LinkAxis::kPlusZ, {0.0195, -0.0201, 0.0}, -0.0482, 0.1646, 0.0747),
+      capsule_from_cylinder(5, LinkAxis::kMinusY, {-0.0139, 0.0, 0.0172}, -0.1004, 0.0320, 0.0631),
+      capsule_from_cylinder(6, LinkAxis::kPlusZ, {0.0124, -0.0170, 0.0}, -0.0663, 0.0328, 0.0584),
+      capsule_from_cylinder(7, LinkAxis::kPlusZ, {0.0, 0.0, 0.0}, -0.0180, 0.0055, 0.0315),
+      capsule_from_cylinder(7, LinkAxis::kPlusZ, {0.0, 0.0039, 0.0}, 0.0, 0.0971, 0.0420),  // gripper
   }};
 }
 
@@ -96,7 +96,7 @@ constexpr double kYumiTcpOffset = 0.1142;
 
 /// A YuMi arm model for SerialChain<YumiArm<...>, Scalar>. Joint order is PHYSICAL (see the file
 /// comment): joint_1, joint_2, joint_7, joint_3, joint_4, joint_5, joint_6.
-template <YumiSide Side, YumiGeometry Geometry = YumiGeometry::urdf, YumiTool Tool = YumiTool::tcp>
+template <YumiSide Side, YumiGeometry Geometry = YumiGeometry::kUrdf, YumiTool Tool = YumiTool::kTcp>
 struct YumiArm {
   static constexpr YumiSide side = Side;
   static constexpr YumiGeometry geometry = Geometry;
@@ -108,7 +108,7 @@ struct YumiArm {
   static constexpr FixedTransform base = detail::yumi_base(Side);
   /// DH frame 7 (= tool0) -> tool point.
   static constexpr FixedTransform tool =
-      Tool == YumiTool::tcp ? translation_transform(0.0, 0.0, kYumiTcpOffset) : kIdentityTransform;
+      Tool == YumiTool::kTcp ? translation_transform(0.0, 0.0, kYumiTcpOffset) : kIdentityTransform;
   /// Position limits [rad] from the URDF, physical order.
   static constexpr std::array<double, 7> q_min{-2.9408797896, -2.5045474766, -2.9408797896, -2.1554816262,
                                                -5.0614548308, -1.5358897418, -3.9968039871};
@@ -122,14 +122,14 @@ struct YumiArm {
 };
 
 /// Left arm, URDF geometry, Smart Gripper TCP (the default).
-using YumiLeftArm = YumiArm<YumiSide::left, YumiGeometry::urdf, YumiTool::tcp>;
+using YumiLeftArm = YumiArm<YumiSide::kLeft, YumiGeometry::kUrdf, YumiTool::kTcp>;
 /// Right arm, URDF geometry, Smart Gripper TCP (the default).
-using YumiRightArm = YumiArm<YumiSide::right, YumiGeometry::urdf, YumiTool::tcp>;
+using YumiRightArm = YumiArm<YumiSide::kRight, YumiGeometry::kUrdf, YumiTool::kTcp>;
 /// ABB-nominal elbow, Smart Gripper TCP.
-using YumiLeftArmAbb = YumiArm<YumiSide::left, YumiGeometry::abb, YumiTool::tcp>;
-using YumiRightArmAbb = YumiArm<YumiSide::right, YumiGeometry::abb, YumiTool::tcp>;
+using YumiLeftArmAbb = YumiArm<YumiSide::kLeft, YumiGeometry::kAbb, YumiTool::kTcp>;
+using YumiRightArmAbb = YumiArm<YumiSide::kRight, YumiGeometry::kAbb, YumiTool::kTcp>;
 /// URDF geometry, tool point = flange tool0.
-using YumiLeftArmTool0 = YumiArm<YumiSide::left, YumiGeometry::urdf, YumiTool::tool0>;
-using YumiRightArmTool0 = YumiArm<YumiSide::right, YumiGeometry::urdf, YumiTool::tool0>;
+using YumiLeftArmTool0 = YumiArm<YumiSide::kLeft, YumiGeometry::kUrdf, YumiTool::kTool0>;
+using YumiRightArmTool0 = YumiArm<YumiSide::kRight, YumiGeometry::kUrdf, YumiTool::kTool0>;
 
 }  // namespace rlfd

@@ -371,10 +371,10 @@ EmResult<Scalar> run_em(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynam
   StackedMixture<Scalar> previous = model;
   Scalar ll(0);
   std::string message;
-  result.status = EmStatus::max_iterations;
+  result.status = EmStatus::kMaxIterations;
   for (int it = 1; it <= settings.max_iterations; ++it) {
     if (!engine.expectation(model, ll, message)) {
-      result.status = EmStatus::degenerate;
+      result.status = EmStatus::kDegenerate;
       result.message = "EM iteration " + std::to_string(it) + ": " + message;
       if (it > 1) model = previous;
       break;
@@ -382,7 +382,7 @@ EmResult<Scalar> run_em(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynam
     result.log_likelihood_history.push_back(ll);
     previous = model;
     if (!engine.maximization(model, settings.regularization, message)) {
-      result.status = EmStatus::degenerate;
+      result.status = EmStatus::kDegenerate;
       result.message = "EM iteration " + std::to_string(it) + ": " + message;
       model = previous;
       break;
@@ -390,14 +390,14 @@ EmResult<Scalar> run_em(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynam
     result.iterations = it;
     const auto& h = result.log_likelihood_history;
     if (it >= settings.min_iterations && it >= 2 && h[h.size() - 1] - h[h.size() - 2] < settings.tolerance) {
-      result.status = EmStatus::converged;
+      result.status = EmStatus::kConverged;
       break;
     }
   }
   // Log-likelihood of the returned model.
   if (!engine.expectation(model, ll, message)) {
-    if (result.status != EmStatus::degenerate) {
-      result.status = EmStatus::degenerate;
+    if (result.status != EmStatus::kDegenerate) {
+      result.status = EmStatus::kDegenerate;
       result.message = "final model: " + message;
       model = previous;
       if (!engine.expectation(model, ll, message)) ll = Eigen::NumTraits<Scalar>::lowest();
