@@ -65,7 +65,7 @@ inline bool is_finite_value(const Scalar& x) noexcept {
   } else if constexpr (HasScalarValue<Scalar>::value) {
     return is_finite_value(x.value());
   } else {
-    return x - x == Scalar(0);
+    return x - x == Scalar(0);  // NOLINT(misc-redundant-expression): the IEEE self-subtraction is the test
   }
 }
 
