@@ -10,6 +10,8 @@ if(RLFD_BUILD_MUJOCO)
   target_link_libraries(rlfd_pick_and_pour_mujoco PUBLIC rlfd::rlfd PRIVATE MuJoCo::MuJoCo rlfd_speed rlfd_warnings)
   target_compile_definitions(rlfd_pick_and_pour_mujoco PRIVATE
     RLFD_PICK_AND_POUR_ASSETS="${CMAKE_CURRENT_SOURCE_DIR}/assets")
+  # The MuJoCo trials in their own translation unit: trials.cpp compiles as it does without MuJoCo.
+  target_sources(rlfd_pick_and_pour PRIVATE mujoco_trials.cpp)
   target_link_libraries(rlfd_pick_and_pour PRIVATE rlfd_pick_and_pour_mujoco)
   target_compile_definitions(rlfd_pick_and_pour PRIVATE RLFD_PICK_AND_POUR_MUJOCO=1)
 endif()

@@ -263,6 +263,8 @@ struct PhysicalState {
   /// The arm's and gripper's mesh clearance minus the arm's capsule clearance (+inf when no mesh is
   /// within the obstacles' margin): ≥ 0 when the capsules contain the meshes.
   double mesh_minus_capsule = std::numeric_limits<double>::infinity();
+  /// The same with MuJoCo's own (MPR) mesh distances throughout.
+  double mpr_minus_capsule = std::numeric_limits<double>::infinity();
   int contacts = 0;              ///< arm, gripper or can geoms touching an obstacle
 };
 
@@ -280,6 +282,7 @@ struct PhysicalOutcome {
   /// The smallest PhysicalState::mesh_minus_capsule over the trial.
   double min_mesh_minus_capsule = std::numeric_limits<double>::infinity();
   double worst_time = std::numeric_limits<double>::quiet_NaN();  ///< when that minimum occurred
+  double min_mpr_minus_capsule = std::numeric_limits<double>::infinity();  ///< PhysicalState::mpr_minus_capsule
 };
 
 /// Watches a MuJoCo trial cycle by cycle and decides the physical criteria.
@@ -299,6 +302,7 @@ class PhysicalMonitor {
     }
     out_.min_mesh_clearance = std::min(out_.min_mesh_clearance, s.mesh_clearance);
     out_.min_capsule_clearance = std::min(out_.min_capsule_clearance, s.capsule_clearance);
+    out_.min_mpr_minus_capsule = std::min(out_.min_mpr_minus_capsule, s.mpr_minus_capsule);
     if (s.mesh_minus_capsule < out_.min_mesh_minus_capsule) {
       out_.min_mesh_minus_capsule = s.mesh_minus_capsule;
       out_.worst_time = s.t;

@@ -426,6 +426,73 @@ std::string MujocoPlant::geom_body(int g) const {
   return name ? name : "";
 }
 
+namespace {
+
+/// The point of triangle (a, b, c) closest to p (by the Voronoi regions of its vertices, edges and face).
+Vector3 closest_on_triangle(const Vector3& p, const Vector3& a, const Vector3& b, const Vector3& c) {
+  const Vector3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vector3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
+  const Vector3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+  const double denom = 1.0 / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+}  // namespace
+
+double MujocoPlant::mesh_sphere_distance(int g, const Vector3& center, double radius) const {
+  const Impl& s = *impl_;
+  const int mesh = s.m->geom_dataid[g];
+  if (s.m->geom_type[g] != mjGEOM_MESH || mesh < 0) return std::numeric_limits<double>::quiet_NaN();
+  Matrix3 R;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) R(r, c) = s.d->geom_xmat[9 * g + 3 * r + c];
+  const Vector3 t(s.d->geom_xpos[3 * g], s.d->geom_xpos[3 * g + 1], s.d->geom_xpos[3 * g + 2]);
+  const Vector3 p = R.transpose() * (center + s.offset - t);  // in the mesh's frame
+  const float* v = s.m->mesh_vert + 3 * s.m->mesh_vertadr[mesh];
+  const int* f = s.m->mesh_face + 3 * s.m->mesh_faceadr[mesh];
+  const int n = s.m->mesh_vertnum[mesh];
+  auto vertex = [&](int i) { return Vector3(v[3 * i], v[3 * i + 1], v[3 * i + 2]); };
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < s.m->mesh_facenum[mesh]; ++k) {
+    const int i0 = f[3 * k], i1 = f[3 * k + 1], i2 = f[3 * k + 2];
+    if (i0 < 0 || i1 < 0 || i2 < 0 || i0 >= n || i1 >= n || i2 >= n) return std::numeric_limits<double>::quiet_NaN();
+    best = std::min(best, (closest_on_triangle(p, vertex(i0), vertex(i1), vertex(i2)) - p).squaredNorm());
+  }
+  return std::sqrt(best) - radius;
+}
+
+MeshClearance MujocoPlant::exact_arm_clearance(const std::vector<rlfd::Obstacle<double>>& obstacles) const {
+  const Impl& s = *impl_;
+  MeshClearance out;
+  for (int i = 0; i < s.d->ncon; ++i) {
+    const mjContact& c = s.d->contact[i];
+    int robot = c.geom1, other = c.geom2;
+    if (s.role[static_cast<std::size_t>(robot)] != 1) std::swap(robot, other);
+    const int k = s.role[static_cast<std::size_t>(other)] - 3;
+    if (s.role[static_cast<std::size_t>(robot)] != 1 || k < 0 || k >= static_cast<int>(obstacles.size())) continue;
+    const auto& o = obstacles[static_cast<std::size_t>(k)];
+    const double d = mesh_sphere_distance(robot, o.center, o.radius);
+    if (d < out.distance) {
+      out.distance = d;
+      out.geom = robot;
+      out.obstacle = k;
+    }
+  }
+  return out;
+}
+
 void MujocoPlant::engage_grasp() {
   Impl& s = *impl_;
   mjModel* m = s.m;

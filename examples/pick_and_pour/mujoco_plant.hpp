@@ -101,6 +101,12 @@ class MujocoPlant {
   MeshClearance mesh_clearance(bool with_can) const;
   /// The body name of geom g.
   std::string geom_body(int g) const;
+  /// The distance from a sphere to the surface of mesh geom g, from its triangles (not MuJoCo's MPR
+  /// estimate, which can be lower by a few millimetres); for a sphere outside the mesh's hull.
+  double mesh_sphere_distance(int g, const Vector3& center, double radius) const;
+  /// The left arm's and gripper's mesh clearance from their triangles, over the pairs of the last
+  /// begin_step() within the margin (+inf when none is); `obstacles` as given to set_obstacles().
+  MeshClearance exact_arm_clearance(const std::vector<rlfd::Obstacle<double>>& obstacles) const;
 
   /// Switches the grasp weld on at the current relative pose of the gripper and the can.
   void engage_grasp();

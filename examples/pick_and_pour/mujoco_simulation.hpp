@@ -127,8 +127,18 @@ MujocoTrialResult run_mujoco_trial(const TrialSetup& trial, Policy& policy, cons
     double capsules = capsule_clearance(chain, data, scene, carried, obstacles);
     const double capsules_now = capsules, mesh_now = mesh_all.distance;
     double mesh_min = mesh_all.distance;
-    double worst = std::isfinite(mesh.distance) ? mesh.distance - capsule_clearance(chain, data, scene, false, obstacles)
-                                                : std::numeric_limits<double>::infinity();
+    const double arm_now = capsule_clearance(chain, data, scene, false, obstacles);
+    double worst = std::isfinite(mesh.distance) ? mesh.distance - arm_now : std::numeric_limits<double>::infinity();
+    double worst_mpr = worst;
+    // MuJoCo's MPR estimate of a mesh distance can be a few millimetres low: where it puts a mesh
+    // closer than the capsules, the distance is taken again from the meshes' triangles.
+    if (worst < 0 && mesh.distance > 0) {
+      const MeshClearance exact = plant.exact_arm_clearance(obstacles);
+      if (std::isfinite(exact.distance)) {
+        worst = exact.distance - arm_now;
+        mesh = exact;
+      }
+    }
     int contacts = mesh_all.contacts;
     const auto t0 = std::chrono::steady_clock::now();
     const PolicyCommand& cmd = policy.step(t, q, obstacles.data(), static_cast<int>(obstacles.size()), dt);
@@ -150,7 +160,15 @@ MujocoTrialResult run_mujoco_trial(const TrialSetup& trial, Policy& policy, cons
         const double arm = capsule_clearance(chain, sub, scene, false, obstacles);
         if (std::isfinite(m.distance) && m.distance - arm < worst) {
           worst = m.distance - arm;
+          worst_mpr = std::min(worst_mpr, worst);
           mesh = m;
+          if (worst < 0 && m.distance > 0) {
+            const MeshClearance exact = plant.exact_arm_clearance(obstacles);
+            if (std::isfinite(exact.distance)) {
+              worst = exact.distance - arm;
+              mesh = exact;
+            }
+          }
         }
       }
       plant.end_step(JointVector(q_ref + cmd.qdot * (h * static_cast<double>(j + 1))), cmd.qdot);
@@ -189,6 +207,7 @@ MujocoTrialResult run_mujoco_trial(const TrialSetup& trial, Policy& policy, cons
     ps.mesh_clearance = mesh_min;
     ps.capsule_clearance = capsules;
     ps.mesh_minus_capsule = worst;
+    ps.mpr_minus_capsule = worst_mpr;
     ps.contacts = contacts;
     physics.observe(ps);
     ps.mesh_clearance = mesh_now;  // the record keeps the cycle's first instant, as clearance does

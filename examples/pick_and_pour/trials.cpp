@@ -8,7 +8,7 @@
 #include "scenarios.hpp"
 #include "simulation.hpp"
 #ifdef RLFD_PICK_AND_POUR_MUJOCO
-#include "mujoco_simulation.hpp"
+#include "mujoco_trials.hpp"
 #endif
 
 #include "rlfd/io/csv.hpp"
@@ -32,9 +32,6 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
   const Learned& task = learned;
     const pp::JointVector q0 = pp::home_configuration(chain, scene);
     const pp::TaskTiming timing{task.events.grasp};
-#ifdef RLFD_PICK_AND_POUR_MUJOCO
-    const pp::MujocoTiming mujoco_timing{task.events.grasp, task.events.pour_start, task.events.pour_back};
-#endif
     pp::SimSettings sim;
     sim.dt = opt.dt;
     sim.max_delay = opt.max_delay;
@@ -119,7 +116,7 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
     if (opt.mujoco)
       for (const char* c : {"physical_success", "held", "max_slip", "spilled", "in_bucket", "contact_free", "contact_cycles",
                             "first_physical_contact_t", "min_mesh_clearance", "min_capsule_clearance", "min_mesh_minus_capsule",
-                            "worst_mesh"})
+                            "worst_mesh", "min_mpr_minus_capsule"})
         trial_columns.push_back(c);
     pp::TextFile trials_file(out + "/trials.csv");
     trials_file.write(pp::csv_header(trial_columns));
@@ -143,9 +140,9 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
 
     struct Done {
       pp::TrialResult result;
+      std::string cycles;
       pp::PhysicalOutcome physics;  // --sim mujoco
       std::string worst_mesh;
-      std::string cycles;
     };
     // Per (scenario, controller): outcomes and step times, for the summary.
     struct Group {
@@ -155,7 +152,7 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
       std::vector<double> delays;
       std::vector<float> step_us;
       long failures = 0;
-      std::vector<pp::PhysicalOutcome> physics;
+      std::vector<pp::PhysicalOutcome> physics;  // --sim mujoco
     };
     std::map<std::pair<int, int>, Group> groups;
     const auto t_trials = clock::now();
@@ -166,15 +163,27 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
       parallel_for(static_cast<int>(count), opt.jobs, [&](int j) {
         const Task& tk = tasks[first + static_cast<std::size_t>(j)];
         const pp::TrialSetup& setup = setups[tk.setup];
+#ifdef RLFD_PICK_AND_POUR_MUJOCO
+        if (opt.mujoco) {
+          const std::string name = std::string(pp::to_string(setup.scenario)) + "," + rlfd::to_string(tk.controller) + "," +
+                                   std::to_string(setup.index);
+          pp::MujocoTask m = pp::run_mujoco_task(opt, learned, chain, scene, q0, sim, setup, tk.controller, name, max_spheres);
+          Done& md = done[static_cast<std::size_t>(j)];
+          md.result = std::move(m.result);
+          md.cycles = std::move(m.cycles);
+          md.physics = m.physics;
+          md.worst_mesh = std::move(m.worst_mesh);
+          return;
+        }
+#endif
         pp::ControllerPolicy policy(task.model, scene, tk.controller, opt.controller);
         Done& d = done[static_cast<std::size_t>(j)];
         long cycle = 0;
         pp::CsvRow row;
         const std::string prefix = std::string(pp::to_string(setup.scenario)) + "," + rlfd::to_string(tk.controller) + "," +
                                    std::to_string(setup.index);
-        // One cycles.csv row, its physical columns (--sim mujoco) still to come; false: the cycle is not written.
-        auto cycle_row = [&](const pp::CycleRecord& r) {
-          if (opt.cycles_every == 0 || cycle++ % opt.cycles_every != 0) return false;
+        d.result = pp::run_trial(setup, policy, chain, scene, q0, timing, sim, [&](const pp::CycleRecord& r) {
+          if (opt.cycles_every == 0 || cycle++ % opt.cycles_every != 0) return;
           row.str(prefix).num(r.t, 9);
           for (int k = 0; k < 7; ++k) row.num(r.q(k), 7);
           for (int k = 0; k < 3; ++k) row.num(r.p_tool(k), 7);
@@ -192,28 +201,8 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
           }
           row.integer(r.mode).num(r.k, 7).num(r.esf_min > 1e300 ? std::numeric_limits<double>::infinity() : r.esf_min, 7).num(r.clearance, 7);
           row.num(r.t_model, 9);
-          return true;
-        };
-        if (!opt.mujoco) {
-          d.result = pp::run_trial(setup, policy, chain, scene, q0, timing, sim, [&](const pp::CycleRecord& r) {
-            if (cycle_row(r)) row.append_to(d.cycles);
-          });
-          return;
-        }
-#ifdef RLFD_PICK_AND_POUR_MUJOCO
-        pp::MujocoPlant plant(opt.urdf);
-        const pp::MujocoTrialResult m = pp::run_mujoco_trial(
-            setup, policy, chain, scene, q0, mujoco_timing, sim, opt.physical, plant, [&](const pp::MujocoCycleRecord& r) {
-              if (!cycle_row(r.base)) return;
-              const pp::PhysicalState& ps = r.physics;
-              row.num(ps.capsule_clearance, 7).num(ps.mesh_clearance, 7).integer(ps.in_can).integer(ps.in_bucket).integer(ps.outside);
-              row.flag(ps.grasped).num(ps.slip, 4).integer(ps.contacts).num(ps.mesh_minus_capsule, 7);
-              row.append_to(d.cycles);
-            });
-        d.result = m.kinematic;
-        d.physics = m.physics;
-        d.worst_mesh = m.worst_where;
-#endif
+          row.append_to(d.cycles);
+        });
       });
       for (std::size_t j = 0; j < count; ++j) {
         const Task& tk = tasks[first + j];
@@ -235,7 +224,7 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
           const pp::PhysicalOutcome& ph = done[j].physics;
           row.flag(ph.success()).flag(ph.held).num(ph.max_slip).num(ph.spilled).num(ph.in_bucket).flag(ph.contact_free);
           row.integer(ph.contact_cycles).num(ph.first_contact_time).num(ph.min_mesh_clearance).num(ph.min_capsule_clearance);
-          row.num(ph.min_mesh_minus_capsule).str(done[j].worst_mesh);
+          row.num(ph.min_mesh_minus_capsule).str(done[j].worst_mesh).num(ph.min_mpr_minus_capsule);
         }
         trials_file.write(row.take());
         pp::CsvRow trow;
@@ -318,6 +307,7 @@ void run_trials_and_write(const Options& opt, const Chain& chain, const Scene& s
                       stop, delay_mean, delay_max, st_med, st_p99, st_max);
         table += line;
       }
+
     if (opt.mujoco) {
       // The physical criteria beside the kinematic ones of the same trials (the rows above).
       table += "\n| scenario | controller | trials | physical success | kinematic success | both | held | spill ok | bucket ok | "
