@@ -3,7 +3,7 @@
 /// The one SIMD layer of the library's kernels (the batched ESF, the whole-arm avoidance passes, the
 /// EM exponential, the DTW steps): a lane type with the few operations they use. Not public API.
 ///
-///     using L = rlfd::detail::simd::Lanes<double>;       // the native width: L::N lanes
+///     using L = rlfd::detail::simd::Lanes<double>;       // the native width: L::kN lanes
 ///     L::V x = L::load(p), y = L::splat(2.0);
 ///     L::M m = L::lt(x, y);                               // lane masks
 ///     L::store(p, L::sel(m, L::sqrt(x), y));
@@ -143,7 +143,6 @@ struct Lanes {
   using Int = typename Bits<T>::Int;
   typedef T V __attribute__((vector_size(kBytes)));
   typedef Int M __attribute__((vector_size(kBytes)));
-  static constexpr int kLanes = N;
 
   static RLFD_SIMD_INLINE V splat(T s) noexcept {
 #if RLFD_SIMD_X86
@@ -175,7 +174,6 @@ struct Lanes {
   static RLFD_SIMD_INLINE M gt(V a, V b) noexcept { return (M)(a > b); }
   static RLFD_SIMD_INLINE M le(V a, V b) noexcept { return (M)(a <= b); }
   static RLFD_SIMD_INLINE M ge(V a, V b) noexcept { return (M)(a >= b); }
-  static RLFD_SIMD_INLINE M eq(V a, V b) noexcept { return (M)(a == b); }
   /// m ? a : b, lane by lane.
   static RLFD_SIMD_INLINE V sel(M m, V a, V b) noexcept { return (V)(((M)a & m) | ((M)b & ~m)); }
   /// b < a ? b : a (NaN in a gives b, NaN in b gives a: the scalar select's rule).
@@ -415,7 +413,6 @@ struct Lanes<T, 1> {
   using V = T;
   using M = Mask1;
   static constexpr int kN = 1;
-  static constexpr int kLanes = 1;
 
   static RLFD_SIMD_INLINE V splat(const T& s) noexcept { return s; }
   static RLFD_SIMD_INLINE M mask(bool b) noexcept { return {b}; }
@@ -428,7 +425,6 @@ struct Lanes<T, 1> {
   static RLFD_SIMD_INLINE M gt(const V& a, const V& b) noexcept { return {a > b}; }
   static RLFD_SIMD_INLINE M le(const V& a, const V& b) noexcept { return {a <= b}; }
   static RLFD_SIMD_INLINE M ge(const V& a, const V& b) noexcept { return {a >= b}; }
-  static RLFD_SIMD_INLINE M eq(const V& a, const V& b) noexcept { return {a == b}; }
   static RLFD_SIMD_INLINE V sel(M m, const V& a, const V& b) noexcept { return m.b ? a : b; }
   static RLFD_SIMD_INLINE V min(const V& a, const V& b) noexcept { return b < a ? b : a; }
   static RLFD_SIMD_INLINE V max(const V& a, const V& b) noexcept { return a < b ? b : a; }
