@@ -26,6 +26,7 @@
 /// symmetry and positive definiteness of every covariance, and names the file, line and problem.
 /// Models are stored in double precision.
 
+#include "rlfd/core/detail/numeric.hpp"
 #include "rlfd/io/csv.hpp"
 #include "rlfd/learn/gmm.hpp"
 #include "rlfd/learn/tpgmm.hpp"
@@ -129,19 +130,19 @@ void validate_model(const ModelFile& m, Fail&& fail) {
          " input dimensions");
   }
   for (std::size_t i = 0; i < m.settings.input_min.size(); ++i) {
-    if (!(m.settings.input_min[i] <= m.settings.input_max[i]) || !std::isfinite(m.settings.input_min[i]) ||
-        !std::isfinite(m.settings.input_max[i])) {
+    if (!(m.settings.input_min[i] <= m.settings.input_max[i]) || !detail::is_finite_value(m.settings.input_min[i]) ||
+        !detail::is_finite_value(m.settings.input_max[i])) {
       fail("input_range: min must be <= max and both finite");
     }
   }
-  if (!(m.settings.regularization >= 0.0) || !std::isfinite(m.settings.regularization)) {
+  if (!(m.settings.regularization >= 0.0) || !detail::is_finite_value(m.settings.regularization)) {
     fail("regularization must be finite and >= 0");
   }
   double sum = 0.0;
   for (int i = 0; i < K; ++i) {
     const std::string c = "component " + std::to_string(i + 1);
     const double prior = m.priors(i);
-    if (!std::isfinite(prior) || prior < 0.0) fail(c + ": prior must be finite and >= 0, got " + format_number(prior));
+    if (!detail::is_finite_value(prior) || prior < 0.0) fail(c + ": prior must be finite and >= 0, got " + format_number(prior));
     sum += prior;
     if (static_cast<int>(m.means[static_cast<std::size_t>(i)].size()) != m.frames ||
         static_cast<int>(m.covariances[static_cast<std::size_t>(i)].size()) != m.frames) {
@@ -222,7 +223,7 @@ class ModelTokens {
     const auto& t = tokens_[next_];
     double v = 0.0;
     const auto r = std::from_chars(t.text.data(), t.text.data() + t.text.size(), v);
-    if (r.ec != std::errc() || r.ptr != t.text.data() + t.text.size() || !std::isfinite(v)) {
+    if (r.ec != std::errc() || r.ptr != t.text.data() + t.text.size() || !detail::is_finite_value(v)) {
       fail_at(t.line, std::string("expected ") + what + " (a finite number), got '" + std::string(t.text.substr(0, 40)) + "'");
     }
     ++next_;

@@ -132,7 +132,7 @@ void check_finite_sequence(const Eigen::Ref<const Eigen::Matrix<Scalar, Eigen::D
   }
   for (Eigen::Index s = 0; s < x.cols(); ++s) {
     for (Eigen::Index r = 0; r < x.rows(); ++r) {
-      if (!detail::dtw_is_finite(x(r, s))) {
+      if (!detail::is_finite_value(x(r, s))) {
         std::ostringstream os;
         os << who << ": " << name << ", sample " << s << ", row " << r << " is " << x(r, s)
            << " (samples must be finite)";
@@ -183,7 +183,7 @@ class EuclideanDtwCost {
     w_.resize(static_cast<std::size_t>(dim_));
     for (Eigen::Index d = 0; d < dim_; ++d) {
       const Scalar wd = weights.size() == 0 ? Scalar(1) : weights(d);
-      if (!(wd >= Scalar(0)) || !detail::dtw_is_finite(wd)) {
+      if (!(wd >= Scalar(0)) || !detail::is_finite_value(wd)) {
         std::ostringstream os;
         os << "EuclideanDtwCost: weight " << d << " is " << wd << " (must be finite and >= 0)";
         throw std::invalid_argument(os.str());
@@ -271,7 +271,7 @@ class PoseDtwCost {
       throw std::invalid_argument(os.str());
     }
     for (Eigen::Index s = 0; s < n_; ++s) {
-      if (!(alpha(s) >= Scalar(0)) || !detail::dtw_is_finite(alpha(s)) || !(beta(s) >= Scalar(0)) || !detail::dtw_is_finite(beta(s))) {
+      if (!(alpha(s) >= Scalar(0)) || !detail::is_finite_value(alpha(s)) || !(beta(s) >= Scalar(0)) || !detail::is_finite_value(beta(s))) {
         std::ostringstream os;
         os << "PoseDtwCost: weights at reference sample " << s << " are alpha = " << alpha(s)
            << ", beta = " << beta(s) << " (must be finite and >= 0)";

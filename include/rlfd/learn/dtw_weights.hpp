@@ -113,7 +113,7 @@ bool dtw_weights_from_covariance(const Eigen::Matrix<Scalar, 6, 6>& sigma, Scala
   const Eigen::Matrix<Scalar, 6, 6> precision = llt.solve(Eigen::Matrix<Scalar, 6, 6>::Identity());
   const Scalar a = precision.diagonal().template head<3>().mean();
   const Scalar b = precision.diagonal().template tail<3>().mean();
-  if (!(a > Scalar(0)) || !(b > Scalar(0)) || !detail::dtw_is_finite(a) || !detail::dtw_is_finite(b)) return false;
+  if (!(a > Scalar(0)) || !(b > Scalar(0)) || !detail::is_finite_value(a) || !detail::is_finite_value(b)) return false;
   alpha = a / (a + b);
   beta = b / (a + b);
   return true;

@@ -457,7 +457,7 @@ class DynamicSerialChain {
     const std::size_t n = spec.dh.size();
     if (n == 0) throw std::invalid_argument("DynamicSerialChain: the DH table is empty");
     auto check_finite = [](double x, const std::string& what) {
-      if (!std::isfinite(x)) throw std::invalid_argument("DynamicSerialChain: " + what + " is not finite");
+      if (!detail::is_finite_value(x)) throw std::invalid_argument("DynamicSerialChain: " + what + " is not finite");
     };
     for (std::size_t i = 0; i < n; ++i) {
       const DhRow& r = spec.dh[i];
@@ -509,7 +509,7 @@ class DynamicSerialChain {
       if (cs.frame < 0 || static_cast<std::size_t>(cs.frame) > n)
         throw std::invalid_argument("DynamicSerialChain: capsule " + std::to_string(c) + " names frame " +
                                     std::to_string(cs.frame) + ", valid frames are 0.." + std::to_string(n));
-      if (!(cs.radius >= 0.0) || !std::isfinite(cs.radius))
+      if (!(cs.radius >= 0.0) || !detail::is_finite_value(cs.radius))
         throw std::invalid_argument("DynamicSerialChain: capsule " + std::to_string(c) +
                                     " needs a finite radius >= 0");
       capsules_.push_back(detail::to_capsule<Scalar>(cs));

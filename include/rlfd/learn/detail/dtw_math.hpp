@@ -4,6 +4,8 @@
 /// and the strip loops of the local costs. The loops take restrict-qualified pointer parameters
 /// (GCC 12 does not vectorise the same loop over restrict-qualified local pointers).
 
+#include "rlfd/core/detail/numeric.hpp"
+
 #include <Eigen/Core>
 
 #include <cmath>
@@ -18,16 +20,6 @@
 
 namespace rlfd {
 namespace detail {
-
-/// isfinite for float/double and for autodiff-like scalars (compared against the value limits; NaN fails).
-template <typename Scalar>
-inline bool dtw_is_finite(const Scalar& x) noexcept {
-  if constexpr (std::is_arithmetic<Scalar>::value) {
-    return std::isfinite(x);
-  } else {
-    return x <= std::numeric_limits<Scalar>::max() && x >= std::numeric_limits<Scalar>::lowest();
-  }
-}
 
 /// asin(x) for 0 <= x <= 0.7072, as x * p(x^2) with p a degree-18 polynomial (Chebyshev fit of
 /// asin(sqrt(z))/sqrt(z) on z in [0, 0.5002], fitted for this library with mpmath at 40 digits).
