@@ -4,8 +4,8 @@
 // gives Eigen's packets and rlfd's own lanes — and which of those sets the CPU running it has.
 #include "rlfd/safety/esf_batch.hpp"
 
-#include <Eigen/Core>
 #include <benchmark/benchmark.h>
+#include <Eigen/Core>
 
 #include <string>
 
@@ -101,9 +101,8 @@ const bool kContextAdded = [] {
   benchmark::AddCustomContext("rlfd_cpu_has", cpu_has());
   benchmark::AddCustomContext("rlfd_eigen_simd", Eigen::SimdInstructionSetsInUse());
   // Dynamic-size Eigen expressions and the EM kernels (learn/detail/em_kernels.hpp) use these packets.
-  benchmark::AddCustomContext("rlfd_eigen_packet",
-                              lanes(Eigen::internal::packet_traits<double>::size,
-                                    Eigen::internal::packet_traits<float>::size));
+  benchmark::AddCustomContext("rlfd_eigen_packet", lanes(Eigen::internal::packet_traits<double>::size,
+                                                         Eigen::internal::packet_traits<float>::size));
   // The batched ESF and the whole-arm avoidance passes (safety/esf_batch.hpp) use these lanes.
   benchmark::AddCustomContext("rlfd_esf_lanes",
                               lanes(rlfd::detail::EsfSimd<double>::kLanes, rlfd::detail::EsfSimd<float>::kLanes));

@@ -8,8 +8,8 @@
 //
 //   rlfd_bench_control --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include "rlfd/control/reactive_controller.hpp"
-#include "rlfd/learn/tpgmm.hpp"
 #include "rlfd/learn/tp_gmr.hpp"
+#include "rlfd/learn/tpgmm.hpp"
 #include "rlfd/robot/yumi.hpp"
 
 #include <benchmark/benchmark.h>
@@ -219,8 +219,8 @@ void BM_controller_step(benchmark::State& state) {
     scene.advance(dt);
   }
   state.counters["products_formed"] = static_cast<double>(formed) / static_cast<double>(state.iterations());
-  state.counters["share_of_30ms"] = benchmark::Counter(
-      1e-6 / kPaperBudgetUs * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["share_of_30ms"] = benchmark::Counter(1e-6 / kPaperBudgetUs * static_cast<double>(state.iterations()),
+                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["stop_cycles"] = static_cast<double>(stops) / static_cast<double>(state.iterations());
   state.counters["variant_cycles"] = static_cast<double>(variant) / static_cast<double>(state.iterations());
 }
@@ -237,7 +237,9 @@ BENCHMARK_TEMPLATE(BM_controller_step, float)
 /// share of cycles slower than 3× the median.
 void report_cycle_times(benchmark::State& state, std::vector<double> us) {
   std::sort(us.begin(), us.end());
-  const auto at = [&](double quantile) { return us[static_cast<std::size_t>(quantile * static_cast<double>(us.size()))]; };
+  const auto at = [&](double quantile) {
+    return us[static_cast<std::size_t>(quantile * static_cast<double>(us.size()))];
+  };
   const double median = us[us.size() / 2];
   state.counters["median_us"] = median;
   state.counters["p99_us"] = at(0.99);
@@ -383,9 +385,7 @@ void BM_controller_parts(benchmark::State& state) {
         chain.tool_jacobian(data, J);
         benchmark::DoNotOptimize(J.data());
         break;
-      case 2:
-        benchmark::DoNotOptimize(avoidance.evaluate(chain, data, scene.obs.data(), 8));
-        break;
+      case 2: benchmark::DoNotOptimize(avoidance.evaluate(chain, data, scene.obs.data(), 8)); break;
       case 3: {
         dls.factor(J, cp);
         const Vec7 q = dls.command(v, qdot, 0.5);
@@ -399,7 +399,8 @@ void BM_controller_parts(benchmark::State& state) {
         break;
       case 5:
         scene.set_frames(scene.clock);
-        for (int p = 0; p < 3; ++p) benchmark::DoNotOptimize(gmr.set_frame(p, scene.frames[static_cast<std::size_t>(p)]));
+        for (int p = 0; p < 3; ++p)
+          benchmark::DoNotOptimize(gmr.set_frame(p, scene.frames[static_cast<std::size_t>(p)]));
         break;
       default:
         scene.set_frames(scene.clock);

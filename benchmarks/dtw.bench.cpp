@@ -134,7 +134,8 @@ inline double angle_poly_estrin(double q) noexcept {
 }
 
 template <typename S>
-void angles(const S* RLFD_DTW_RESTRICT beta2, const S* RLFD_DTW_RESTRICT chord2, S* RLFD_DTW_RESTRICT out, Index count) {
+void angles(const S* RLFD_DTW_RESTRICT beta2, const S* RLFD_DTW_RESTRICT chord2, S* RLFD_DTW_RESTRICT out,
+            Index count) {
   for (Index t = 0; t < count; ++t) {
     const S q2 = chord2[t];
     if constexpr (std::is_same<S, double>::value) {
@@ -216,8 +217,8 @@ void roofline_elementwise(benchmark::State& state, const Op& op) {
     benchmark::DoNotOptimize(y.data());
     benchmark::ClobberMemory();
   }
-  state.counters["time/elem"] = benchmark::Counter(static_cast<double>(n),
-                                                   benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["time/elem"] = benchmark::Counter(
+      static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 // Roofline 1: square-root throughput (vsqrtpd / vsqrtps).
@@ -256,8 +257,8 @@ void BM_RooflineFma(benchmark::State& state) {
     benchmark::DoNotOptimize(y.data());
     benchmark::ClobberMemory();
   }
-  state.counters["time/elem"] = benchmark::Counter(static_cast<double>(n),
-                                                   benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["time/elem"] = benchmark::Counter(
+      static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 // Roofline 4: the lower-bound kernel "two square roots per cell" over every anti-diagonal strip of an
@@ -440,8 +441,16 @@ BENCHMARK_TEMPLATE(BM_RooflineFma, double);
 BENCHMARK_TEMPLATE(BM_RooflineFma, float);
 BENCHMARK(BM_PoseDtwPathWithSetup)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PoseDtwPlainLoop)->Arg(1000)->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(BM_DtwSweepOnly, double)->Args({1000, 0})->Args({1000, 1})->ArgNames({"N", "path"})->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(BM_DtwSweepOnly, float)->Args({1000, 0})->Args({1000, 1})->ArgNames({"N", "path"})->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_DtwSweepOnly, double)
+    ->Args({1000, 0})
+    ->Args({1000, 1})
+    ->ArgNames({"N", "path"})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_DtwSweepOnly, float)
+    ->Args({1000, 0})
+    ->Args({1000, 1})
+    ->ArgNames({"N", "path"})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EuclideanDtw2D)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ReferenceChoice12x200)
     ->Args({1, 1})
@@ -450,4 +459,9 @@ BENCHMARK(BM_ReferenceChoice12x200)
     ->ArgNames({"threads", "symmetry"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
-BENCHMARK(BM_LearnedWeightsLoop12x200)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LearnedWeightsLoop12x200)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();

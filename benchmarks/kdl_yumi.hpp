@@ -24,11 +24,12 @@ KDL::Chain kdl_chain() {
   // KDL's Segment takes the tip frame at q = 0 (it stores joint.pose(0)^-1 * f_tip), so the
   // offset rotation is part of the tip frame given here.
   for (const rlfd::DhRow& r : Model::dh)
-    chain.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::RotZ, 1.0, r.theta_offset),
-                                  KDL::Frame(KDL::Rotation::RotZ(r.theta_offset)) * KDL::Frame::DH(r.a, r.alpha, r.d, 0.0)));
-  chain.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::Fixed),
-                                KDL::Frame(KDL::Vector(Model::tool.translation[0], Model::tool.translation[1],
-                                                       Model::tool.translation[2]))));
+    chain.addSegment(
+        KDL::Segment(KDL::Joint(KDL::Joint::RotZ, 1.0, r.theta_offset),
+                     KDL::Frame(KDL::Rotation::RotZ(r.theta_offset)) * KDL::Frame::DH(r.a, r.alpha, r.d, 0.0)));
+  chain.addSegment(KDL::Segment(
+      KDL::Joint(KDL::Joint::Fixed),
+      KDL::Frame(KDL::Vector(Model::tool.translation[0], Model::tool.translation[1], Model::tool.translation[2]))));
   return chain;
 }
 

@@ -6,11 +6,11 @@
 #include "rlfd/learn/gmm.hpp"
 #include "rlfd/learn/gmr.hpp"
 #include "rlfd/learn/model_selection.hpp"
-#include "rlfd/learn/tpgmm.hpp"
 #include "rlfd/learn/tp_gmr.hpp"
+#include "rlfd/learn/tpgmm.hpp"
 
-#include <Eigen/Geometry>
 #include <benchmark/benchmark.h>
+#include <Eigen/Geometry>
 
 #include <cmath>
 #include <vector>
@@ -69,7 +69,8 @@ void rigid_frame(double angle, const Eigen::Vector3d& axis, const Eigen::Vector3
   a(0, 0) = 1.0;
   a.block<3, 3>(1, 1) = q.toRotationMatrix();
   Eigen::Matrix4d l;
-  l << q.w(), -q.x(), -q.y(), -q.z(), q.x(), q.w(), -q.z(), q.y(), q.y(), q.z(), q.w(), -q.x(), q.z(), -q.y(), q.x(), q.w();
+  l << q.w(), -q.x(), -q.y(), -q.z(), q.x(), q.w(), -q.z(), q.y(), q.y(), q.z(), q.w(), -q.x(), q.z(), -q.y(), q.x(),
+      q.w();
   a.block<4, 4>(4, 4) = l;
   b.setZero();
   b.segment<3>(1) = p;
@@ -166,7 +167,8 @@ void run_product_new_frames(benchmark::State& state, bool fast_path) {
   Eigen::Matrix<double, 8, 1> b[2][3];
   for (int s = 0; s < 2; ++s)
     for (int p = 0; p < 3; ++p)
-      rigid_frame(0.3 * (s + 1) + p, Eigen::Vector3d(1.0, 0.2 * p, 0.5 * s), Eigen::Vector3d(0.1 * p, s, 0.3), a[s][p], b[s][p]);
+      rigid_frame(0.3 * (s + 1) + p, Eigen::Vector3d(1.0, 0.2 * p, 0.5 * s), Eigen::Vector3d(0.1 * p, s, 0.3), a[s][p],
+                  b[s][p]);
   int s = 0;
   for (auto _ : state) {
     for (int p = 0; p < 3; ++p) prod.set_frame(p, a[s][p], b[s][p]);
@@ -175,7 +177,9 @@ void run_product_new_frames(benchmark::State& state, bool fast_path) {
   }
 }
 
-void BM_ProductNewFramesK10P3(benchmark::State& state) { run_product_new_frames<rlfd::TpgmmProduct<double, 8>>(state, true); }
+void BM_ProductNewFramesK10P3(benchmark::State& state) {
+  run_product_new_frames<rlfd::TpgmmProduct<double, 8>>(state, true);
+}
 BENCHMARK(BM_ProductNewFramesK10P3)->ArgName("orthogonal")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_ProductNewFramesK10P3Generic(benchmark::State& state) {
@@ -184,7 +188,9 @@ void BM_ProductNewFramesK10P3Generic(benchmark::State& state) {
 BENCHMARK(BM_ProductNewFramesK10P3Generic)->ArgName("orthogonal")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // The same with the dynamic-size instantiation TpgmmProduct<double> (Eigen::Dynamic), for comparison.
-void BM_ProductNewFramesK10P3Dynamic(benchmark::State& state) { run_product_new_frames<rlfd::TpgmmProduct<double>>(state, true); }
+void BM_ProductNewFramesK10P3Dynamic(benchmark::State& state) {
+  run_product_new_frames<rlfd::TpgmmProduct<double>>(state, true);
+}
 BENCHMARK(BM_ProductNewFramesK10P3Dynamic)->ArgName("orthogonal")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // Online TP-GMR step when all three frames move every cycle: product (Eq. 4), GMR refresh, GMR at t.
@@ -198,7 +204,8 @@ void BM_TpGmrMovingFramesStepK10P3(benchmark::State& state) {
   Eigen::Matrix<double, 8, 1> b[2][3];
   for (int s = 0; s < 2; ++s)
     for (int p = 0; p < 3; ++p)
-      rigid_frame(0.3 * (s + 1) + p, Eigen::Vector3d(1.0, 0.2 * p, 0.5 * s), Eigen::Vector3d(0.1 * p, s, 0.3), a[s][p], b[s][p]);
+      rigid_frame(0.3 * (s + 1) + p, Eigen::Vector3d(1.0, 0.2 * p, 0.5 * s), Eigen::Vector3d(0.1 * p, s, 0.3), a[s][p],
+                  b[s][p]);
   Eigen::Matrix<double, 1, 1> t;
   Eigen::Matrix<double, 7, 1> mean;
   Eigen::Matrix<double, 7, 7> cov;
@@ -269,7 +276,8 @@ void BM_RooflineLaneFmaRegister(benchmark::State& state) {
       for (int j = 0; j < 8; ++j) acc[j] = acc[j] * x + y;
     benchmark::DoNotOptimize(acc);
   }
-  state.counters["lane_fma"] = benchmark::Counter(64.0 * 8.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["lane_fma"] =
+      benchmark::Counter(64.0 * 8.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_RooflineLaneFmaRegister);
 
@@ -288,7 +296,8 @@ void BM_RooflineLaneFmaL1(benchmark::State& state) {
       for (int j = 0; j < 8; ++j) acc[j] += coef[j] * data[8 * r + j];
     benchmark::DoNotOptimize(acc);
   }
-  state.counters["lane_fma"] = benchmark::Counter(48.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["lane_fma"] =
+      benchmark::Counter(48.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_RooflineLaneFmaL1);
 
@@ -302,7 +311,8 @@ void BM_RooflineLaneSqrtDiv(benchmark::State& state) {
       for (int j = 0; j < 8; ++j) d[j] = d[j].sqrt().inverse() + one;
     benchmark::DoNotOptimize(d);
   }
-  state.counters["lane_sqrt_div"] = benchmark::Counter(16.0 * 8.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["lane_sqrt_div"] =
+      benchmark::Counter(16.0 * 8.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_RooflineLaneSqrtDiv);
 

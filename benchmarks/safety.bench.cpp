@@ -37,7 +37,9 @@ void random_pairs(std::vector<rlfd::MovingCapsule<Scalar>>& capsules, std::vecto
                   bool moving) {
   std::mt19937_64 rng(1234);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const auto vec = [&](double scale) { return V3<Scalar>(Scalar(scale * u(rng)), Scalar(scale * u(rng)), Scalar(scale * u(rng))); };
+  const auto vec = [&](double scale) {
+    return V3<Scalar>(Scalar(scale * u(rng)), Scalar(scale * u(rng)), Scalar(scale * u(rng)));
+  };
   capsules.resize(kPairs);
   obstacles.resize(kPairs);
   for (std::size_t i = 0; i < kPairs; ++i) {
@@ -105,7 +107,8 @@ void BM_link_esf_throughput(benchmark::State& state) {
   double max_diff = 0;
   rlfd::link_esf_batch(prepared.data(), obstacles.data(), static_cast<int>(kPairs), alpha, out.data());
   for (std::size_t i = 0; i < kPairs; ++i)
-    max_diff = std::max(max_diff, std::abs(static_cast<double>(out[i].esf - rlfd::link_esf(prepared[i], obstacles[i], alpha).esf)));
+    max_diff = std::max(
+        max_diff, std::abs(static_cast<double>(out[i].esf - rlfd::link_esf(prepared[i], obstacles[i], alpha).esf)));
   // The fraction of lanes the fast path hands to the scalar kernel (counter "special").
   double special = 0;
   if constexpr (rlfd::detail::EsfSimd<Scalar>::kEnabled) {
@@ -113,7 +116,8 @@ void BM_link_esf_throughput(benchmark::State& state) {
     for (std::size_t base = 0; base + L::kN <= kPairs; base += L::kN) {
       const rlfd::CapsuleAxis<Scalar>* lk[L::kN];
       const rlfd::Obstacle<Scalar>* ob[L::kN];
-      for (int l = 0; l < L::kN; ++l) lk[l] = &prepared[base + static_cast<std::size_t>(l)], ob[l] = &obstacles[base + static_cast<std::size_t>(l)];
+      for (int l = 0; l < L::kN; ++l)
+        lk[l] = &prepared[base + static_cast<std::size_t>(l)], ob[l] = &obstacles[base + static_cast<std::size_t>(l)];
       rlfd::detail::EsfBatchCapsules<Scalar> c;
       rlfd::detail::EsfBatchObstacles<Scalar> o;
       rlfd::detail::esf_batch_gather<Scalar>(lk, ob, c, o);
@@ -131,8 +135,8 @@ void BM_link_esf_throughput(benchmark::State& state) {
     benchmark::DoNotOptimize(out.data());
     benchmark::ClobberMemory();
   }
-  state.counters["per_pair"] = benchmark::Counter(static_cast<double>(kPairs),
-                                                  benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["per_pair"] = benchmark::Counter(
+      static_cast<double>(kPairs), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.counters["max_diff"] = max_diff;
   state.counters["special"] = special / static_cast<double>(kPairs);
   state.SetLabel(batched ? "link_esf_batch, moving" : "scalar kernel, moving");
@@ -198,8 +202,9 @@ void BM_link_esf_lanes(benchmark::State& state) {
     benchmark::DoNotOptimize(out.data());
     benchmark::ClobberMemory();
   }
-  state.counters["per_pair"] = benchmark::Counter(static_cast<double>(kBatches * kLanes),
-                                                  benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["per_pair"] =
+      benchmark::Counter(static_cast<double>(kBatches * kLanes),
+                         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetLabel(mode == 1 ? "lane kernel, pairs in lanes, moving, each batch after the previous one"
                            : "lane kernel, pairs in lanes, moving");
 }
@@ -229,8 +234,8 @@ void BM_roofline_div_sqrt(benchmark::State& state) {
     benchmark::DoNotOptimize(z.data());
     benchmark::ClobberMemory();
   }
-  state.counters["per_element"] = benchmark::Counter(static_cast<double>(kN),
-                                                     benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["per_element"] = benchmark::Counter(
+      static_cast<double>(kN), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetLabel(division ? "vdivp" : "vsqrtp");
 }
 
@@ -253,7 +258,9 @@ const char* scene_name(SceneKind kind) {
 enum class Mode { kCulling = 0, kEveryPairExact = 1, kHorizonRho0 = 2 };
 
 const char* mode_name(Mode mode) {
-  return mode == Mode::kCulling ? "certified culling" : mode == Mode::kEveryPairExact ? "every pair exact" : "culling, ESF_min horizon rho0";
+  return mode == Mode::kCulling          ? "certified culling"
+         : mode == Mode::kEveryPairExact ? "every pair exact"
+                                         : "culling, ESF_min horizon rho0";
 }
 
 template <typename Scalar>
@@ -286,7 +293,9 @@ std::vector<Scene> yumi_scenes(int num_obstacles, SceneKind kind) {
   std::normal_distribution<double> normal(0.0, 1.0);
   // The gap between the surfaces, drawn for the capsule an obstacle is placed by.
   const auto gap = [&]() {
-    return kind == SceneKind::kSparse ? 0.1 + 0.7 * unit(rng) : kind == SceneKind::kClear ? 0.2 + 0.6 * unit(rng) : 0.3 * unit(rng);
+    return kind == SceneKind::kSparse  ? 0.1 + 0.7 * unit(rng)
+           : kind == SceneKind::kClear ? 0.2 + 0.6 * unit(rng)
+                                       : 0.3 * unit(rng);
   };
   std::vector<Scene> scenes(kScenes);
   for (auto& s : scenes) {

@@ -17,15 +17,15 @@ int main() {
       data.col(d * 200 + k) << t, 0.45 + 0.1 * t + noise(rng), 0.1 * std::sin(3.0 * t) + noise(rng), 0.30 + noise(rng);
     }
   }
-  const rlfd::GmmFit<double> fit = rlfd::fit_gmm(data, 6);          // k-means++ init, EM
-  const rlfd::Gmr<double, 1, 3> gmr(fit.model, {0}, {1, 2, 3});     // time -> position
-  auto gmr_ws = gmr.make_workspace();                               // allocated once
-  std::printf("GMM: %d components, %d EM iterations, status %s\n", fit.model.num_components(),
-              fit.result.iterations, fit.result.status == rlfd::EmStatus::kConverged ? "converged" : "not converged");
+  const rlfd::GmmFit<double> fit = rlfd::fit_gmm(data, 6);       // k-means++ init, EM
+  const rlfd::Gmr<double, 1, 3> gmr(fit.model, {0}, {1, 2, 3});  // time -> position
+  auto gmr_ws = gmr.make_workspace();                            // allocated once
+  std::printf("GMM: %d components, %d EM iterations, status %s\n", fit.model.num_components(), fit.result.iterations,
+              fit.result.status == rlfd::EmStatus::kConverged ? "converged" : "not converged");
 
   // Online: every 4 ms, the GMR target at t and a resolved-rate step of the YuMi TCP towards it.
-  const rlfd::SerialChain<rlfd::YumiLeftArm, double> arm;           // compile-time DH model, TCP tool
-  rlfd::SerialChain<rlfd::YumiLeftArm, double>::Data kin;           // preallocated kinematic data
+  const rlfd::SerialChain<rlfd::YumiLeftArm, double> arm;  // compile-time DH model, TCP tool
+  rlfd::SerialChain<rlfd::YumiLeftArm, double>::Data kin;  // preallocated kinematic data
   rlfd::SerialChain<rlfd::YumiLeftArm, double>::Jacobian J;
   Eigen::Matrix<double, 7, 1> q;
   q << 0.0, -0.8, 0.0, 0.4, 0.0, 0.6, 0.0;

@@ -20,15 +20,15 @@ using Vector6 = Eigen::Matrix<double, 6, 1>;
 using Matrix6 = Eigen::Matrix<double, 6, 6>;
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
-constexpr double kDt = 1.0 / 250.0;         // 250 Hz control cycle
-constexpr double kDuration = 6.0;           // seconds at most
-constexpr double kGain = 4.0;               // 1/s, task-space error feedback
-constexpr double kMaxLinear = 0.25;         // m/s, TCP speed cap
-constexpr double kMaxAngular = 1.0;         // rad/s
-constexpr double kDamping = 0.02;           // DLS damping lambda (m)
+constexpr double kDt = 1.0 / 250.0;          // 250 Hz control cycle
+constexpr double kDuration = 6.0;            // seconds at most
+constexpr double kGain = 4.0;                // 1/s, task-space error feedback
+constexpr double kMaxLinear = 0.25;          // m/s, TCP speed cap
+constexpr double kMaxAngular = 1.0;          // rad/s
+constexpr double kDamping = 0.02;            // DLS damping lambda (m)
 constexpr double kLimitBuffer = 2.0 * kDeg;  // stay this far from the position limits
-constexpr double kTolPosition = 1e-4;       // m   (0.1 mm)
-constexpr double kTolAngle = 0.1 * kDeg;    // rad (0.1 deg)
+constexpr double kTolPosition = 1e-4;        // m   (0.1 mm)
+constexpr double kTolAngle = 0.1 * kDeg;     // rad (0.1 deg)
 
 Vector7 degrees(double a, double b, double c, double d, double e, double f, double g) {
   return (Vector7() << a, b, c, d, e, f, g).finished() * kDeg;
@@ -91,9 +91,10 @@ int main() {
     for (int i = 0; i < 7; ++i) qdot(i) = std::clamp(qdot(i), (lo(i) - q(i)) / kDt, (hi(i) - q(i)) / kDt);
     q = chain.clamp_position(q + kDt * chain.clamp_velocity(qdot));
   }
-  std::printf("%s after %.3f s: position error %.4f mm, orientation error %.4f deg, "
-              "closest approach to a joint limit %.2f deg, within limits: %s\n",
-              converged ? "CONVERGED" : "NOT CONVERGED", t, pos_err * 1e3, ori_err / kDeg, min_margin / kDeg,
-              chain.within_limits(q) ? "yes" : "no");
+  std::printf(
+      "%s after %.3f s: position error %.4f mm, orientation error %.4f deg, "
+      "closest approach to a joint limit %.2f deg, within limits: %s\n",
+      converged ? "CONVERGED" : "NOT CONVERGED", t, pos_err * 1e3, ori_err / kDeg, min_margin / kDeg,
+      chain.within_limits(q) ? "yes" : "no");
   return converged ? 0 : 1;
 }

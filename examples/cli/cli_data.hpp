@@ -41,7 +41,7 @@ inline std::vector<std::string> names_of(const rlfd::CsvTable& table, const std:
 /// 8-D layout) or `demo,frame,A11..ADD,b1..bD`. Demos and frames are numbered from 1; every demo must have
 /// the same frames 1..P. Returns frames[demo][frame].
 inline std::vector<std::vector<rlfd::TaskFrame<double>>> read_frames(const std::string& path, int num_demos, int dim,
-                                                                      bool& pose_layout) {
+                                                                     bool& pose_layout) {
   const rlfd::CsvTable table = rlfd::read_csv(path);
   const Eigen::Index demo_col = table.column("demo"), frame_col = table.column("frame");
   pose_layout = table.values.cols() == 9 && table.columns[2] == "x" && table.columns[5] == "qw";
@@ -49,7 +49,8 @@ inline std::vector<std::vector<rlfd::TaskFrame<double>>> read_frames(const std::
   if (!pose_layout && table.values.cols() != expected_affine) {
     throw std::runtime_error(path + ": expected columns demo,frame,x,y,z,qw,qx,qy,qz or demo,frame,A11..A" +
                              std::to_string(dim) + std::to_string(dim) + ",b1..b" + std::to_string(dim) + " (" +
-                             std::to_string(expected_affine) + " columns) for " + std::to_string(dim) + "-D demonstrations");
+                             std::to_string(expected_affine) + " columns) for " + std::to_string(dim) +
+                             "-D demonstrations");
   }
   if (pose_layout && dim != 8) {
     throw std::runtime_error(path + ": pose frames need demonstrations with the 8 columns t,x,y,z,qw,qx,qy,qz, got " +

@@ -52,7 +52,8 @@ int run_dtw(const std::vector<std::string>& tokens, std::ostream& out) {
   const rlfd::DtwOptions options = dtw_options(args);
   rlfd::DtwResult<double> result;
   if (args.flag("pose")) {
-    if (args.has("weights")) throw UsageError("--weights is for the Euclidean cost; --pose uses equal alpha = beta = 0.5");
+    if (args.has("weights"))
+      throw UsageError("--weights is for the Euclidean cost; --pose uses equal alpha = beta = 0.5");
     const Eigen::MatrixXd a = read_pose_demo(args.positionals()[0]);
     const Eigen::MatrixXd b = read_pose_demo(args.positionals()[1]);
     const Eigen::VectorXd half = Eigen::VectorXd::Constant(a.cols(), 0.5);
@@ -113,8 +114,8 @@ int run_align(const std::vector<std::string>& tokens, std::ostream& out) {
   // Everything is computed before anything is written; each file is written atomically.
   std::filesystem::create_directories(dir);
   for (std::size_t k = 0; k < result.aligned.size(); ++k) {
-    rlfd::write_csv((std::filesystem::path(dir) / ("aligned_" + std::to_string(k + 1) + ".csv")).string(),
-                    kPoseColumns, result.aligned[k].transpose());
+    rlfd::write_csv((std::filesystem::path(dir) / ("aligned_" + std::to_string(k + 1) + ".csv")).string(), kPoseColumns,
+                    result.aligned[k].transpose());
   }
   const Eigen::MatrixXd& ref = demos[static_cast<std::size_t>(result.reference)];
   Eigen::MatrixXd weights(ref.cols(), 3);

@@ -22,9 +22,7 @@ const char* esf_status_name(rlfd::EsfStatus s) {
   return "unknown";
 }
 
-Eigen::Vector3d vec3(const std::vector<double>& v, std::size_t first) {
-  return {v[first], v[first + 1], v[first + 2]};
-}
+Eigen::Vector3d vec3(const std::vector<double>& v, std::size_t first) { return {v[first], v[first + 1], v[first + 2]}; }
 
 }  // namespace
 

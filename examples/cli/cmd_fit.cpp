@@ -35,7 +35,8 @@ ComponentChoice parse_components(const std::string& text) {
       }
       c.k_min = static_cast<int>(Args::parse_integer(text.substr(5, dash - 5), "--components KMIN"));
       c.k_max = static_cast<int>(Args::parse_integer(text.substr(dash + 1), "--components KMAX"));
-      if (c.k_min < 1 || c.k_max < c.k_min) throw UsageError("--components: need 1 <= KMIN <= KMAX, got '" + text + "'");
+      if (c.k_min < 1 || c.k_max < c.k_min)
+        throw UsageError("--components: need 1 <= KMIN <= KMAX, got '" + text + "'");
     }
     return c;
   }
@@ -111,8 +112,8 @@ double fit_or_select(const ComponentChoice& choice, FitK&& fit_k, Select&& selec
   return rlfd::bic(fit.result.log_likelihood, n_params(choice.k_min), n);
 }
 
-const std::set<std::string> kFitOptions = {"components", "init", "seed", "reg", "init-reg", "tol",
-                                           "max-iterations", "min-iterations", "out", "columns", "frames"};
+const std::set<std::string> kFitOptions = {"components",     "init",           "seed", "reg",     "init-reg", "tol",
+                                           "max-iterations", "min-iterations", "out",  "columns", "frames"};
 
 }  // namespace
 
@@ -123,7 +124,8 @@ int run_gmm_fit(const std::vector<std::string>& tokens, std::ostream& out) {
   const ComponentChoice choice = parse_components(args.required("components"));
   const rlfd::EmOptions<double> options = em_options(args);
   const rlfd::CsvTable table = rlfd::read_csv(args.positionals()[0]);
-  const std::vector<std::string> columns = args.has("columns") ? split_list(args.value("columns")) : std::vector<std::string>{};
+  const std::vector<std::string> columns =
+      args.has("columns") ? split_list(args.value("columns")) : std::vector<std::string>{};
   const Eigen::MatrixXd data = samples_of(table, columns);
   if (data.cols() < choice.k_max) {
     throw std::runtime_error(table.source + ": " + std::to_string(data.cols()) + " samples are too few for " +
@@ -157,7 +159,8 @@ int run_tpgmm_fit(const std::vector<std::string>& tokens, std::ostream& out) {
   const ComponentChoice choice = parse_components(args.value("components", "auto"));
   const std::string model_path = args.required("out");
   const rlfd::EmOptions<double> options = em_options(args);
-  const std::vector<std::string> columns = args.has("columns") ? split_list(args.value("columns")) : std::vector<std::string>{};
+  const std::vector<std::string> columns =
+      args.has("columns") ? split_list(args.value("columns")) : std::vector<std::string>{};
 
   std::vector<Eigen::MatrixXd> demos;
   std::vector<std::string> names;
@@ -187,7 +190,8 @@ int run_tpgmm_fit(const std::vector<std::string>& tokens, std::ostream& out) {
     }
   }
   if (total < choice.k_max) {
-    throw std::runtime_error(std::to_string(total) + " samples are too few for " + std::to_string(choice.k_max) + " components");
+    throw std::runtime_error(std::to_string(total) + " samples are too few for " + std::to_string(choice.k_max) +
+                             " components");
   }
   rlfd::TpgmmFit<double> fit;
   rlfd::BicCurve<double> curve;

@@ -59,8 +59,10 @@ int run_fk(const std::vector<std::string>& tokens, std::ostream& out) {
   const std::string arm = args.required("arm");
   const std::string geometry = args.value("geometry", "urdf");
   const std::string frame = args.value("frame", "tcp");
-  if (arm != "yumi-left" && arm != "yumi-right") throw UsageError("--arm must be yumi-left or yumi-right, got '" + arm + "'");
-  if (geometry != "urdf" && geometry != "abb") throw UsageError("--geometry must be urdf or abb, got '" + geometry + "'");
+  if (arm != "yumi-left" && arm != "yumi-right")
+    throw UsageError("--arm must be yumi-left or yumi-right, got '" + arm + "'");
+  if (geometry != "urdf" && geometry != "abb")
+    throw UsageError("--geometry must be urdf or abb, got '" + geometry + "'");
   if (frame != "tcp" && frame != "tool0") throw UsageError("--frame must be tcp or tool0, got '" + frame + "'");
   if (args.positionals().size() != 7) {
     throw UsageError("expected 7 joint angles Q1 .. Q7 (rad, physical order), got " +

@@ -25,7 +25,8 @@ int run_reproduce(const std::vector<std::string>& tokens, std::ostream& out) {
   const rlfd::ModelFile file = rlfd::load_model(model_path);
   const int D = file.dim;
   const std::vector<int>& inputs = file.settings.input_dims;
-  if (inputs.size() != 1) throw std::runtime_error(model_path + ": reproduce needs a model with one input dimension (time)");
+  if (inputs.size() != 1)
+    throw std::runtime_error(model_path + ": reproduce needs a model with one input dimension (time)");
   std::vector<int> outputs;
   for (int d = 0; d < D; ++d) {
     if (d != inputs[0]) outputs.push_back(d);
@@ -61,8 +62,8 @@ int run_reproduce(const std::vector<std::string>& tokens, std::ostream& out) {
     bool pose_layout = false;
     const auto frames = read_frames(args.required("frames"), 1, D, pose_layout);
     if (static_cast<int>(frames[0].size()) != file.frames) {
-      throw std::runtime_error(args.value("frames") + ": " + std::to_string(frames[0].size()) + " frames for a model with " +
-                               std::to_string(file.frames));
+      throw std::runtime_error(args.value("frames") + ": " + std::to_string(frames[0].size()) +
+                               " frames for a model with " + std::to_string(file.frames));
     }
     const rlfd::TaskParameterizedGmm<double> tpgmm = rlfd::tpgmm_from_model_file(file, model_path);
     mixture = rlfd::product_of_frames(tpgmm, frames[0]);
@@ -80,7 +81,8 @@ int run_reproduce(const std::vector<std::string>& tokens, std::ostream& out) {
   for (int d : outputs) names.push_back(name_of(d));
   for (Eigen::Index r = 0; r < O; ++r) {
     for (Eigen::Index c = full ? 0 : r; c < (full ? O : r + 1); ++c) {
-      names.push_back("S_" + name_of(outputs[static_cast<std::size_t>(r)]) + "_" + name_of(outputs[static_cast<std::size_t>(c)]));
+      names.push_back("S_" + name_of(outputs[static_cast<std::size_t>(r)]) + "_" +
+                      name_of(outputs[static_cast<std::size_t>(c)]));
     }
   }
   Eigen::MatrixXd rows(times.size(), static_cast<Eigen::Index>(names.size()));

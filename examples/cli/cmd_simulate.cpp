@@ -119,7 +119,8 @@ constexpr long kMaxCycles = 1000000;
 int run_simulate(const std::vector<std::string>& tokens, std::ostream& out) {
   const Args args("simulate", tokens, {"frames", "q0", "obstacles", "dt", "duration", "out", "controller"}, {"json"});
   if (args.positionals().size() != 1) {
-    throw UsageError("expected one MODEL file, got " + std::to_string(args.positionals().size()) + " positional arguments");
+    throw UsageError("expected one MODEL file, got " + std::to_string(args.positionals().size()) +
+                     " positional arguments");
   }
   const std::string model_path = args.positionals()[0];
   const std::string frames_path = args.required("frames");
@@ -169,7 +170,8 @@ int run_simulate(const std::vector<std::string>& tokens, std::ostream& out) {
                              std::to_string(file.frames));
   }
   std::vector<rlfd::TaskFrame<double, 8>> frames;
-  for (const auto& f : frame_sets[0]) frames.emplace_back(Eigen::Matrix<double, 8, 8>(f.A), Eigen::Matrix<double, 8, 1>(f.b));
+  for (const auto& f : frame_sets[0])
+    frames.emplace_back(Eigen::Matrix<double, 8, 8>(f.A), Eigen::Matrix<double, 8, 1>(f.b));
 
   const std::vector<ObstacleTrack> tracks =
       args.has("obstacles") ? read_obstacles(args.value("obstacles")) : std::vector<ObstacleTrack>{};
@@ -179,12 +181,35 @@ int run_simulate(const std::vector<std::string>& tokens, std::ostream& out) {
   Controller controller(rlfd::tpgmm_from_model_file(file, model_path), settings);
   const rlfd::ControlStatus frame_status = controller.update_frames(frames);
   if (frame_status != rlfd::ControlStatus::kOk) {
-    throw std::runtime_error(frames_path + ": the controller refused the frames (" + rlfd::to_string(frame_status) + ")");
+    throw std::runtime_error(frames_path + ": the controller refused the frames (" + rlfd::to_string(frame_status) +
+                             ")");
   }
 
-  std::vector<std::string> columns = {"t", "q1", "q2", "q3", "q4", "q5", "q6", "q7", "x", "y", "z", "qw", "qx", "qy", "qz",
-                                      "xn", "yn", "zn", "mode", "k", "esf_min", "closest_capsule", "closest_obstacle",
-                                      "clearance", "status"};
+  std::vector<std::string> columns = {"t",
+                                      "q1",
+                                      "q2",
+                                      "q3",
+                                      "q4",
+                                      "q5",
+                                      "q6",
+                                      "q7",
+                                      "x",
+                                      "y",
+                                      "z",
+                                      "qw",
+                                      "qx",
+                                      "qy",
+                                      "qz",
+                                      "xn",
+                                      "yn",
+                                      "zn",
+                                      "mode",
+                                      "k",
+                                      "esf_min",
+                                      "closest_capsule",
+                                      "closest_obstacle",
+                                      "clearance",
+                                      "status"};
   Eigen::MatrixXd rows(cycles, static_cast<Eigen::Index>(columns.size()));
   std::vector<rlfd::Obstacle<double>> obstacles(static_cast<std::size_t>(num_obstacles));
   std::vector<double> step_us(static_cast<std::size_t>(cycles));
@@ -196,7 +221,8 @@ int run_simulate(const std::vector<std::string>& tokens, std::ostream& out) {
   double final_error = 0;
   for (long n = 0; n < cycles; ++n) {
     const double t = static_cast<double>(n) * dt;
-    for (int o = 0; o < num_obstacles; ++o) obstacles[static_cast<std::size_t>(o)] = obstacle_at(tracks[static_cast<std::size_t>(o)], t);
+    for (int o = 0; o < num_obstacles; ++o)
+      obstacles[static_cast<std::size_t>(o)] = obstacle_at(tracks[static_cast<std::size_t>(o)], t);
     const auto start = std::chrono::steady_clock::now();
     const Controller::Command& cmd = controller.step(t, q, obstacles.data(), num_obstacles, dt);
     const auto stop = std::chrono::steady_clock::now();
@@ -235,7 +261,9 @@ int run_simulate(const std::vector<std::string>& tokens, std::ostream& out) {
     rows(r, 19) = cmd.k;
     rows(r, 20) = cmd.esf_min;
     rows(r, 21) = static_cast<double>(cmd.closest_capsule);
-    rows(r, 22) = cmd.closest_obstacle >= 0 ? static_cast<double>(tracks[static_cast<std::size_t>(cmd.closest_obstacle)].id) : -1.0;
+    rows(r, 22) = cmd.closest_obstacle >= 0
+                      ? static_cast<double>(tracks[static_cast<std::size_t>(cmd.closest_obstacle)].id)
+                      : -1.0;
     rows(r, 23) = num_obstacles > 0 ? clearance : std::numeric_limits<double>::max();
     rows(r, 24) = static_cast<double>(cmd.status);
     final_error = (cmd.target_position - data.p_tool).norm();

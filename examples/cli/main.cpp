@@ -71,7 +71,8 @@ const std::vector<Command>& commands() {
        run_esf},
       {"simulate", "closed-loop kinematic run of the YuMi left arm with the reactive controller and moving obstacles",
        "usage: rlfd simulate MODEL --frames FRAMES.csv --q0 q1,q2,q3,q4,q5,q6,q7 [--obstacles OBSTACLES.csv]\n"
-       "                     --dt DT --duration T --out CYCLES.csv [--controller paper|clik-only|no-avoidance] [--json]\n"
+       "                     --dt DT --duration T --out CYCLES.csv [--controller paper|clik-only|no-avoidance] "
+       "[--json]\n"
        "  MODEL: a tpgmm model of t,x,y,z,qw,qx,qy,qz with time as input (tpgmm-fit on pose demos); FRAMES.csv as\n"
        "  for reproduce (demo = 1). The YuMi left arm (URDF, TCP) starts at --q0 (rad, physical order, inside the\n"
        "  joint limits) and runs floor(T/DT) cycles at t = 0, DT, ...: qdot = controller.step(t, q, obstacles, DT),\n"

@@ -12,7 +12,9 @@ namespace rlfd_cli {
 
 class Summary {
  public:
-  void add(const std::string& name, double value) { entries_.push_back({name, {rlfd::format_number(value)}, false, false}); }
+  void add(const std::string& name, double value) {
+    entries_.push_back({name, {rlfd::format_number(value)}, false, false});
+  }
   void add(const std::string& name, long value) { entries_.push_back({name, {std::to_string(value)}, false, false}); }
   void add(const std::string& name, int value) { add(name, static_cast<long>(value)); }
   void add(const std::string& name, const std::string& value) { entries_.push_back({name, {value}, true, false}); }

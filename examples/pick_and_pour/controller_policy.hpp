@@ -38,9 +38,12 @@ class ControllerPolicy {
   }
   /// The model time of the next step() at trial time t: the task clock's, or t.
   double model_time(double t) const { return use_clock_ ? clock_.time() : t; }
-  void set_frames(const std::array<Frame, kNumFrames>& frames) { frame_status_ = controller_.update_frames(frames.data(), kNumFrames); }
+  void set_frames(const std::array<Frame, kNumFrames>& frames) {
+    frame_status_ = controller_.update_frames(frames.data(), kNumFrames);
+  }
   void attach_can() { controller_.attach_capsule(can_.p0, can_.p1, can_.radius); }
-  const PolicyCommand& step(double t, const JointVector& q, const rlfd::Obstacle<double>* obstacles, int count, double dt) {
+  const PolicyCommand& step(double t, const JointVector& q, const rlfd::Obstacle<double>* obstacles, int count,
+                            double dt) {
     // On the task clock the controller gets τ and the clock's rate, which scales its feed-forward.
     const double t_model = use_clock_ ? clock_.time() : t;
     if (use_clock_) controller_.set_time_rate(clock_.rate());
@@ -79,7 +82,8 @@ class ControllerPolicy {
     if (push.isZero()) return;
     JointVector qdot = cmd_.qdot + push - dls_.solve(J_ * push);  // (I − J†J) push
     const JointVector limit = controller_.settings().velocity_limit_scale * chain.velocity_limit();
-    for (int i = 0; i < Controller::dof; ++i) {  // the controller's limits: none crossed within dt, then one speed scale
+    for (int i = 0; i < Controller::dof;
+         ++i) {  // the controller's limits: none crossed within dt, then one speed scale
       const double up = (hi(i) - q(i)) / dt, down = (lo(i) - q(i)) / dt;
       if (qdot(i) > up) qdot(i) = std::max(up, 0.0);
       if (qdot(i) < down) qdot(i) = std::min(down, 0.0);

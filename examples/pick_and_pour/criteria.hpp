@@ -37,9 +37,9 @@ struct Tolerances {
   /// [rad] --tilt-tol: the largest tilt away from the bucket (flag in degrees). A 12 cm can (radius
   /// 3.3 cm) filled to 10 cm spills beyond atan(2 / 3.3) ≈ 31°.
   double tilt = 30 * kDeg;
-  double pour_tilt = 60 * kDeg;    ///< [rad] --pour-tilt: a tilt this large pours (flag in degrees)
-  double pour_radius = 0.07;       ///< [m] --pour-radius: "over the bucket"
-  double clearance = 0.0;          ///< [m] --clearance-tol: the clearance must stay above this
+  double pour_tilt = 60 * kDeg;  ///< [rad] --pour-tilt: a tilt this large pours (flag in degrees)
+  double pour_radius = 0.07;     ///< [m] --pour-radius: "over the bucket"
+  double clearance = 0.0;        ///< [m] --clearance-tol: the clearance must stay above this
 };
 
 // ------------------------------------------------------------------------------------------ geometry
@@ -117,8 +117,9 @@ inline double arm_clearance(const Chain& chain, const Chain::Data& data, const S
   }
   if (can) {
     for (int o = 0; o < count; ++o) {
-      const double d = cylinder_point_distance(can->bottom, can->axis, scene.can_height, scene.can_radius, obstacles[o].center) -
-                       obstacles[o].radius;
+      const double d =
+          cylinder_point_distance(can->bottom, can->axis, scene.can_height, scene.can_radius, obstacles[o].center) -
+          obstacles[o].radius;
       if (d < best) {
         best = d;
         if (which) *which = {Chain::num_capsules, o};
@@ -150,15 +151,15 @@ inline GraspCheck check_grasp(const Scene& scene, const Tolerances& tol, const V
 
 /// What the monitor needs of one control cycle.
 struct CycleState {
-  double t = 0;                            ///< [s]
-  double dt = 0;                           ///< the cycle's length [s]
-  Vector3 p_tool = Vector3::Zero();        ///< TCP position
-  Matrix3 R_tool = Matrix3::Identity();    ///< TCP orientation
-  bool carried = false;                    ///< the can is in the gripper
-  Vector2 bucket = Vector2::Zero();        ///< the bucket's current position (x, y)
+  double t = 0;                                                ///< [s]
+  double dt = 0;                                               ///< the cycle's length [s]
+  Vector3 p_tool = Vector3::Zero();                            ///< TCP position
+  Matrix3 R_tool = Matrix3::Identity();                        ///< TCP orientation
+  bool carried = false;                                        ///< the can is in the gripper
+  Vector2 bucket = Vector2::Zero();                            ///< the bucket's current position (x, y)
   double clearance = std::numeric_limits<double>::infinity();  ///< arm_clearance of this cycle
-  int mode = 0;                            ///< row of the k table (0 task, 1 null space, 2 variant, 3 stop)
-  bool outside_tube = false;               ///< the TCP is outside the ±λσ tube
+  int mode = 0;               ///< row of the k table (0 task, 1 null space, 2 variant, 3 stop)
+  bool outside_tube = false;  ///< the TCP is outside the ±λσ tube
 };
 
 /// The outcome of a trial.
@@ -169,17 +170,17 @@ struct TrialOutcome {
   bool clearance_ok = true;
   bool success() const { return grasp_ok && upright_ok && pour_ok && clearance_ok; }
 
-  GraspCheck grasp;                  ///< the check at the grasp time
+  GraspCheck grasp;  ///< the check at the grasp time
   bool grasp_checked = false;
-  double max_tilt_carried = 0;       ///< largest tilt while carried [rad]
-  double max_spill_tilt = 0;         ///< largest tilt while carried and not over the bucket [rad]
-  double max_pour_tilt = 0;          ///< largest tilt while carried and over the bucket [rad]
+  double max_tilt_carried = 0;  ///< largest tilt while carried [rad]
+  double max_spill_tilt = 0;    ///< largest tilt while carried and not over the bucket [rad]
+  double max_pour_tilt = 0;     ///< largest tilt while carried and over the bucket [rad]
   double pour_distance = std::numeric_limits<double>::quiet_NaN();  ///< mouth–bucket axis at the largest pour tilt [m]
   double min_clearance = std::numeric_limits<double>::infinity();   ///< over the trial [m]
   double first_contact_time = std::numeric_limits<double>::quiet_NaN();
-  double time_outside_tube = 0;      ///< [s]
-  std::array<double, 4> mode_time{}; ///< [s] per row of the k table
-  double duration = 0;               ///< [s]
+  double time_outside_tube = 0;       ///< [s]
+  std::array<double, 4> mode_time{};  ///< [s] per row of the k table
+  double duration = 0;                ///< [s]
 };
 
 /// Watches a trial cycle by cycle and decides the criteria.
@@ -253,10 +254,10 @@ struct PhysicalTolerances {
 /// What the physics says of one control cycle.
 struct PhysicalState {
   double t = 0;
-  bool grasped = false;          ///< the grasp is engaged
-  bool before_pour = true;       ///< the model time is before the pour's start
-  bool during_hold = false;      ///< between the grasp time and the end of the pour (model time)
-  double slip = 0;               ///< [m] the can from where the grasp holds it
+  bool grasped = false;      ///< the grasp is engaged
+  bool before_pour = true;   ///< the model time is before the pour's start
+  bool during_hold = false;  ///< between the grasp time and the end of the pour (model time)
+  double slip = 0;           ///< [m] the can from where the grasp holds it
   int water = 0, in_can = 0, in_bucket = 0, outside = 0;
   double mesh_clearance = std::numeric_limits<double>::infinity();     ///< meshes (and the carried can) to obstacles
   double capsule_clearance = std::numeric_limits<double>::infinity();  ///< rlfd's capsules (and the can's) to obstacles
@@ -265,23 +266,23 @@ struct PhysicalState {
   double mesh_minus_capsule = std::numeric_limits<double>::infinity();
   /// The same with MuJoCo's own (MPR) mesh distances throughout.
   double mpr_minus_capsule = std::numeric_limits<double>::infinity();
-  int contacts = 0;              ///< arm, gripper or can geoms touching an obstacle
+  int contacts = 0;  ///< arm, gripper or can geoms touching an obstacle
 };
 
 /// The physical outcome of a trial.
 struct PhysicalOutcome {
   bool grasped = false, held = false, spill_ok = false, bucket_ok = false, contact_free = true;
   bool success() const { return grasped && held && spill_ok && bucket_ok && contact_free; }
-  double max_slip = 0;             ///< [m] from the grasp to the end of the pour
-  double spilled = 0;              ///< largest fraction outside the can and the bucket before the pour
-  double in_bucket = 0;            ///< fraction in the bucket at the end
-  long contact_cycles = 0;         ///< cycles with a contact
+  double max_slip = 0;      ///< [m] from the grasp to the end of the pour
+  double spilled = 0;       ///< largest fraction outside the can and the bucket before the pour
+  double in_bucket = 0;     ///< fraction in the bucket at the end
+  long contact_cycles = 0;  ///< cycles with a contact
   double first_contact_time = std::numeric_limits<double>::quiet_NaN();
   double min_mesh_clearance = std::numeric_limits<double>::infinity();
   double min_capsule_clearance = std::numeric_limits<double>::infinity();
   /// The smallest PhysicalState::mesh_minus_capsule over the trial.
   double min_mesh_minus_capsule = std::numeric_limits<double>::infinity();
-  double worst_time = std::numeric_limits<double>::quiet_NaN();  ///< when that minimum occurred
+  double worst_time = std::numeric_limits<double>::quiet_NaN();            ///< when that minimum occurred
   double min_mpr_minus_capsule = std::numeric_limits<double>::infinity();  ///< PhysicalState::mpr_minus_capsule
 };
 

@@ -51,26 +51,26 @@ inline JointVector home_configuration(const Chain& chain, const Scene& scene) {
 
 /// Settings of the demonstrator.
 struct DemoSettings {
-  double sample_period = 0.04;        ///< recording period [s] (25 Hz)
-  double position_noise = 0.003;      ///< amplitude of the smooth position noise [m]
-  double yaw_noise = 6.0 * kDeg;      ///< amplitude of the smooth noise about the vertical [rad]
-  double tilt_noise = 1.5 * kDeg;     ///< amplitude of the smooth noise about horizontal axes [rad]
-  double speed_fraction = 0.5;        ///< joint speeds stay below this fraction of the limits
-  bool human = true;                  ///< false: the nominal demonstration (no noise, no warp, mid durations)
+  double sample_period = 0.04;     ///< recording period [s] (25 Hz)
+  double position_noise = 0.003;   ///< amplitude of the smooth position noise [m]
+  double yaw_noise = 6.0 * kDeg;   ///< amplitude of the smooth noise about the vertical [rad]
+  double tilt_noise = 1.5 * kDeg;  ///< amplitude of the smooth noise about horizontal axes [rad]
+  double speed_fraction = 0.5;     ///< joint speeds stay below this fraction of the limits
+  bool human = true;               ///< false: the nominal demonstration (no noise, no warp, mid durations)
   IkSettings ik;
 };
 
 /// One demonstration.
 struct DemoResult {
   bool ok = false;
-  std::string why;                 ///< why it was rejected (empty when ok)
+  std::string why;  ///< why it was rejected (empty when ok)
   Placement placement;
-  Eigen::MatrixXd samples;         ///< 8×N: [t, x, y, z, qw, qx, qy, qz] of the TCP, base frame
+  Eigen::MatrixXd samples;          ///< 8×N: [t, x, y, z, qw, qx, qy, qz] of the TCP, base frame
   std::vector<JointVector> joints;  ///< the joint path, one per sample
   DemoEvents events;
-  double pour_angle = 0;           ///< the roll of the pour [rad]
-  double min_limit_margin = 0;     ///< smallest distance of the path to a joint limit [rad]
-  double max_speed_fraction = 0;   ///< largest |q̇_i| / q̇_max,i on the path
+  double pour_angle = 0;          ///< the roll of the pour [rad]
+  double min_limit_margin = 0;    ///< smallest distance of the path to a joint limit [rad]
+  double max_speed_fraction = 0;  ///< largest |q̇_i| / q̇_max,i on the path
 };
 
 namespace detail {
@@ -147,7 +147,9 @@ struct SmoothNoise {
 };
 
 /// Smooth step from 0 (x ≤ a) to 1 (x ≥ b).
-inline double smooth_step(double x, double a, double b) { return min_jerk(b > a ? (x - a) / (b - a) : (x >= b ? 1.0 : 0.0)); }
+inline double smooth_step(double x, double a, double b) {
+  return min_jerk(b > a ? (x - a) / (b - a) : (x >= b ? 1.0 : 0.0));
+}
 
 }  // namespace detail
 
@@ -166,12 +168,15 @@ inline DemoResult make_demonstration(const Chain& chain, const Scene& scene, con
   const Pose grasp = grasp_pose(scene, placement.can);
   const Matrix3 R_grasp_local = grasp_rotation_in_object();
   // The approach comes in horizontally from behind the can: the reach curves through a point this far back.
-  const Vector3 pre_grasp = (compose(can_frame, Pose{Vector3(-draw(0.06, 0.10), 0.0, scene.grasp_height + draw(0.0, 0.03)),
-                                                     Quat(1, 0, 0, 0)})).p;
+  const Vector3 pre_grasp =
+      (compose(can_frame,
+               Pose{Vector3(-draw(0.06, 0.10), 0.0, scene.grasp_height + draw(0.0, 0.03)), Quat(1, 0, 0, 0)}))
+          .p;
   const double pour_height = scene.bucket_height + draw(0.10, 0.13);  // TCP above the bucket's bottom
   const double pour_offset = draw(0.04, 0.05);                        // TCP beside the axis, opposite the mouth
   out.pour_angle = draw(100.0, 115.0) * kDeg;
-  const Pose pre_pour = compose(bucket_frame, Pose{Vector3(0.0, pour_offset, pour_height), rlfd::rotation_to_quat(R_grasp_local)});
+  const Pose pre_pour =
+      compose(bucket_frame, Pose{Vector3(0.0, pour_offset, pour_height), rlfd::rotation_to_quat(R_grasp_local)});
   const Pose poured = compose(bucket_frame, Pose{Vector3(0.0, pour_offset, pour_height),
                                                  rlfd::rotation_to_quat(R_grasp_local * tool_roll(out.pour_angle))});
   // The can is lifted straight up first: the carry curves through a point above the grasp, and a
@@ -183,19 +188,19 @@ inline DemoResult make_demonstration(const Chain& chain, const Scene& scene, con
   detail::SegmentPath path;
   const Pose home = home_pose(scene);
   path.via.push_back(home);
-  path.add(home, draw(0.3, 0.6));                       // 0: still at home
-  auto& reach = path.add(grasp, draw(2.4, 3.4));        // 1: reach and approach
+  path.add(home, draw(0.3, 0.6));                 // 0: still at home
+  auto& reach = path.add(grasp, draw(2.4, 3.4));  // 1: reach and approach
   reach.curved = true;
   reach.control = pre_grasp;
   reach.turn = 0.7;
-  path.add(grasp, draw(0.5, 0.8));                      // 2: the gripper closes
-  auto& carry = path.add(pre_pour, draw(2.4, 3.4));     // 3: lift and carry
+  path.add(grasp, draw(0.5, 0.8));                   // 2: the gripper closes
+  auto& carry = path.add(pre_pour, draw(2.4, 3.4));  // 3: lift and carry
   carry.curved = true;
   carry.control = lift;
-  path.add(poured, draw(1.0, 1.4));                     // 4: tilt
-  path.add(poured, draw(0.6, 1.0));                     // 5: pour
-  path.add(pre_pour, draw(0.8, 1.2));                   // 6: upright again
-  path.add(pre_pour, draw(0.3, 0.5));                   // 7: rest
+  path.add(poured, draw(1.0, 1.4));    // 4: tilt
+  path.add(poured, draw(0.6, 1.0));    // 5: pour
+  path.add(pre_pour, draw(0.8, 1.2));  // 6: upright again
+  path.add(pre_pour, draw(0.3, 0.5));  // 7: rest
   const double T_nominal = path.total();
 
   // Time warp t = scale · W(τ), W(τ) = τ + Σ_k a_k T/(πk) sin(πkτ/T): monotone for Σ|a_k| < 1, W(0) = 0, W(T) = T.
@@ -226,11 +231,13 @@ inline DemoResult make_demonstration(const Chain& chain, const Scene& scene, con
   out.events.upright = warp(path.start(7));
 
   // Pose noise, quieter from the last part of the approach until the can is lifted.
-  const detail::SmoothNoise pos_noise = human ? detail::SmoothNoise(rng, settings.position_noise) : detail::SmoothNoise();
+  const detail::SmoothNoise pos_noise =
+      human ? detail::SmoothNoise(rng, settings.position_noise) : detail::SmoothNoise();
   const detail::SmoothNoise tilt_noise = human ? detail::SmoothNoise(rng, settings.tilt_noise) : detail::SmoothNoise();
   const detail::SmoothNoise yaw_noise = human ? detail::SmoothNoise(rng, settings.yaw_noise) : detail::SmoothNoise();
   auto envelope = [&](double tau) {
-    const double in = detail::smooth_step(tau, path.start(1) + 0.6 * path.duration(1), path.start(1) + 0.85 * path.duration(1));
+    const double in =
+        detail::smooth_step(tau, path.start(1) + 0.6 * path.duration(1), path.start(1) + 0.85 * path.duration(1));
     const double out_ = 1.0 - detail::smooth_step(tau, path.start(3), path.start(3) + 0.3 * path.duration(3));
     return 1.0 - 0.75 * std::min(in, out_);
   };
@@ -300,7 +307,8 @@ inline std::vector<DemoResult> make_demonstrations(const Chain& chain, const Sce
       in_a_row = 0;
     } else {
       ++rejected;
-      if (++in_a_row > 200) throw std::runtime_error("pick_and_pour: 200 placements in a row were out of reach: " + d.why);
+      if (++in_a_row > 200)
+        throw std::runtime_error("pick_and_pour: 200 placements in a row were out of reach: " + d.why);
     }
   }
   return demos;

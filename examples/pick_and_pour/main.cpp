@@ -90,7 +90,8 @@ double parse_number(const std::string& flag, const std::string& text) {
 long parse_integer(const std::string& flag, const std::string& text) {
   long v = 0;
   const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (r.ec != std::errc() || r.ptr != text.data() + text.size()) throw UsageError(flag + ": expected a whole number, got '" + text + "'");
+  if (r.ec != std::errc() || r.ptr != text.data() + text.size())
+    throw UsageError(flag + ": expected a whole number, got '" + text + "'");
   return v;
 }
 
@@ -125,7 +126,9 @@ Options parse(int argc, char** argv) {
             o.scenarios.push_back(k);
             found = true;
           }
-        if (!found) throw UsageError("--scenario: unknown scenario '" + name + "' (generalisation, moving-bucket, null-space, crossing, crowd, all)");
+        if (!found)
+          throw UsageError("--scenario: unknown scenario '" + name +
+                           "' (generalisation, moving-bucket, null-space, crossing, crowd, all)");
       }
     } else if (flag == "--controller") {
       o.controllers.clear();
@@ -140,7 +143,8 @@ Options parse(int argc, char** argv) {
             o.controllers.push_back(c);
             found = true;
           }
-        if (!found) throw UsageError("--controller: unknown controller '" + name + "' (paper, clik-only, no-avoidance, all)");
+        if (!found)
+          throw UsageError("--controller: unknown controller '" + name + "' (paper, clik-only, no-avoidance, all)");
       }
     } else if (flag == "--trials") {
       o.trials = static_cast<int>(parse_integer(flag, v));
@@ -155,8 +159,10 @@ Options parse(int argc, char** argv) {
     } else if (flag == "--out") {
       o.out = v;
     } else if (flag == "--cycles") {
-      if (v == "all") o.cycles_every = 1;
-      else if (v == "none") o.cycles_every = 0;
+      if (v == "all")
+        o.cycles_every = 1;
+      else if (v == "none")
+        o.cycles_every = 0;
       else {
         o.cycles_every = parse_integer(flag, v);
         if (o.cycles_every < 1) throw UsageError("--cycles: all, none or a whole number >= 1, got '" + v + "'");
@@ -174,7 +180,9 @@ Options parse(int argc, char** argv) {
       if (v != "kinematic" && v != "mujoco") throw UsageError("--sim: kinematic or mujoco, got '" + v + "'");
       o.mujoco = v == "mujoco";
 #ifndef RLFD_PICK_AND_POUR_MUJOCO
-      if (o.mujoco) throw UsageError("--sim mujoco: this build has no MuJoCo (Debian: apt-get install libmujoco-dev, then configure again)");
+      if (o.mujoco)
+        throw UsageError(
+            "--sim mujoco: this build has no MuJoCo (Debian: apt-get install libmujoco-dev, then configure again)");
 #endif
     } else if (flag == "--urdf") {
       o.urdf = v;
@@ -249,7 +257,8 @@ int main(int argc, char** argv) {
     }
 #endif
     fs::create_directories(opt.out);
-    for (const char* sub : {"demos", "aligned_equal", "aligned_learned", "gmr", "sim"}) fs::create_directories(fs::path(opt.out) / sub);
+    for (const char* sub : {"demos", "aligned_equal", "aligned_learned", "gmr", "sim"})
+      fs::create_directories(fs::path(opt.out) / sub);
     const std::string out = opt.out;
     pp::Summary summary;
 

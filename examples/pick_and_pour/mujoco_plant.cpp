@@ -4,6 +4,7 @@
 
 #include <mujoco/mujoco.h>
 
+#include <unistd.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -13,7 +14,6 @@
 #include <regex>
 #include <sstream>
 #include <stdexcept>
-#include <unistd.h>
 
 namespace pick_and_pour {
 namespace fs = std::filesystem;
@@ -107,18 +107,18 @@ std::string container(double radius, double height, double wall, int sides, cons
 struct MujocoPlant::Impl {
   std::string urdf;
   PlantSettings settings;
-  std::string robot_xml;      // MJCF of the robot as MuJoCo wrote it, meshdir made absolute
+  std::string robot_xml;             // MJCF of the robot as MuJoCo wrote it, meshdir made absolute
   Vector3 offset = Vector3::Zero();  // yumi_body (rlfd's base frame) in MuJoCo's world frame
-  std::string xml;            // the current scene
+  std::string xml;                   // the current scene
   mjModel* m = nullptr;
   mjData* d = nullptr;
   Chain chain;
 
   // Indices into the current model.
   std::array<int, 7> qadr_left{}, dof_left{}, act_left{};
-  std::vector<int> robot_dofs, hold_acts;       // every robot dof; the servos that hold their initial position
+  std::vector<int> robot_dofs, hold_acts;  // every robot dof; the servos that hold their initial position
   std::vector<double> hold_ctrl;
-  std::vector<int> obstacle_mocap;              // mocap index per obstacle sphere
+  std::vector<int> obstacle_mocap;  // mocap index per obstacle sphere
   std::vector<int> water_body;
   int can_body = -1, gripper_body = -1, bucket_mocap = -1, weld = -1;
   // Per geom: 0 other, 1 the left arm or its gripper, 2 the can, 3 + k obstacle sphere k.
@@ -136,7 +136,9 @@ struct MujocoPlant::Impl {
 
   int id(int type, const std::string& name) const {
     const int i = mj_name2id(m, type, name.c_str());
-    if (i < 0) throw std::runtime_error(urdf + ": no " + std::string(type == mjOBJ_JOINT ? "joint" : "body") + " '" + name + "'");
+    if (i < 0)
+      throw std::runtime_error(urdf + ": no " + std::string(type == mjOBJ_JOINT ? "joint" : "body") + " '" + name +
+                               "'");
     return i;
   }
 
@@ -168,7 +170,8 @@ struct MujocoPlant::Impl {
   }
 };
 
-MujocoPlant::MujocoPlant(const std::string& urdf_path, const PlantSettings& settings) : impl_(std::make_unique<Impl>()) {
+MujocoPlant::MujocoPlant(const std::string& urdf_path, const PlantSettings& settings)
+    : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   s.urdf = urdf_path;
   s.settings = settings;
@@ -199,7 +202,8 @@ MujocoPlant::MujocoPlant(const std::string& urdf_path, const PlantSettings& sett
   mjData* data = mj_makeData(robot);
   mj_forward(robot, data);
   const int body = mj_name2id(robot, mjOBJ_BODY, "yumi_body");
-  const bool upright = body >= 0 && std::abs(data->xmat[9 * body] - 1) < 1e-9 && std::abs(data->xmat[9 * body + 4] - 1) < 1e-9;
+  const bool upright =
+      body >= 0 && std::abs(data->xmat[9 * body] - 1) < 1e-9 && std::abs(data->xmat[9 * body + 4] - 1) < 1e-9;
   if (body >= 0) s.offset = Vector3(data->xpos[3 * body], data->xpos[3 * body + 1], data->xpos[3 * body + 2]);
   mj_deleteData(data);
   mj_deleteModel(robot);
@@ -214,7 +218,8 @@ MujocoPlant::MujocoPlant(const std::string& urdf_path, const PlantSettings& sett
   xml = std::regex_replace(xml, std::regex("<size[^>]*/>"), "<size njmax=\"6000\" nconmax=\"3000\"/>");
   s.robot_xml = xml;
   for (const char* tag : {"</worldbody>", "</mujoco>", "<compiler"})
-    if (s.robot_xml.find(tag) == std::string::npos) throw std::runtime_error(urdf_path + ": MuJoCo's model of it has no " + tag);
+    if (s.robot_xml.find(tag) == std::string::npos)
+      throw std::runtime_error(urdf_path + ": MuJoCo's model of it has no " + tag);
 }
 
 MujocoPlant::~MujocoPlant() = default;
@@ -227,24 +232,27 @@ void MujocoPlant::reset(const Scene& scene, const TrialSetup& trial, const Joint
 
   std::string world;
   // The table top is z = table_z; it holds the can and catches spilled water.
-  world += geom("name=\"table\" type=\"box\" size=\"0.35 0.45 0.02\" pos=\"" + at(0.45, 0.1, scene.table_z - 0.02) + "\" " +
-                bits(kFixtureType, kFixtureAffinity) + " condim=\"3\" rgba=\"0.6 0.45 0.3 1\"");
+  world += geom("name=\"table\" type=\"box\" size=\"0.35 0.45 0.02\" pos=\"" + at(0.45, 0.1, scene.table_z - 0.02) +
+                "\" " + bits(kFixtureType, kFixtureAffinity) + " condim=\"3\" rgba=\"0.6 0.45 0.3 1\"");
   // The can: a free body whose origin is the centre of its bottom.
   const Vector2 can = trial.placement.can;
   world += "<body name=\"can\" pos=\"" + at(can.x(), can.y(), scene.table_z) + "\">\n<freejoint/>\n";
-  world += container(scene.can_radius, scene.can_height, ps.wall, 12, bits(kCanType, kCanAffinity), "density=\"1000\" rgba=\"0.7 0.7 0.75 1\"");
+  world += container(scene.can_radius, scene.can_height, ps.wall, 12, bits(kCanType, kCanAffinity),
+                     "density=\"1000\" rgba=\"0.7 0.7 0.75 1\"");
   world += "</body>\n";
   // The bucket: a mocap body on the scenario's bucket path.
   const Vector2 bucket = trial.bucket.position(0.0);
   world += "<body name=\"bucket\" mocap=\"true\" pos=\"" + at(bucket.x(), bucket.y(), scene.table_z) + "\">\n";
-  world += container(scene.bucket_radius, scene.bucket_height, 0.004, 16, bits(kFixtureType, kFixtureAffinity), "rgba=\"0.2 0.4 0.8 0.6\"");
+  world += container(scene.bucket_radius, scene.bucket_height, 0.004, 16, bits(kFixtureType, kFixtureAffinity),
+                     "rgba=\"0.2 0.4 0.8 0.6\"");
   world += "</body>\n";
   // The water: spheres in rings, layer on layer, on three slide joints each.
   const double r = ps.water_radius, inner = scene.can_radius - ps.wall;
   std::vector<Vector2> ring{Vector2::Zero()};
   for (double rr = 2 * r; rr + r < inner - 0.0005; rr += 2 * r) {
     const int n = static_cast<int>(std::floor(2 * kPi * rr / (2 * r + 0.0002)));
-    for (int j = 0; j < n; ++j) ring.emplace_back(rr * std::cos(2 * kPi * j / n + 0.1 * rr / r), rr * std::sin(2 * kPi * j / n + 0.1 * rr / r));
+    for (int j = 0; j < n; ++j)
+      ring.emplace_back(rr * std::cos(2 * kPi * j / n + 0.1 * rr / r), rr * std::sin(2 * kPi * j / n + 0.1 * rr / r));
   }
   std::string slides;
   for (const char* axis : {"1 0 0", "0 1 0", "0 0 1"})
@@ -254,19 +262,21 @@ void MujocoPlant::reset(const Scene& scene, const TrialSetup& trial, const Joint
     const auto layer = static_cast<std::size_t>(i) / ring.size();
     const Vector2& p = ring[static_cast<std::size_t>(i) % ring.size()];
     const double z = scene.table_z + ps.wall + r + 0.0005 + static_cast<double>(layer) * (2 * r + 0.0005);
-    world += "<body name=\"water" + std::to_string(i) + "\" pos=\"" + at(can.x() + p.x(), can.y() + p.y(), z) + "\">\n" +
-             slides +
-             geom("type=\"sphere\" size=\"" + fmt(r) + "\" density=\"1000\" condim=\"1\" " + bits(kWaterType, kWaterAffinity) +
-                  " rgba=\"0.2 0.5 1 1\"") +
+    world += "<body name=\"water" + std::to_string(i) + "\" pos=\"" + at(can.x() + p.x(), can.y() + p.y(), z) +
+             "\">\n" + slides +
+             geom("type=\"sphere\" size=\"" + fmt(r) + "\" density=\"1000\" condim=\"1\" " +
+                  bits(kWaterType, kWaterAffinity) + " rgba=\"0.2 0.5 1 1\"") +
              "</body>\n";
   }
   // The obstacles: one mocap body per sphere, with the margin that makes MuJoCo report distances.
   std::vector<rlfd::Obstacle<double>> spheres;
   trial.spheres(0.0, spheres);
   for (std::size_t i = 0; i < spheres.size(); ++i) {
-    world += "<body name=\"obstacle" + std::to_string(i) + "\" mocap=\"true\" pos=\"" + vec(spheres[i].center + o) + "\">\n" +
-             geom("type=\"sphere\" size=\"" + fmt(spheres[i].radius) + "\" margin=\"" + fmt(ps.margin) + "\" gap=\"" + fmt(ps.margin) +
-                  "\" " + bits(kObstacleType, kObstacleAffinity) + " condim=\"3\" rgba=\"0.9 0.2 0.2 0.8\"") +
+    world += "<body name=\"obstacle" + std::to_string(i) + "\" mocap=\"true\" pos=\"" + vec(spheres[i].center + o) +
+             "\">\n" +
+             geom("type=\"sphere\" size=\"" + fmt(spheres[i].radius) + "\" margin=\"" + fmt(ps.margin) + "\" gap=\"" +
+                  fmt(ps.margin) + "\" " + bits(kObstacleType, kObstacleAffinity) +
+                  " condim=\"3\" rgba=\"0.9 0.2 0.2 0.8\"") +
              "</body>\n";
   }
 
@@ -275,11 +285,14 @@ void MujocoPlant::reset(const Scene& scene, const TrialSetup& trial, const Joint
   std::vector<std::string> robot_joints;
   for (char side : {'l', 'r'})
     for (const auto& j : arm_joints(side)) robot_joints.push_back(j);
-  for (const char* j : {"gripper_l_joint", "gripper_l_joint_m", "gripper_r_joint", "gripper_r_joint_m"}) robot_joints.emplace_back(j);
+  for (const char* j : {"gripper_l_joint", "gripper_l_joint_m", "gripper_r_joint", "gripper_r_joint_m"})
+    robot_joints.emplace_back(j);
   for (const auto& j : robot_joints)
-    actuators += "<general name=\"servo_" + j + "\" joint=\"" + j + "\" gainprm=\"" + fmt(ps.kp) + "\" biastype=\"affine\" biasprm=\"0 " +
-                 fmt(-ps.kp) + " 0\"/>\n";
-  actuators += "</actuator>\n<equality><weld name=\"grasp\" body1=\"gripper_l_base\" body2=\"can\" active=\"false\" solref=\"0.02 1\"/></equality>\n";
+    actuators += "<general name=\"servo_" + j + "\" joint=\"" + j + "\" gainprm=\"" + fmt(ps.kp) +
+                 "\" biastype=\"affine\" biasprm=\"0 " + fmt(-ps.kp) + " 0\"/>\n";
+  actuators +=
+      "</actuator>\n<equality><weld name=\"grasp\" body1=\"gripper_l_base\" body2=\"can\" active=\"false\" "
+      "solref=\"0.02 1\"/></equality>\n";
 
   std::string xml = s.robot_xml;
   xml.insert(xml.rfind("</mujoco>"), actuators);
@@ -290,7 +303,8 @@ void MujocoPlant::reset(const Scene& scene, const TrialSetup& trial, const Joint
   s.xml = xml;
 
   s.free();
-  s.m = s.compile(xml, s.urdf + " (scene of " + std::string(to_string(trial.scenario)) + " trial " + std::to_string(trial.index) + ")");
+  s.m = s.compile(xml, s.urdf + " (scene of " + std::string(to_string(trial.scenario)) + " trial " +
+                           std::to_string(trial.index) + ")");
   s.d = mj_makeData(s.m);
   mjModel* m = s.m;
   mjData* d = s.d;
@@ -326,12 +340,14 @@ void MujocoPlant::reset(const Scene& scene, const TrialSetup& trial, const Joint
   s.water_body.clear();
   for (int i = 0; i < ps.water; ++i) s.water_body.push_back(s.id(mjOBJ_BODY, "water" + std::to_string(i)));
   s.obstacle_mocap.clear();
-  for (std::size_t i = 0; i < spheres.size(); ++i) s.obstacle_mocap.push_back(m->body_mocapid[s.id(mjOBJ_BODY, "obstacle" + std::to_string(i))]);
+  for (std::size_t i = 0; i < spheres.size(); ++i)
+    s.obstacle_mocap.push_back(m->body_mocapid[s.id(mjOBJ_BODY, "obstacle" + std::to_string(i))]);
   // Roles of the geoms; the robot's meshes collide with the obstacles only.
   const int first_scene_body = s.id(mjOBJ_BODY, "can");
   std::vector<int> left_bodies;
   for (int k = 1; k <= 7; ++k) left_bodies.push_back(s.id(mjOBJ_BODY, "yumi_link_" + std::to_string(k) + "_l"));
-  for (const char* b : {"gripper_l_base", "gripper_l_finger_r", "gripper_l_finger_l"}) left_bodies.push_back(s.id(mjOBJ_BODY, b));
+  for (const char* b : {"gripper_l_base", "gripper_l_finger_r", "gripper_l_finger_l"})
+    left_bodies.push_back(s.id(mjOBJ_BODY, b));
   s.role.assign(static_cast<std::size_t>(m->ngeom), 0);
   s.left_geoms.clear();
   for (int g = 0; g < m->ngeom; ++g) {
@@ -346,7 +362,8 @@ void MujocoPlant::reset(const Scene& scene, const TrialSetup& trial, const Joint
     } else if (b == s.can_body) {
       s.role[static_cast<std::size_t>(g)] = 2;
     } else if (m->body_mocapid[b] >= 0 && b != s.id(mjOBJ_BODY, "bucket")) {
-      const auto k = std::find(s.obstacle_mocap.begin(), s.obstacle_mocap.end(), m->body_mocapid[b]) - s.obstacle_mocap.begin();
+      const auto k =
+          std::find(s.obstacle_mocap.begin(), s.obstacle_mocap.end(), m->body_mocapid[b]) - s.obstacle_mocap.begin();
       s.role[static_cast<std::size_t>(g)] = 3 + static_cast<int>(k);
     }
   }
@@ -500,7 +517,8 @@ void MujocoPlant::engage_grasp() {
   const int b1 = s.gripper_body, b2 = s.can_body;
   // eq_data of a weld: anchor (3), body2's position in body1 (3), body2's orientation in body1 (4), torque scale.
   mjtNum* data = m->eq_data + mjNEQDATA * s.weld;
-  mjtNum dp[3] = {d->xpos[3 * b2] - d->xpos[3 * b1], d->xpos[3 * b2 + 1] - d->xpos[3 * b1 + 1], d->xpos[3 * b2 + 2] - d->xpos[3 * b1 + 2]};
+  mjtNum dp[3] = {d->xpos[3 * b2] - d->xpos[3 * b1], d->xpos[3 * b2 + 1] - d->xpos[3 * b1 + 1],
+                  d->xpos[3 * b2 + 2] - d->xpos[3 * b1 + 2]};
   mju_zero3(data);
   mju_rotVecMatT(data + 3, dp, d->xmat + 9 * b1);
   mjtNum q1_inv[4];
@@ -542,7 +560,8 @@ WaterCount MujocoPlant::water(const Scene& scene, const Vector2& bucket) const {
     const double bucket_radial = (p.head<2>() - bucket).norm();
     if (along >= 0 && along <= scene.can_height && radial <= inner)
       ++w.in_can;
-    else if (bucket_radial <= scene.bucket_radius && p.z() >= scene.table_z && p.z() <= scene.table_z + scene.bucket_height + r)
+    else if (bucket_radial <= scene.bucket_radius && p.z() >= scene.table_z &&
+             p.z() <= scene.table_z + scene.bucket_height + r)
       ++w.in_bucket;
     else
       ++w.outside;
@@ -555,7 +574,8 @@ std::vector<MeshProtrusion> MujocoPlant::capsule_protrusions() const {
   Chain::Data data;
   s.chain.forward_kinematics(q(), data);
   std::array<Vector3, Chain::num_capsules> a, b;
-  for (int c = 0; c < Chain::num_capsules; ++c) s.chain.capsule_segment(data, c, a[static_cast<std::size_t>(c)], b[static_cast<std::size_t>(c)]);
+  for (int c = 0; c < Chain::num_capsules; ++c)
+    s.chain.capsule_segment(data, c, a[static_cast<std::size_t>(c)], b[static_cast<std::size_t>(c)]);
   std::vector<MeshProtrusion> out;
   for (int g : s.left_geoms) {
     const int mesh = s.m->geom_dataid[g];
@@ -572,7 +592,8 @@ std::vector<MeshProtrusion> MujocoPlant::capsule_protrusions() const {
       double best = std::numeric_limits<double>::infinity();
       int which = -1;
       for (int c = 0; c < Chain::num_capsules; ++c) {
-        const double dist = segment_point_distance(a[static_cast<std::size_t>(c)], b[static_cast<std::size_t>(c)], x) - s.chain.capsule_radius(c);
+        const double dist = segment_point_distance(a[static_cast<std::size_t>(c)], b[static_cast<std::size_t>(c)], x) -
+                            s.chain.capsule_radius(c);
         if (dist < best) {
           best = dist;
           which = c;

@@ -36,26 +36,26 @@ namespace pick_and_pour {
 
 /// Settings of the MuJoCo scene.
 struct PlantSettings {
-  double timestep = 0.001;     ///< physics step [s]; a control period is a whole number of them
-  double kp = 3000;            ///< [N·m/rad] position gain of the arm servos
-  double kv = 100;             ///< [N·m·s/rad] velocity gain (as implicit joint damping)
-  double margin = 0.1;         ///< [m] obstacle geoms report distances below this
-  int water = 100;             ///< number of water spheres
-  double water_radius = 0.006; ///< [m]
+  double timestep = 0.001;      ///< physics step [s]; a control period is a whole number of them
+  double kp = 3000;             ///< [N·m/rad] position gain of the arm servos
+  double kv = 100;              ///< [N·m·s/rad] velocity gain (as implicit joint damping)
+  double margin = 0.1;          ///< [m] obstacle geoms report distances below this
+  int water = 100;              ///< number of water spheres
+  double water_radius = 0.006;  ///< [m]
   /// [N·s/m] the water's linear drag (the damping of its slide joints; 0.18 s time constant for a 0.9 g
   /// sphere): frictionless spheres without it slide out of a tipped can faster than water pours, and
   /// overshoot the bucket (docs/pick-and-pour.md, "MuJoCo").
   double water_drag = 0.005;
-  double wall = 0.003;         ///< [m] the can's wall thickness
+  double wall = 0.003;  ///< [m] the can's wall thickness
 };
 
 /// Where a robot mesh protrudes from rlfd's capsules: the largest distance of a mesh vertex outside
 /// every capsule of the arm (negative: every vertex is inside, by at least that much).
 struct MeshProtrusion {
-  std::string geom;           ///< the mesh's body name
+  std::string geom;                                              ///< the mesh's body name
   double protrusion = -std::numeric_limits<double>::infinity();  ///< [m]
   Vector3 vertex = Vector3::Zero();  ///< the worst vertex in the base frame (at the configuration checked)
-  int capsule = -1;           ///< the capsule nearest to that vertex
+  int capsule = -1;                  ///< the capsule nearest to that vertex
 };
 
 /// The water spheres: in the can, in the bucket, elsewhere.
@@ -67,9 +67,9 @@ struct WaterCount {
 /// an obstacle sphere among the pairs closer than the margin (+inf when none is).
 struct MeshClearance {
   double distance = std::numeric_limits<double>::infinity();
-  int geom = -1;       ///< the robot or can geom of the minimum
-  int obstacle = -1;   ///< the obstacle sphere of the minimum
-  int contacts = 0;    ///< pairs touching (distance ≤ 0)
+  int geom = -1;      ///< the robot or can geom of the minimum
+  int obstacle = -1;  ///< the obstacle sphere of the minimum
+  int contacts = 0;   ///< pairs touching (distance ≤ 0)
 };
 
 /// The MuJoCo scene of one trial and its stepping. Construction loads and checks the robot; reset()

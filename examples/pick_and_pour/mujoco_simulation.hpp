@@ -52,7 +52,8 @@ inline double capsule_clearance(const Chain& chain, const Chain::Data& data, con
   if (carried) {
     const CanCapsule can = can_capsule(scene);
     const Vector3 a = data.p_tool + data.R_tool * can.p0, b = data.p_tool + data.R_tool * can.p1;
-    for (const auto& o : obstacles) best = std::min(best, capsule_sphere_clearance(a, b, can.radius, o.center, o.radius));
+    for (const auto& o : obstacles)
+      best = std::min(best, capsule_sphere_clearance(a, b, can.radius, o.center, o.radius));
   }
   return best;
 }
@@ -117,7 +118,8 @@ MujocoTrialResult run_mujoco_trial(const TrialSetup& trial, Policy& policy, cons
         policy.attach_can();
       }
     }
-    const CanPose can = carried ? grasped_can(scene, data.p_tool, data.R_tool) : standing_can(scene, trial.placement.can);
+    const CanPose can =
+        carried ? grasped_can(scene, data.p_tool, data.R_tool) : standing_can(scene, trial.placement.can);
     const double clearance_now = arm_clearance(chain, data, scene, carried ? &can : nullptr, obstacles.data(),
                                                static_cast<int>(obstacles.size()));
     // The containment check compares the arm's meshes with the arm's capsules (the can is the scene's own

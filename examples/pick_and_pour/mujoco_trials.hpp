@@ -16,10 +16,10 @@ struct MujocoTiming;
 
 /// What a MuJoCo trial gives trials.cpp.
 struct MujocoTask {
-  TrialResult result;        ///< the kinematic criteria on the measured motion
-  PhysicalOutcome physics;   ///< the physical criteria
-  std::string worst_mesh;    ///< where the mesh clearance came closest to the capsule clearance
-  std::string cycles;        ///< its cycles.csv rows, the physical columns included
+  TrialResult result;       ///< the kinematic criteria on the measured motion
+  PhysicalOutcome physics;  ///< the physical criteria
+  std::string worst_mesh;   ///< where the mesh clearance came closest to the capsule clearance
+  std::string cycles;       ///< its cycles.csv rows, the physical columns included
 };
 
 /// Runs trial `setup` with `controller` in a MuJoCo plant loaded from opt.urdf; `prefix` starts every

@@ -29,27 +29,27 @@ namespace pick_and_pour {
 
 /// Settings of the learning pipeline.
 struct PipelineSettings {
-  int dtw_components = 5;          ///< K of the time-input GMM inside the learned-weights loop
-  int dtw_max_iterations = 10;     ///< rounds of that loop at most
-  int k_min = 4, k_max = 20;       ///< the BIC sweep of the TP-GMM
+  int dtw_components = 5;       ///< K of the time-input GMM inside the learned-weights loop
+  int dtw_max_iterations = 10;  ///< rounds of that loop at most
+  int k_min = 4, k_max = 20;    ///< the BIC sweep of the TP-GMM
   /// The TP-GMM learns from every `stride`-th aligned sample: consecutive samples of a smooth motion are
   /// nearly the same point, and BIC, which counts each as independent evidence, would otherwise keep
   /// asking for more components.
   int tpgmm_stride = 2;
-  double regularization = 1e-6;    ///< EM's diagonal regularisation (m², quaternion units², s²)
-  int threads = 0;                 ///< DTW worker threads (0: one per core)
+  double regularization = 1e-6;  ///< EM's diagonal regularisation (m², quaternion units², s²)
+  int threads = 0;               ///< DTW worker threads (0: one per core)
 };
 
 /// What the pipeline learned, and what each stage chose.
 struct LearnedTask {
-  rlfd::DtwLearnedWeightsResult<double> dtw;     ///< reference, weights α(t), β(t), aligned demos
-  rlfd::DtwAlignment<double> equal_alignment;    ///< the alignment with equal weights (α = β = ½) for comparison
-  Eigen::Index equal_reference = 0;              ///< the reference chosen with equal weights
-  rlfd::TpgmmSelection<double> selection;        ///< the BIC curve and the chosen fit
-  rlfd::TaskParameterizedGmm<double> model;      ///< the learned TP-GMM (8-D, frames base, can, bucket)
-  DemoEvents events;                             ///< the task's events on the model's clock (the reference's)
-  double duration = 0;                           ///< the model's time span [s]
-  double regularization = 0;                     ///< EM's regularisation
+  rlfd::DtwLearnedWeightsResult<double> dtw;   ///< reference, weights α(t), β(t), aligned demos
+  rlfd::DtwAlignment<double> equal_alignment;  ///< the alignment with equal weights (α = β = ½) for comparison
+  Eigen::Index equal_reference = 0;            ///< the reference chosen with equal weights
+  rlfd::TpgmmSelection<double> selection;      ///< the BIC curve and the chosen fit
+  rlfd::TaskParameterizedGmm<double> model;    ///< the learned TP-GMM (8-D, frames base, can, bucket)
+  DemoEvents events;                           ///< the task's events on the model's clock (the reference's)
+  double duration = 0;                         ///< the model's time span [s]
+  double regularization = 0;                   ///< EM's regularisation
   /// |reference's grasp time − where DTW put each demonstration's grasp| [s], per demonstration.
   std::vector<double> grasp_alignment_error;
 };
@@ -64,7 +64,8 @@ inline std::vector<Frame> demo_frames(const Scene& scene, const Placement& p) {
 }
 
 /// Runs the pipeline on the demonstrations.
-inline LearnedTask learn_task(const Scene& scene, const std::vector<DemoResult>& demos, const PipelineSettings& s = {}) {
+inline LearnedTask learn_task(const Scene& scene, const std::vector<DemoResult>& demos,
+                              const PipelineSettings& s = {}) {
   LearnedTask out;
   std::vector<Eigen::MatrixXd> raw;
   for (const auto& d : demos) raw.push_back(d.samples);
@@ -76,7 +77,8 @@ inline LearnedTask learn_task(const Scene& scene, const std::vector<DemoResult>&
   dtw_options.batch.num_threads = s.threads;
   out.dtw = rlfd::learn_dtw_weights<double>(raw, dtw_options);
   out.equal_reference = out.dtw.history.front().reference;
-  const Eigen::VectorXd half = Eigen::VectorXd::Constant(raw[static_cast<std::size_t>(out.equal_reference)].cols(), 0.5);
+  const Eigen::VectorXd half =
+      Eigen::VectorXd::Constant(raw[static_cast<std::size_t>(out.equal_reference)].cols(), 0.5);
   out.equal_alignment = rlfd::align_pose<double>(raw, out.equal_reference, half, half, dtw_options.batch);
 
   const auto ref = static_cast<std::size_t>(out.dtw.reference);

@@ -40,8 +40,8 @@ struct Options {
   int demos = 12;
   pp::Tolerances tol;
   pp::ControllerOptions controller;
-  bool mujoco = false;        // --sim mujoco: the trials in MuJoCo (mujoco_simulation.hpp)
-  std::string urdf;           // --urdf: the robot MuJoCo loads (default: the project's copy)
+  bool mujoco = false;  // --sim mujoco: the trials in MuJoCo (mujoco_simulation.hpp)
+  std::string urdf;     // --urdf: the robot MuJoCo loads (default: the project's copy)
   pp::PhysicalTolerances physical;
 };
 
@@ -81,7 +81,6 @@ inline std::string two_digits(std::size_t i) {
   return b;
 }
 
-
 inline double median_of(std::vector<float> v) {
   if (v.empty()) return 0;
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
@@ -91,16 +90,19 @@ inline double median_of(std::vector<float> v) {
 
 inline double quantile_of(std::vector<float> v, double q) {
   if (v.empty()) return 0;
-  const auto k = v.begin() + static_cast<std::ptrdiff_t>(std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size()))));
+  const auto k = v.begin() + static_cast<std::ptrdiff_t>(
+                                 std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size()))));
   std::nth_element(v.begin(), k, v.end());
   return *k;
 }
 
-inline void write_frames_file(const std::string& path, const pp::Scene& scene, const std::vector<pp::Placement>& placements) {
+inline void write_frames_file(const std::string& path, const pp::Scene& scene,
+                              const std::vector<pp::Placement>& placements) {
   Eigen::MatrixXd rows(static_cast<Eigen::Index>(placements.size() * 3), 9);
   Eigen::Index r = 0;
   for (std::size_t d = 0; d < placements.size(); ++d) {
-    const pp::Pose poses[3] = {pp::Pose{}, pp::object_pose(scene, placements[d].can), pp::object_pose(scene, placements[d].bucket)};
+    const pp::Pose poses[3] = {pp::Pose{}, pp::object_pose(scene, placements[d].can),
+                               pp::object_pose(scene, placements[d].bucket)};
     for (int f = 0; f < 3; ++f, ++r) {
       rows(r, 0) = static_cast<double>(d + 1);
       rows(r, 1) = f + 1;
@@ -113,13 +115,12 @@ inline void write_frames_file(const std::string& path, const pp::Scene& scene, c
 
 inline Eigen::MatrixXd transposed(const Eigen::MatrixXd& samples) { return samples.transpose(); }
 
-
 /// What the learning stage hands to the trials.
 struct Learned {
   rlfd::TaskParameterizedGmm<double> model;  ///< the learned TP-GMM
   DemoEvents events;                         ///< the task's events on the model's clock
   double duration = 0;                       ///< the model's time span [s]
-  std::vector<std::string> gmr_sets;         ///< names of the GMR trajectories written (gmr/NAME.csv, gmr/frames_NAME.csv)
+  std::vector<std::string> gmr_sets;  ///< names of the GMR trajectories written (gmr/NAME.csv, gmr/frames_NAME.csv)
 };
 
 /// learn.cpp: the demonstrations and the pipeline on them; writes the demonstrations, the aligned

@@ -65,7 +65,8 @@ struct LinearPath {
   }
   double max_speed() const {
     double v = 0;
-    for (std::size_t i = 0; i + 1 < times.size(); ++i) v = std::max(v, (points[i + 1] - points[i]).norm() / (times[i + 1] - times[i]));
+    for (std::size_t i = 0; i + 1 < times.size(); ++i)
+      v = std::max(v, (points[i + 1] - points[i]).norm() / (times[i + 1] - times[i]));
     return v;
   }
   bool moves() const { return max_speed() > 0; }
@@ -73,8 +74,8 @@ struct LinearPath {
 
 /// A rigid obstacle: spheres at offsets from a reference point that follows a path.
 struct MovingObject {
-  std::string kind;               ///< "ball" or "stick"
-  std::vector<Vector3> offsets;   ///< sphere centres relative to the reference point
+  std::string kind;              ///< "ball" or "stick"
+  std::vector<Vector3> offsets;  ///< sphere centres relative to the reference point
   std::vector<double> radii;
   LinearPath<3> path;
 
@@ -91,15 +92,15 @@ struct MovingObject {
 /// Everything a trial needs besides the controller.
 struct TrialSetup {
   ScenarioKind scenario = ScenarioKind::generalisation;
-  int index = 0;                 ///< trial number within the scenario
-  std::uint64_t seed = 0;        ///< the run's seed
-  Placement placement;           ///< where the can and the bucket stand at t = 0
-  bool inside_range = true;      ///< the placement is inside the demonstrated range
-  LinearPath<2> bucket;          ///< the bucket's position over time
+  int index = 0;             ///< trial number within the scenario
+  std::uint64_t seed = 0;    ///< the run's seed
+  Placement placement;       ///< where the can and the bucket stand at t = 0
+  bool inside_range = true;  ///< the placement is inside the demonstrated range
+  LinearPath<2> bucket;      ///< the bucket's position over time
   std::vector<MovingObject> objects;
-  double duration = 0;           ///< [s]
-  double max_speed = 0;          ///< fastest obstacle [m/s] (0 without obstacles)
-  std::string aim;               ///< what the obstacles were aimed at
+  double duration = 0;   ///< [s]
+  double max_speed = 0;  ///< fastest obstacle [m/s] (0 without obstacles)
+  std::string aim;       ///< what the obstacles were aimed at
 
   int num_spheres() const {
     int n = 0;
@@ -130,8 +131,8 @@ struct ScenarioSettings {
   double outside_margin = 0.04;  ///< generalisation: the band around it [m]
   double min_speed = 0.05;       ///< crossing and crowd obstacle speeds [m/s]
   double max_speed = 1.0;
-  double settle = 1.0;           ///< a trial lasts the model's duration plus this [s]
-  double crowd_miss = 0.2;       ///< crowd: an object passes its aim point at up to this distance [m]
+  double settle = 1.0;      ///< a trial lasts the model's duration plus this [s]
+  double crowd_miss = 0.2;  ///< crowd: an object passes its aim point at up to this distance [m]
   /// null-space: where the ball stops, as a clearance from the nominal arm [m] (negative: inside it, so
   /// that an arm that does not move its elbow away is hit).
   double null_space_clearance_min = -0.03, null_space_clearance_max = 0.02;
@@ -278,7 +279,8 @@ inline TrialSetup make_trial(ScenarioKind kind, int index, std::uint64_t seed, c
     for (double t = 0; t <= trial.duration; t += 0.02)
       for (int i = 0; i < obj.num_spheres(); ++i) {
         const rlfd::Obstacle<double> sph = obj.sphere(i, t);
-        const double d = cylinder_point_distance(standing.bottom, standing.axis, scene.can_height, scene.can_radius, sph.center);
+        const double d =
+            cylinder_point_distance(standing.bottom, standing.axis, scene.can_height, scene.can_radius, sph.center);
         if (d - sph.radius < 0.01) return false;
       }
     chain.forward_kinematics(run.at(0.0), data);
@@ -294,7 +296,8 @@ inline TrialSetup make_trial(ScenarioKind kind, int index, std::uint64_t seed, c
     if (kind == ScenarioKind::null_space) {
       // Toward the elbow (DH frame 3) from outside the arm, during a hold of the end effector.
       const bool at_grasp = rng.uniform() < 0.5;
-      const double t_hold = at_grasp ? 0.5 * (events.grasp_start + events.lift_start) : 0.5 * (events.pour_full + events.pour_back);
+      const double t_hold =
+          at_grasp ? 0.5 * (events.grasp_start + events.lift_start) : 0.5 * (events.pour_full + events.pour_back);
       chain.forward_kinematics(run.at(t_hold), data);
       const Vector3 o1 = data.p[1], o3 = data.p[3], o5 = data.p[5];
       const Vector3 u = (o5 - o1).normalized();
@@ -316,12 +319,14 @@ inline TrialSetup make_trial(ScenarioKind kind, int index, std::uint64_t seed, c
       const double t_in = t_hold - 0.5 * dwell, t_out = t_hold + 0.5 * dwell;
       obj.path.times = {t_in - reach / speed, t_in, t_out, t_out + reach / speed};
       obj.path.points = {stop + reach * n, stop, stop, stop + reach * n};
-      for (double r = reach + 0.3; r <= 1.5 && detail::idle_clearance(chain, scene, run, obj, trial.duration) < 0.35; r += 0.3) {
+      for (double r = reach + 0.3; r <= 1.5 && detail::idle_clearance(chain, scene, run, obj, trial.duration) < 0.35;
+           r += 0.3) {
         obj.path.times = {t_in - r / speed, t_in, t_out, t_out + r / speed};
         obj.path.points = {stop + r * n, stop, stop, stop + r * n};
       }
       trial.objects.push_back(obj);
-      trial.aim = std::string("elbow during the ") + (at_grasp ? "grasp" : "pour") + ", clearance " + std::to_string(target).substr(0, 5);
+      trial.aim = std::string("elbow during the ") + (at_grasp ? "grasp" : "pour") + ", clearance " +
+                  std::to_string(target).substr(0, 5);
     } else if (kind == ScenarioKind::crossing) {
       // Across the can's nominal path during the carry.
       const double carry = events.pour_start - events.carry_start;
@@ -338,15 +343,16 @@ inline TrialSetup make_trial(ScenarioKind kind, int index, std::uint64_t seed, c
       const double el = rng.uniform(-20.0, 20.0) * kDeg;
       const Vector3 d = (std::cos(el) * side + std::sin(el) * Vector3::UnitZ()).normalized();
       const double speed = rng.uniform(s.min_speed, s.max_speed);
-      trial.objects.push_back(detail::passing_object(detail::ball(rng.uniform(0.03, 0.06)), centre, d, speed, t_c, chain, scene,
-                                                     run, trial.duration));
+      trial.objects.push_back(detail::passing_object(detail::ball(rng.uniform(0.03, 0.06)), centre, d, speed, t_c,
+                                                     chain, scene, run, trial.duration));
       trial.aim = "the can's path";
     } else {  // crowd
       const int count = 3 + static_cast<int>(rng.uniform(0.0, 3.0));
       for (int i = 0, tries = 0; i < count; ++tries) {  // each object drawn until its script is valid
         if (tries > kMaxAttempts)
-          throw std::runtime_error("pick_and_pour: crowd trial " + std::to_string(index) + ": no valid script for object " +
-                                   std::to_string(i + 1) + " in " + std::to_string(kMaxAttempts) + " draws");
+          throw std::runtime_error("pick_and_pour: crowd trial " + std::to_string(index) +
+                                   ": no valid script for object " + std::to_string(i + 1) + " in " +
+                                   std::to_string(kMaxAttempts) + " draws");
         const double t_c = rng.uniform(0.5, duration - 0.5);
         chain.forward_kinematics(run.at(t_c), data);
         // Aimed at the links the arm can move out of the way in its null space (links 3 to 6: upper arm,
@@ -360,7 +366,8 @@ inline TrialSetup make_trial(ScenarioKind kind, int index, std::uint64_t seed, c
         miss -= miss.dot(d) * d;
         if (miss.norm() > 1e-9) point += rng.uniform(0.0, s.crowd_miss) * miss.normalized();
         const double speed = rng.uniform(s.min_speed, s.max_speed);
-        MovingObject obj = rng.uniform() < 0.7 ? detail::ball(rng.uniform(0.03, 0.06)) : detail::stick(0.025, rng.unit_vector());
+        MovingObject obj =
+            rng.uniform() < 0.7 ? detail::ball(rng.uniform(0.03, 0.06)) : detail::stick(0.025, rng.unit_vector());
         obj = detail::passing_object(obj, point, d, speed, t_c, chain, scene, run, trial.duration);
         if (!valid(obj)) continue;
         trial.objects.push_back(obj);

@@ -33,37 +33,38 @@ namespace pick_and_pour {
 /// What a policy returns each cycle.
 struct PolicyCommand {
   JointVector qdot = JointVector::Zero();
-  int mode = 0;                     ///< row of the k table: 0 task, 1 null space, 2 variant, 3 stop
-  double k = 1;                     ///< k of Eq. (15)
+  int mode = 0;  ///< row of the k table: 0 task, 1 null space, 2 variant, 3 stop
+  double k = 1;  ///< k of Eq. (15)
   double esf_min = std::numeric_limits<double>::infinity();
   bool outside_tube = false;
   Vector3 target = Vector3::Zero();  ///< x_n, the task's target position
-  bool failure = false;             ///< the policy commanded q̇ = 0 because of a failure
-  double t_model = 0;               ///< the time the policy evaluated its model at
+  bool failure = false;              ///< the policy commanded q̇ = 0 because of a failure
+  double t_model = 0;                ///< the time the policy evaluated its model at
 };
 
 /// Settings of a simulated trial.
 struct SimSettings {
-  double dt = 0.001;        ///< control period [s] (--dt; the paper's is 0.03)
-  double max_delay = 5.0;   ///< [s] a trial may run this much longer than its duration while its model time lags (--max-delay)
+  double dt = 0.001;  ///< control period [s] (--dt; the paper's is 0.03)
+  double max_delay =
+      5.0;  ///< [s] a trial may run this much longer than its duration while its model time lags (--max-delay)
   Tolerances tolerances;
 };
 
 /// One control cycle, as cycles.csv stores it.
 struct CycleRecord {
   double t = 0;
-  double t_model = 0;                 ///< the time the controller evaluated its model at
+  double t_model = 0;  ///< the time the controller evaluated its model at
   JointVector q = JointVector::Zero();
   Vector3 p_tool = Vector3::Zero();
   Quat q_tool = Quat(1, 0, 0, 0);
   Vector3 target = Vector3::Zero();
-  Vector3 can = Vector3::Zero();      ///< the can's centre (on the table, or in the gripper)
-  Vector3 bucket = Vector3::Zero();   ///< the bucket's bottom centre
+  Vector3 can = Vector3::Zero();     ///< the can's centre (on the table, or in the gripper)
+  Vector3 bucket = Vector3::Zero();  ///< the bucket's bottom centre
   const std::vector<rlfd::Obstacle<double>>* obstacles = nullptr;
   int mode = 0;
   double k = 1;
   double esf_min = 0;
-  double clearance = 0;               ///< at this instant (the criteria use the smallest over the cycle)
+  double clearance = 0;  ///< at this instant (the criteria use the smallest over the cycle)
 };
 
 /// The result of a trial.
@@ -84,8 +85,9 @@ struct TaskTiming {
 /// Runs one trial. `on_cycle(const CycleRecord&)` is called every cycle (for cycles.csv); `nominal`,
 /// when given, receives q every `nominal->dt`.
 template <typename Policy, typename OnCycle>
-TrialResult run_trial(const TrialSetup& trial, Policy& policy, const Chain& chain, const Scene& scene, const JointVector& q0,
-                      const TaskTiming& timing, const SimSettings& settings, OnCycle&& on_cycle, NominalRun* nominal = nullptr) {
+TrialResult run_trial(const TrialSetup& trial, Policy& policy, const Chain& chain, const Scene& scene,
+                      const JointVector& q0, const TaskTiming& timing, const SimSettings& settings, OnCycle&& on_cycle,
+                      NominalRun* nominal = nullptr) {
   TrialResult result;
   CriteriaMonitor monitor(scene, settings.tolerances);
   const double dt = settings.dt;
@@ -138,7 +140,8 @@ TrialResult run_trial(const TrialSetup& trial, Policy& policy, const Chain& chai
         policy.attach_can();
       }
     }
-    const CanPose can = carried ? grasped_can(scene, data.p_tool, data.R_tool) : standing_can(scene, trial.placement.can);
+    const CanPose can =
+        carried ? grasped_can(scene, data.p_tool, data.R_tool) : standing_can(scene, trial.placement.can);
     const double clearance_now = arm_clearance(chain, data, scene, carried ? &can : nullptr, obstacles.data(),
                                                static_cast<int>(obstacles.size()));
     double clearance = clearance_now;  // the smallest over the cycle, for the criteria
@@ -153,8 +156,8 @@ TrialResult run_trial(const TrialSetup& trial, Policy& policy, const Chain& chai
         chain.forward_kinematics(JointVector(q + cmd.qdot * tau), sub);
         trial.spheres(t + tau, obstacles_sub);
         const CanPose can_sub = grasped_can(scene, sub.p_tool, sub.R_tool);
-        clearance = std::min(clearance, arm_clearance(chain, sub, scene, carried ? &can_sub : nullptr, obstacles_sub.data(),
-                                                      static_cast<int>(obstacles_sub.size())));
+        clearance = std::min(clearance, arm_clearance(chain, sub, scene, carried ? &can_sub : nullptr,
+                                                      obstacles_sub.data(), static_cast<int>(obstacles_sub.size())));
       }
     }
 

@@ -25,9 +25,9 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include <cmath>
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -41,11 +41,11 @@ constexpr int kNumFrames = 3;
 
 /// Geometry of the scene [m].
 struct Scene {
-  double table_z = 0.0;          ///< height of the table top in the base frame
-  double can_radius = 0.033;     ///< the can: an upright cylinder
+  double table_z = 0.0;       ///< height of the table top in the base frame
+  double can_radius = 0.033;  ///< the can: an upright cylinder
   double can_height = 0.12;
-  double grasp_height = 0.07;    ///< the TCP on the can's axis this far above its bottom
-  double bucket_radius = 0.09;   ///< the bucket: an open upright cylinder
+  double grasp_height = 0.07;   ///< the TCP on the can's axis this far above its bottom
+  double bucket_radius = 0.09;  ///< the bucket: an open upright cylinder
   double bucket_height = 0.10;
   /// The approach direction of every grasp and pour: the objects' frames have this yaw [rad].
   double approach_yaw = 10 * kDeg;
@@ -153,7 +153,6 @@ class Rng {
   std::uint64_t state_;
 };
 
-
 /// Times of the task's events on a demonstration's clock [s].
 struct DemoEvents {
   double approach_start = 0;  ///< leaves the pre-grasp pose toward the can
@@ -194,7 +193,8 @@ struct PlacementRange {
 inline Placement draw_placement(Rng& rng, const PlacementRange& range) {
   for (;;) {
     Placement p;
-    p.can = Vector2(rng.uniform(range.can_min.x(), range.can_max.x()), rng.uniform(range.can_min.y(), range.can_max.y()));
+    p.can =
+        Vector2(rng.uniform(range.can_min.x(), range.can_max.x()), rng.uniform(range.can_min.y(), range.can_max.y()));
     p.bucket = Vector2(rng.uniform(range.bucket_min.x(), range.bucket_max.x()),
                        rng.uniform(range.bucket_min.y(), range.bucket_max.y()));
     if ((p.can - p.bucket).norm() >= range.min_separation) return p;
@@ -216,8 +216,8 @@ inline const char* to_string(ScenarioKind k) {
 }
 
 inline const std::vector<ScenarioKind>& all_scenarios() {
-  static const std::vector<ScenarioKind> k{ScenarioKind::generalisation, ScenarioKind::moving_bucket, ScenarioKind::null_space,
-                                           ScenarioKind::crossing, ScenarioKind::crowd};
+  static const std::vector<ScenarioKind> k{ScenarioKind::generalisation, ScenarioKind::moving_bucket,
+                                           ScenarioKind::null_space, ScenarioKind::crossing, ScenarioKind::crowd};
   return k;
 }
 

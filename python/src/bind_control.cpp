@@ -95,7 +95,8 @@ class ControllerApi {
   virtual Vector7 q_max() const = 0;
   /// The closed loop: at t = n dt the obstacles of cycle n (row n of `obstacles`, n_obstacles x 7 each:
   /// centre, radius, velocity), step(t, q), q <- q + qdot dt.
-  virtual Simulation simulate(const Vector7& q0, const std::vector<double>& obstacles, int n_obstacles, long cycles, double dt) = 0;
+  virtual Simulation simulate(const Vector7& q0, const std::vector<double>& obstacles, int n_obstacles, long cycles,
+                              double dt) = 0;
 };
 
 template <typename Model>
@@ -123,7 +124,8 @@ class Controller final : public ControllerApi {
   Vector7 q_min() const override { return c_.chain().position_lower(); }
   Vector7 q_max() const override { return c_.chain().position_upper(); }
 
-  Simulation simulate(const Vector7& q0, const std::vector<double>& obstacles, int n_obstacles, long cycles, double dt) override {
+  Simulation simulate(const Vector7& q0, const std::vector<double>& obstacles, int n_obstacles, long cycles,
+                      double dt) override {
     Simulation s;
     s.cycles = cycles;
     s.obstacles = n_obstacles;
@@ -149,8 +151,9 @@ class Controller final : public ControllerApi {
     for (long n = 0; n < cycles; ++n) {
       const double t = static_cast<double>(n) * dt;
       for (int o = 0; o < n_obstacles; ++o) {
-        const double* row = obstacles.data() + (static_cast<std::size_t>(n) * static_cast<std::size_t>(n_obstacles) +
-                                                static_cast<std::size_t>(o)) * 7;
+        const double* row =
+            obstacles.data() +
+            (static_cast<std::size_t>(n) * static_cast<std::size_t>(n_obstacles) + static_cast<std::size_t>(o)) * 7;
         rlfd::Obstacle<double>& ob = obs[static_cast<std::size_t>(o)];
         ob.center = Eigen::Vector3d(row[0], row[1], row[2]);
         ob.radius = row[3];
@@ -209,11 +212,30 @@ rlfd::ControlPolicy policy_arg(const std::string& p, const char* fn) {
 }
 
 const std::vector<std::string>& setting_names() {
-  static const std::vector<std::string> names = {
-      "policy", "gain_position", "gain_orientation", "feed_forward", "damping_max", "singular_threshold", "rho0", "rho1",
-      "tube_lambda", "recovery_time", "on_contact", "alpha", "eta", "k_v", "exact_all_pairs", "obstacle_capacity",
-      "attached_capsule_capacity", "velocity_limit_scale", "model_time_rate", "output_regularization",
-      "skip_negligible_components", "keep_orientation", "saturate_joint_limits", "rigid_frames"};
+  static const std::vector<std::string> names = {"policy",
+                                                 "gain_position",
+                                                 "gain_orientation",
+                                                 "feed_forward",
+                                                 "damping_max",
+                                                 "singular_threshold",
+                                                 "rho0",
+                                                 "rho1",
+                                                 "tube_lambda",
+                                                 "recovery_time",
+                                                 "on_contact",
+                                                 "alpha",
+                                                 "eta",
+                                                 "k_v",
+                                                 "exact_all_pairs",
+                                                 "obstacle_capacity",
+                                                 "attached_capsule_capacity",
+                                                 "velocity_limit_scale",
+                                                 "model_time_rate",
+                                                 "output_regularization",
+                                                 "skip_negligible_components",
+                                                 "keep_orientation",
+                                                 "saturate_joint_limits",
+                                                 "rigid_frames"};
   return names;
 }
 
@@ -227,34 +249,60 @@ Settings settings_from(const py::kwargs& kw, const char* fn) {
       if (!std::isfinite(x)) bad_argument(fn, key.c_str(), "must be a finite number");
       return x;
     };
-    if (key == "policy") s.policy = policy_arg(py::cast<std::string>(v), fn);
-    else if (key == "gain_position") s.clik.gain_position = num();
-    else if (key == "gain_orientation") s.clik.gain_orientation = num();
-    else if (key == "feed_forward") s.clik.feed_forward = py::cast<bool>(v);
-    else if (key == "damping_max") s.clik.damping_max = num();
-    else if (key == "singular_threshold") s.clik.singular_threshold = num();
-    else if (key == "rho0") s.adaptation.rho0 = num();
-    else if (key == "rho1") s.adaptation.rho1 = num();
-    else if (key == "tube_lambda") s.adaptation.lambda = num();
-    else if (key == "recovery_time") s.adaptation.recovery_time = num();
+    if (key == "policy")
+      s.policy = policy_arg(py::cast<std::string>(v), fn);
+    else if (key == "gain_position")
+      s.clik.gain_position = num();
+    else if (key == "gain_orientation")
+      s.clik.gain_orientation = num();
+    else if (key == "feed_forward")
+      s.clik.feed_forward = py::cast<bool>(v);
+    else if (key == "damping_max")
+      s.clik.damping_max = num();
+    else if (key == "singular_threshold")
+      s.clik.singular_threshold = num();
+    else if (key == "rho0")
+      s.adaptation.rho0 = num();
+    else if (key == "rho1")
+      s.adaptation.rho1 = num();
+    else if (key == "tube_lambda")
+      s.adaptation.lambda = num();
+    else if (key == "recovery_time")
+      s.adaptation.recovery_time = num();
     else if (key == "on_contact") {
       const std::string c = py::cast<std::string>(v);
-      if (c == "stop") s.adaptation.on_contact = rlfd::ContactPolicy::kProtectiveStop;
-      else if (c == "evade") s.adaptation.on_contact = rlfd::ContactPolicy::kEvadeOnly;
-      else bad_argument(fn, "on_contact", "must be 'stop' or 'evade', got '" + c + "'");
-    } else if (key == "alpha") s.avoidance.alpha = num();
-    else if (key == "eta") s.avoidance.eta = num();
-    else if (key == "k_v") s.avoidance.k_v = num();
-    else if (key == "exact_all_pairs") s.avoidance.exact_all_pairs = py::cast<bool>(v);
-    else if (key == "obstacle_capacity") s.obstacle_capacity = py::cast<int>(v);
-    else if (key == "attached_capsule_capacity") s.attached_capsule_capacity = py::cast<int>(v);
-    else if (key == "velocity_limit_scale") s.velocity_limit_scale = num();
-    else if (key == "model_time_rate") s.model_time_rate = num();
-    else if (key == "output_regularization") s.output_regularization = num();
-    else if (key == "skip_negligible_components") s.skip_negligible_components = py::cast<bool>(v);
-    else if (key == "keep_orientation") s.keep_orientation = py::cast<bool>(v);
-    else if (key == "saturate_joint_limits") s.saturate_joint_limits = py::cast<bool>(v);
-    else if (key == "rigid_frames") s.rigid_frames = py::cast<bool>(v);
+      if (c == "stop")
+        s.adaptation.on_contact = rlfd::ContactPolicy::kProtectiveStop;
+      else if (c == "evade")
+        s.adaptation.on_contact = rlfd::ContactPolicy::kEvadeOnly;
+      else
+        bad_argument(fn, "on_contact", "must be 'stop' or 'evade', got '" + c + "'");
+    } else if (key == "alpha")
+      s.avoidance.alpha = num();
+    else if (key == "eta")
+      s.avoidance.eta = num();
+    else if (key == "k_v")
+      s.avoidance.k_v = num();
+    else if (key == "exact_all_pairs")
+      s.avoidance.exact_all_pairs = py::cast<bool>(v);
+    else if (key == "obstacle_capacity")
+      s.obstacle_capacity = py::cast<int>(v);
+    else if (key == "attached_capsule_capacity")
+      s.attached_capsule_capacity = py::cast<int>(v);
+    else if (key == "velocity_limit_scale")
+      s.velocity_limit_scale = num();
+    else if (key == "model_time_rate")
+      s.model_time_rate = num();
+    else if (key == "output_regularization")
+      s.output_regularization = num();
+    else if (key == "skip_negligible_components")
+      s.skip_negligible_components = py::cast<bool>(v);
+    else if (key == "keep_orientation")
+      s.keep_orientation = py::cast<bool>(v);
+    else if (key == "saturate_joint_limits")
+      s.saturate_joint_limits = py::cast<bool>(v);
+    else if (key == "rigid_frames")
+      s.rigid_frames = py::cast<bool>(v);
     else {
       std::string all;
       for (const auto& n : setting_names()) all += (all.empty() ? "" : ", ") + n;
@@ -299,7 +347,8 @@ py::dict settings_dict(const Settings& s) {
 std::unique_ptr<ControllerApi> make_controller(const rlfd::TaskParameterizedGmm<double>& model, const std::string& arm,
                                                const Settings& s, const char* fn) {
   if (model.dim() != 8) {
-    bad_argument(fn, "model", "must be an 8-D TP-GMM [t, x, y, z, qw, qx, qy, qz], got dimension " + std::to_string(model.dim()));
+    bad_argument(fn, "model",
+                 "must be an 8-D TP-GMM [t, x, y, z, qw, qx, qy, qz], got dimension " + std::to_string(model.dim()));
   }
   if (yumi_side(arm, fn) == rlfd::YumiSide::kLeft) return std::make_unique<Controller<rlfd::YumiLeftArm>>(model, s);
   return std::make_unique<Controller<rlfd::YumiRightArm>>(model, s);
@@ -324,7 +373,9 @@ std::vector<rlfd::Obstacle<double>> obstacles_arg(const py::handle& obj, const c
   if (obj.is_none()) return out;
   const py::array a = as_float_array(obj, fn, "obstacles");
   if (a.ndim() != 2 || (a.shape(1) != 4 && a.shape(1) != 7)) {
-    bad_argument(fn, "obstacles", "must have shape (n, 4) [x, y, z, radius] or (n, 7) [x, y, z, radius, vx, vy, vz], got " + shape_text(a));
+    bad_argument(
+        fn, "obstacles",
+        "must have shape (n, 4) [x, y, z, radius] or (n, 7) [x, y, z, radius, vx, vy, vz], got " + shape_text(a));
   }
   require_finite(a, fn, "obstacles");
   const double* p = static_cast<const double*>(a.data());
@@ -344,8 +395,9 @@ void check_q(const Vector7& q, const ControllerApi& c, const char* fn, const cha
   const Vector7 lo = c.q_min(), hi = c.q_max();
   for (int i = 0; i < 7; ++i)
     if (q(i) < lo(i) || q(i) > hi(i)) {
-      bad_argument(fn, name, "q" + std::to_string(i + 1) + " = " + std::to_string(q(i)) + " is outside the joint's limits [" +
-                                 std::to_string(lo(i)) + ", " + std::to_string(hi(i)) + "] rad");
+      bad_argument(fn, name,
+                   "q" + std::to_string(i + 1) + " = " + std::to_string(q(i)) + " is outside the joint's limits [" +
+                       std::to_string(lo(i)) + ", " + std::to_string(hi(i)) + "] rad");
     }
 }
 
@@ -357,9 +409,11 @@ void attach_all(ControllerApi& c, const py::handle& obj, const char* fn) {
   for (std::size_t i = 0; i < seq.size(); ++i) {
     const std::string name = "attached_capsules[" + std::to_string(i) + "]";
     const py::object item = seq[i];
-    if (!py::isinstance<py::sequence>(item) || py::len(item) != 3) bad_argument(fn, name.c_str(), "must be (p0, p1, radius)");
+    if (!py::isinstance<py::sequence>(item) || py::len(item) != 3)
+      bad_argument(fn, name.c_str(), "must be (p0, p1, radius)");
     const py::sequence t = py::reinterpret_borrow<py::sequence>(item);
-    const Eigen::Vector3d p0 = vector_arg(t[0], fn, (name + " p0").c_str(), 3), p1 = vector_arg(t[1], fn, (name + " p1").c_str(), 3);
+    const Eigen::Vector3d p0 = vector_arg(t[0], fn, (name + " p0").c_str(), 3),
+                          p1 = vector_arg(t[1], fn, (name + " p1").c_str(), 3);
     const double r = py::cast<double>(t[2]);
     if (!(r >= 0) || !std::isfinite(r)) bad_argument(fn, name.c_str(), "must have a finite radius >= 0");
     if (c.attach_capsule(p0, p1, r) < 0) bad_argument(fn, name.c_str(), "exceeds attached_capsule_capacity");
@@ -410,7 +464,8 @@ py::dict summary_of(const Simulation& s) {
   std::vector<double> times(s.step_time_us.data(), s.step_time_us.data() + s.step_time_us.size());
   std::sort(times.begin(), times.end());
   const std::size_t mid = times.size() / 2;
-  d["step_time_median_us"] = times.empty() ? 0.0 : (times.size() % 2 ? times[mid] : 0.5 * (times[mid - 1] + times[mid]));
+  d["step_time_median_us"] =
+      times.empty() ? 0.0 : (times.size() % 2 ? times[mid] : 0.5 * (times[mid - 1] + times[mid]));
   d["step_time_max_us"] = times.empty() ? 0.0 : times.back();
   return d;
 }
@@ -419,45 +474,62 @@ py::dict summary_of(const Simulation& s) {
 
 void bind_control(py::module_& m) {
   py::class_<StepResult>(m, "ControlCommand", "What one ReactiveController.step commanded and saw.")
-      .def_property_readonly("qdot", [](const StepResult& r) { return vector_out(r.qdot); },
-                             "Joint velocity command [rad/s], (7,) (0 on a stop or a failure).")
-      .def_property_readonly("mode", [](const StepResult& r) { return std::string(rlfd::to_string(r.mode)); },
-                             "Row of the k table: 'task', 'null_space', 'variant' or 'stop'.")
-      .def_property_readonly("mode_index", [](const StepResult& r) { return static_cast<int>(r.mode); },
-                             "The mode as a number: 0 task, 1 null_space, 2 variant, 3 stop.")
-      .def_property_readonly("status", [](const StepResult& r) { return std::string(rlfd::to_string(r.status)); },
-                             "'ok' or what the step found ('invalid_obstacle', 'gmr_failure', ...).")
+      .def_property_readonly(
+          "qdot", [](const StepResult& r) { return vector_out(r.qdot); },
+          "Joint velocity command [rad/s], (7,) (0 on a stop or a failure).")
+      .def_property_readonly(
+          "mode", [](const StepResult& r) { return std::string(rlfd::to_string(r.mode)); },
+          "Row of the k table: 'task', 'null_space', 'variant' or 'stop'.")
+      .def_property_readonly(
+          "mode_index", [](const StepResult& r) { return static_cast<int>(r.mode); },
+          "The mode as a number: 0 task, 1 null_space, 2 variant, 3 stop.")
+      .def_property_readonly(
+          "status", [](const StepResult& r) { return std::string(rlfd::to_string(r.status)); },
+          "'ok' or what the step found ('invalid_obstacle', 'gmr_failure', ...).")
       .def_readonly("k", &StepResult::k, "k of Eq. (15) this cycle.")
       .def_readonly("esf_min", &StepResult::esf_min,
-                    "Smallest ESF over every capsule and obstacle [m] (exact when esf_min_exact; the largest double without obstacles).")
-      .def_readonly("esf_min_exact", &StepResult::esf_min_exact, "False when esf_min is a certified lower bound above rho0.")
-      .def_readonly("closest_capsule", &StepResult::closest_capsule, "Capsule of esf_min (arm 0..7, then attached); -1 none.")
+                    "Smallest ESF over every capsule and obstacle [m] (exact when esf_min_exact; the largest double "
+                    "without obstacles).")
+      .def_readonly("esf_min_exact", &StepResult::esf_min_exact,
+                    "False when esf_min is a certified lower bound above rho0.")
+      .def_readonly("closest_capsule", &StepResult::closest_capsule,
+                    "Capsule of esf_min (arm 0..7, then attached); -1 none.")
       .def_readonly("closest_obstacle", &StepResult::closest_obstacle, "Obstacle index of esf_min; -1 none.")
       .def_readonly("closest_distance", &StepResult::closest_distance, "Geometric distance of that pair [m].")
       .def_readonly("tube_reset", &StepResult::tube_reset, "Outside the tube while ESF_min <= rho1: k's target was 1.")
-      .def_readonly("outside_tube", &StepResult::outside_tube, "The tool is outside the tube x_n +- lambda sigma_n (Eq. 16).")
-      .def_property_readonly("target_position", [](const StepResult& r) { return vector_out(r.target_position); }, "x_n, (3,).")
-      .def_property_readonly("target_orientation", [](const StepResult& r) { return vector_out(r.target_orientation); },
-                             "q_n (w, x, y, z), (4,).")
-      .def_property_readonly("target_covariance", [](const StepResult& r) { return matrix_out(r.target_covariance); },
-                             "Sigma_n of the GMR outputs [x, y, z, qw, qx, qy, qz], (7, 7).")
-      .def_property_readonly("tube_violation", [](const StepResult& r) { return vector_out(r.tube_violation); },
-                             "|e_i| / (lambda sigma_i) for x, y, z and the orientation angle; > 1 is outside.")
-      .def_property_readonly("tool_position", [](const StepResult& r) { return vector_out(r.tool_position); }, "FK of q, (3,).")
-      .def_property_readonly("tool_orientation", [](const StepResult& r) { return vector_out(r.tool_orientation); },
-                             "FK of q as a quaternion, (4,).")
-      .def_property_readonly("pose_error", [](const StepResult& r) { return vector_out(r.pose_error); },
-                             "[x_n - x; log(q_n q*)], (6,).")
+      .def_readonly("outside_tube", &StepResult::outside_tube,
+                    "The tool is outside the tube x_n +- lambda sigma_n (Eq. 16).")
+      .def_property_readonly(
+          "target_position", [](const StepResult& r) { return vector_out(r.target_position); }, "x_n, (3,).")
+      .def_property_readonly(
+          "target_orientation", [](const StepResult& r) { return vector_out(r.target_orientation); },
+          "q_n (w, x, y, z), (4,).")
+      .def_property_readonly(
+          "target_covariance", [](const StepResult& r) { return matrix_out(r.target_covariance); },
+          "Sigma_n of the GMR outputs [x, y, z, qw, qx, qy, qz], (7, 7).")
+      .def_property_readonly(
+          "tube_violation", [](const StepResult& r) { return vector_out(r.tube_violation); },
+          "|e_i| / (lambda sigma_i) for x, y, z and the orientation angle; > 1 is outside.")
+      .def_property_readonly(
+          "tool_position", [](const StepResult& r) { return vector_out(r.tool_position); }, "FK of q, (3,).")
+      .def_property_readonly(
+          "tool_orientation", [](const StepResult& r) { return vector_out(r.tool_orientation); },
+          "FK of q as a quaternion, (4,).")
+      .def_property_readonly(
+          "pose_error", [](const StepResult& r) { return vector_out(r.pose_error); }, "[x_n - x; log(q_n q*)], (6,).")
       .def_readonly("damping", &StepResult::damping, "lambda of the damped pseudo-inverse.")
       .def_readonly("sigma_min", &StepResult::sigma_min, "Estimate of the Jacobian's smallest singular value.")
-      .def_readonly("velocity_scale", &StepResult::velocity_scale, "Uniform scale applied for the speed limits (1: none).")
-      .def_readonly("position_limited_joints", &StepResult::position_limited_joints, "Joints cut by the position limits.");
+      .def_readonly("velocity_scale", &StepResult::velocity_scale,
+                    "Uniform scale applied for the speed limits (1: none).")
+      .def_readonly("position_limited_joints", &StepResult::position_limited_joints,
+                    "Joints cut by the position limits.");
 
-  py::class_<PyController>(m, "ReactiveController",
-                           "The paper's online loop: TP-GMR target and tube (Eqs. 4, 16), ESF of every capsule against "
-                           "every obstacle (Eqs. 5-14), the k-adapted CLIK (Eqs. 15-17), joint limits; one step per cycle.")
-      .def(py::init([](const rlfd::TaskParameterizedGmm<double>& model, const py::object& frames, const std::string& arm,
-                       const py::kwargs& kw) {
+  py::class_<PyController>(
+      m, "ReactiveController",
+      "The paper's online loop: TP-GMR target and tube (Eqs. 4, 16), ESF of every capsule against "
+      "every obstacle (Eqs. 5-14), the k-adapted CLIK (Eqs. 15-17), joint limits; one step per cycle.")
+      .def(py::init([](const rlfd::TaskParameterizedGmm<double>& model, const py::object& frames,
+                       const std::string& arm, const py::kwargs& kw) {
              const char* fn = "ReactiveController";
              auto p = std::make_unique<PyController>();
              p->arm = arm;
@@ -477,26 +549,30 @@ void bind_control(py::module_& m) {
            "gain_orientation, feed_forward, damping_max, singular_threshold, rho0, rho1, tube_lambda, recovery_time, "
            "on_contact ('stop', 'evade'), alpha, eta, k_v, exact_all_pairs, obstacle_capacity, "
            "attached_capsule_capacity, velocity_limit_scale, model_time_rate, output_regularization, "
-           "skip_negligible_components, keep_orientation, saturate_joint_limits, rigid_frames. Raises ValueError on a bad setting or model.")
+           "skip_negligible_components, keep_orientation, saturate_joint_limits, rigid_frames. Raises ValueError on a "
+           "bad setting or model.")
       .def(
           "update_frames",
           [](PyController& p, const py::handle& frames) {
-            return std::string(rlfd::to_string(p.c->update_frames(frames8_arg(frames, p.c->num_frames(), "ReactiveController.update_frames"))));
+            return std::string(rlfd::to_string(
+                p.c->update_frames(frames8_arg(frames, p.c->num_frames(), "ReactiveController.update_frames"))));
           },
           py::arg("frames"),
           "New task frames (P TaskFrame of dimension 8, in the model's order). Returns 'ok', 'degenerate_product' or "
           "'invalid_frame' (then the previous frame is kept).")
       .def(
           "step",
-          [](PyController& p, double t, const py::handle& q, const py::handle& obstacles, double dt, const py::handle& qdot) {
+          [](PyController& p, double t, const py::handle& q, const py::handle& obstacles, double dt,
+             const py::handle& qdot) {
             const char* fn = "ReactiveController.step";
             number_arg(t, fn, "t");
             if (!(number_arg(dt, fn, "dt") > 0)) bad_argument(fn, "dt", "must be > 0");
             const Vector7 qv = vector_arg(q, fn, "q", 7);
             const auto obs = obstacles_arg(obstacles, fn);
             if (static_cast<int>(obs.size()) > p.c->settings().obstacle_capacity) {
-              bad_argument(fn, "obstacles", "has " + std::to_string(obs.size()) + " rows, more than obstacle_capacity (" +
-                                                std::to_string(p.c->settings().obstacle_capacity) + ")");
+              bad_argument(fn, "obstacles",
+                           "has " + std::to_string(obs.size()) + " rows, more than obstacle_capacity (" +
+                               std::to_string(p.c->settings().obstacle_capacity) + ")");
             }
             if (qdot.is_none()) return p.c->step(t, qv, obs, dt, nullptr);
             const Vector7 qd = vector_arg(qdot, fn, "qdot_measured", 7);
@@ -520,9 +596,13 @@ void bind_control(py::module_& m) {
           py::arg("p0_tool"), py::arg("p1_tool"), py::arg("radius"),
           "Attaches a capsule (segment p0-p1 in tool coordinates, radius) to the tool, e.g. a grasped object; it joins "
           "the collision model from the next step. Returns its index among the attached capsules.")
-      .def("detach_all", [](PyController& p) { p.c->detach_all(); }, "Removes every attached capsule.")
-      .def_property_readonly("n_attached", [](const PyController& p) { return p.c->num_attached(); }, "Attached capsules.")
-      .def("reset", [](PyController& p) { p.c->reset(); }, "Forgets k_last, ESF_min_last and the last command (frames and capsules stay).")
+      .def(
+          "detach_all", [](PyController& p) { p.c->detach_all(); }, "Removes every attached capsule.")
+      .def_property_readonly(
+          "n_attached", [](const PyController& p) { return p.c->num_attached(); }, "Attached capsules.")
+      .def(
+          "reset", [](PyController& p) { p.c->reset(); },
+          "Forgets k_last, ESF_min_last and the last command (frames and capsules stay).")
       .def(
           "set_time_rate",
           [](PyController& p, double rate) {
@@ -532,39 +612,57 @@ void bind_control(py::module_& m) {
           py::arg("rate"),
           "The rate r at which the caller advances the model time from the next step on, as a fraction of "
           "model_time_rate (a task clock that slows the task while the arm evades): the feed-forward becomes r dmu/dt.")
-      .def_property_readonly("time_rate", [](const PyController& p) { return p.c->time_rate(); },
-                             "The rate of set_time_rate (1 by default).")
-      .def_property_readonly("n_frames", [](const PyController& p) { return p.c->num_frames(); }, "P.")
+      .def_property_readonly(
+          "time_rate", [](const PyController& p) { return p.c->time_rate(); },
+          "The rate of set_time_rate (1 by default).")
+      .def_property_readonly(
+          "n_frames", [](const PyController& p) { return p.c->num_frames(); }, "P.")
       .def_readonly("arm", &PyController::arm, "'left' or 'right'.")
-      .def_property_readonly("settings", [](const PyController& p) { return settings_dict(p.c->settings()); },
-                             "The settings in force, as a dict.");
+      .def_property_readonly(
+          "settings", [](const PyController& p) { return settings_dict(p.c->settings()); },
+          "The settings in force, as a dict.");
 
-  py::class_<Simulation>(m, "Simulation",
-                         "Per-cycle records of a closed-loop run (the state at which each step ran), as `rlfd simulate` "
-                         "writes them.")
+  py::class_<Simulation>(
+      m, "Simulation",
+      "Per-cycle records of a closed-loop run (the state at which each step ran), as `rlfd simulate` "
+      "writes them.")
       .def_readonly("cycles", &Simulation::cycles, "Number of cycles.")
-      .def_property_readonly("t", [](const Simulation& s) { return vector_out(s.t); }, "Model time of each cycle, n dt.")
-      .def_property_readonly("q", [](const Simulation& s) { return matrix_out(s.q); }, "Joint positions, (cycles, 7).")
-      .def_property_readonly("qdot", [](const Simulation& s) { return matrix_out(s.qdot); }, "Commanded joint velocities, (cycles, 7).")
-      .def_property_readonly("tool_position", [](const Simulation& s) { return matrix_out(s.tool_position); }, "TCP, (cycles, 3).")
-      .def_property_readonly("tool_orientation", [](const Simulation& s) { return matrix_out(s.tool_orientation); },
-                             "TCP quaternion (w >= 0), (cycles, 4).")
-      .def_property_readonly("target_position", [](const Simulation& s) { return matrix_out(s.target_position); },
-                             "GMR mean x_n, (cycles, 3).")
-      .def_property_readonly("mode", [](const Simulation& s) { return ints_out<std::int8_t>(s.mode); },
-                             "0 task, 1 null_space, 2 variant, 3 stop.")
-      .def_property_readonly("k", [](const Simulation& s) { return vector_out(s.k); }, "k of Eq. (15).")
-      .def_property_readonly("esf_min", [](const Simulation& s) { return vector_out(s.esf_min); }, "The controller's ESF_min.")
-      .def_property_readonly("closest_capsule", [](const Simulation& s) { return ints_out<std::int32_t>(s.closest_capsule); },
-                             "Capsule of ESF_min (-1 none).")
-      .def_property_readonly("closest_obstacle", [](const Simulation& s) { return ints_out<std::int32_t>(s.closest_obstacle); },
-                             "Obstacle index of ESF_min (-1 none).")
-      .def_property_readonly("clearance", [](const Simulation& s) { return vector_out(s.clearance); },
-                             "Smallest geometric distance between an arm capsule and an obstacle (inf without obstacles).")
-      .def_property_readonly("status", [](const Simulation& s) { return ints_out<std::int32_t>(s.status); },
-                             "ControlStatus value of each step (0 ok).")
-      .def_property_readonly("step_time_us", [](const Simulation& s) { return vector_out(s.step_time_us); },
-                             "Wall time of each step() [us].")
+      .def_property_readonly(
+          "t", [](const Simulation& s) { return vector_out(s.t); }, "Model time of each cycle, n dt.")
+      .def_property_readonly(
+          "q", [](const Simulation& s) { return matrix_out(s.q); }, "Joint positions, (cycles, 7).")
+      .def_property_readonly(
+          "qdot", [](const Simulation& s) { return matrix_out(s.qdot); }, "Commanded joint velocities, (cycles, 7).")
+      .def_property_readonly(
+          "tool_position", [](const Simulation& s) { return matrix_out(s.tool_position); }, "TCP, (cycles, 3).")
+      .def_property_readonly(
+          "tool_orientation", [](const Simulation& s) { return matrix_out(s.tool_orientation); },
+          "TCP quaternion (w >= 0), (cycles, 4).")
+      .def_property_readonly(
+          "target_position", [](const Simulation& s) { return matrix_out(s.target_position); },
+          "GMR mean x_n, (cycles, 3).")
+      .def_property_readonly(
+          "mode", [](const Simulation& s) { return ints_out<std::int8_t>(s.mode); },
+          "0 task, 1 null_space, 2 variant, 3 stop.")
+      .def_property_readonly(
+          "k", [](const Simulation& s) { return vector_out(s.k); }, "k of Eq. (15).")
+      .def_property_readonly(
+          "esf_min", [](const Simulation& s) { return vector_out(s.esf_min); }, "The controller's ESF_min.")
+      .def_property_readonly(
+          "closest_capsule", [](const Simulation& s) { return ints_out<std::int32_t>(s.closest_capsule); },
+          "Capsule of ESF_min (-1 none).")
+      .def_property_readonly(
+          "closest_obstacle", [](const Simulation& s) { return ints_out<std::int32_t>(s.closest_obstacle); },
+          "Obstacle index of ESF_min (-1 none).")
+      .def_property_readonly(
+          "clearance", [](const Simulation& s) { return vector_out(s.clearance); },
+          "Smallest geometric distance between an arm capsule and an obstacle (inf without obstacles).")
+      .def_property_readonly(
+          "status", [](const Simulation& s) { return ints_out<std::int32_t>(s.status); },
+          "ControlStatus value of each step (0 ok).")
+      .def_property_readonly(
+          "step_time_us", [](const Simulation& s) { return vector_out(s.step_time_us); },
+          "Wall time of each step() [us].")
       .def_property_readonly("summary", &summary_of,
                              "The summary of `rlfd simulate`: cycles, controller, obstacles, min_esf, min_clearance, "
                              "collisions, final_position_error, cycles_task/null_space/variant/stop, failed_cycles, "
@@ -572,18 +670,21 @@ void bind_control(py::module_& m) {
 
   m.def(
       "_simulate",
-      [](const rlfd::TaskParameterizedGmm<double>& model, const py::handle& frames, const py::handle& q0, double dt, long cycles,
-         const py::handle& obstacles, const std::string& arm, const py::handle& attached, const py::kwargs& kw) {
+      [](const rlfd::TaskParameterizedGmm<double>& model, const py::handle& frames, const py::handle& q0, double dt,
+         long cycles, const py::handle& obstacles, const std::string& arm, const py::handle& attached,
+         const py::kwargs& kw) {
         const char* fn = "simulate";
         if (!(number_arg(dt, fn, "dt") > 0)) bad_argument(fn, "dt", "must be > 0");
-        if (cycles < 1 || cycles > 100000000) bad_argument(fn, "cycles", "must be in [1, 10^8], got " + std::to_string(cycles));
+        if (cycles < 1 || cycles > 100000000)
+          bad_argument(fn, "cycles", "must be in [1, 10^8], got " + std::to_string(cycles));
         // Obstacles: (cycles, n, 7), one row per cycle and obstacle (centre, radius, velocity).
         int n_obstacles = 0;
         std::vector<double> obs;
         if (!obstacles.is_none()) {
           const py::array a = as_float_array(obstacles, fn, "obstacles");
           if (a.ndim() != 3 || a.shape(0) != cycles || a.shape(2) != 7) {
-            bad_argument(fn, "obstacles", "must have shape (" + std::to_string(cycles) + ", n, 7), got " + shape_text(a));
+            bad_argument(fn, "obstacles",
+                         "must have shape (" + std::to_string(cycles) + ", n, 7), got " + shape_text(a));
           }
           require_finite(a, fn, "obstacles");
           n_obstacles = static_cast<int>(a.shape(1));
@@ -596,15 +697,16 @@ void bind_control(py::module_& m) {
         s.obstacle_capacity = n_obstacles;
         auto c = make_controller(model, arm, s, fn);
         const auto st = c->update_frames(frames8_arg(frames, c->num_frames(), fn));
-        if (st != rlfd::ControlStatus::kOk) bad_argument(fn, "frames", std::string("were refused (") + rlfd::to_string(st) + ")");
+        if (st != rlfd::ControlStatus::kOk)
+          bad_argument(fn, "frames", std::string("were refused (") + rlfd::to_string(st) + ")");
         attach_all(*c, attached, fn);
         const Vector7 q = vector_arg(q0, fn, "q0", 7);
         check_q(q, *c, fn, "q0");
         py::gil_scoped_release release;
         return c->simulate(q, obs, n_obstacles, cycles, dt);
       },
-      py::arg("model"), py::arg("frames"), py::arg("q0"), py::arg("dt"), py::arg("cycles"), py::arg("obstacles") = py::none(),
-      py::arg("arm") = "left", py::arg("attached_capsules") = py::none(),
+      py::arg("model"), py::arg("frames"), py::arg("q0"), py::arg("dt"), py::arg("cycles"),
+      py::arg("obstacles") = py::none(), py::arg("arm") = "left", py::arg("attached_capsules") = py::none(),
       "The closed loop behind rlfd.simulate (which takes a duration and obstacle waypoints): obstacles per cycle "
       "(cycles, n, 7).");
 }

@@ -24,15 +24,19 @@ py::array_t<long long> path_out(const std::vector<rlfd::DtwPair>& path) {
 }
 
 std::vector<rlfd::DtwPair> path_arg(const py::handle& obj, const char* fn, const char* name) {
-  if (!py::isinstance<py::array>(obj) && !py::isinstance<py::sequence>(obj)) bad_argument(fn, name, "must be an (L, 2) integer array");
+  if (!py::isinstance<py::array>(obj) && !py::isinstance<py::sequence>(obj))
+    bad_argument(fn, name, "must be an (L, 2) integer array");
   py::module_ np = py::module_::import("numpy");
   const py::array a = np.attr("asarray")(obj);
-  if (a.ndim() != 2 || a.shape(1) != 2 || a.shape(0) < 1) bad_argument(fn, name, "must have shape (L, 2), got " + shape_text(a));
-  if (a.dtype().kind() != 'i' && a.dtype().kind() != 'u') bad_argument(fn, name, "must hold integers, got dtype " + std::string(py::str(a.dtype())));
+  if (a.ndim() != 2 || a.shape(1) != 2 || a.shape(0) < 1)
+    bad_argument(fn, name, "must have shape (L, 2), got " + shape_text(a));
+  if (a.dtype().kind() != 'i' && a.dtype().kind() != 'u')
+    bad_argument(fn, name, "must hold integers, got dtype " + std::string(py::str(a.dtype())));
   const py::array_t<long long> ints = np.attr("ascontiguousarray")(a, py::arg("dtype") = "int64");
   std::vector<rlfd::DtwPair> out(static_cast<std::size_t>(ints.shape(0)));
   const long long* p = ints.data();
-  for (std::size_t k = 0; k < out.size(); ++k) out[k] = rlfd::DtwPair{static_cast<Eigen::Index>(p[2 * k]), static_cast<Eigen::Index>(p[2 * k + 1])};
+  for (std::size_t k = 0; k < out.size(); ++k)
+    out[k] = rlfd::DtwPair{static_cast<Eigen::Index>(p[2 * k]), static_cast<Eigen::Index>(p[2 * k + 1])};
   return out;
 }
 
@@ -65,16 +69,17 @@ Eigen::VectorXd weights_arg(const py::handle& obj, Eigen::Index n, const char* f
   } else if (a.ndim() == 1 && a.shape(0) == n) {
     out = vector_arg(a, fn, name, n);
   } else {
-    bad_argument(fn, name, "must be a number or " + std::to_string(n) + " weights (one per reference sample), got shape " +
-                               shape_text(a));
+    bad_argument(
+        fn, name,
+        "must be a number or " + std::to_string(n) + " weights (one per reference sample), got shape " + shape_text(a));
   }
   if ((out.array() < 0).any()) bad_argument(fn, name, "must be >= 0");
   return out;
 }
 
 /// Per-demonstration pose weights: None (1/2), a number, or one vector per demonstration.
-std::vector<Eigen::VectorXd> demo_weights_arg(const py::object& obj, const std::vector<Eigen::MatrixXd>& demos, const char* fn,
-                                              const char* name) {
+std::vector<Eigen::VectorXd> demo_weights_arg(const py::object& obj, const std::vector<Eigen::MatrixXd>& demos,
+                                              const char* fn, const char* name) {
   std::vector<Eigen::VectorXd> out;
   const bool per_demo = !obj.is_none() && py::isinstance<py::sequence>(obj) && !py::isinstance<py::array>(obj);
   if (per_demo && py::len(obj) != demos.size()) {
@@ -110,7 +115,8 @@ void check_same_dims(const std::vector<Eigen::MatrixXd>& demos, const char* fn) 
 
 Eigen::Index reference_arg(long long r, std::size_t n, const char* fn) {
   if (r < 0 || static_cast<std::size_t>(r) >= n) {
-    bad_argument(fn, "reference", "must be an index of the " + std::to_string(n) + " demonstrations, got " + std::to_string(r));
+    bad_argument(fn, "reference",
+                 "must be an index of the " + std::to_string(n) + " demonstrations, got " + std::to_string(r));
   }
   return static_cast<Eigen::Index>(r);
 }
@@ -136,12 +142,14 @@ void check_weights_sum(const Eigen::VectorXd& alpha, const Eigen::VectorXd& beta
 void bind_dtw(py::module_& m) {
   py::class_<rlfd::DtwResult<double>>(m, "DtwResult", "Cost and optimal warping path of one DTW.")
       .def_readonly("cost", &rlfd::DtwResult<double>::cost, "The DTW cost D(N-1, M-1).")
-      .def_property_readonly("path", [](const rlfd::DtwResult<double>& r) { return path_out(r.path); },
-                             "The path as an (L, 2) array of (reference index i, query index j), from (0, 0) to (N-1, M-1).");
+      .def_property_readonly(
+          "path", [](const rlfd::DtwResult<double>& r) { return path_out(r.path); },
+          "The path as an (L, 2) array of (reference index i, query index j), from (0, 0) to (N-1, M-1).");
 
   m.def(
       "dtw",
-      [](const py::handle& ref, const py::handle& query, const py::object& weights, const py::object& band, bool widen) {
+      [](const py::handle& ref, const py::handle& query, const py::object& weights, const py::object& band,
+         bool widen) {
         const char* fn = "dtw";
         const Eigen::MatrixXd a = samples_arg(ref, fn, "reference");
         const Eigen::MatrixXd b = samples_arg(query, fn, "query", a.rows());
@@ -150,8 +158,8 @@ void bind_dtw(py::module_& m) {
         py::gil_scoped_release release;
         return rlfd::dtw_euclidean(a, b, o, w);
       },
-      py::arg("reference"), py::arg("query"), py::kw_only(), py::arg("weights") = py::none(), py::arg("band") = py::none(),
-      py::arg("widen_band") = true,
+      py::arg("reference"), py::arg("query"), py::kw_only(), py::arg("weights") = py::none(),
+      py::arg("band") = py::none(), py::arg("widen_band") = true,
       "DTW of two sequences (rows are samples: reference (N, D), query (M, D)) with the local cost "
       "sqrt(sum_d w_d (a_d - b_d)^2) (weights (D,) >= 0, default 1). band: Sakoe-Chiba half-width |i - j| <= band "
       "(None: no band), widened to |N - M| unless widen_band is False (then a too narrow band raises ValueError). "
@@ -159,8 +167,8 @@ void bind_dtw(py::module_& m) {
 
   m.def(
       "dtw_pose",
-      [](const py::handle& ref, const py::handle& query, const py::handle& alpha, const py::handle& beta, const py::object& band,
-         bool widen) {
+      [](const py::handle& ref, const py::handle& query, const py::handle& alpha, const py::handle& beta,
+         const py::object& band, bool widen) {
         const char* fn = "dtw_pose";
         const Eigen::MatrixXd a = samples_arg(ref, fn, "reference", 8);
         const Eigen::MatrixXd b = samples_arg(query, fn, "query", 8);
@@ -178,12 +186,15 @@ void bind_dtw(py::module_& m) {
       "or one weight per reference sample. The time column is not part of the cost. Returns a DtwResult.");
 
   py::class_<rlfd::DtwReferenceChoice<double>>(m, "DtwReferenceChoice", "The reference choice of Eq. (3).")
-      .def_property_readonly("reference", [](const rlfd::DtwReferenceChoice<double>& r) { return static_cast<long long>(r.reference); },
-                             "argmin of similarity (lowest index on ties).")
-      .def_property_readonly("similarity", [](const rlfd::DtwReferenceChoice<double>& r) { return vector_out(r.similarity); },
-                             "similarity[i] = sum_j DTW(i, j).")
-      .def_property_readonly("pairwise", [](const rlfd::DtwReferenceChoice<double>& r) { return matrix_out(r.pairwise); },
-                             "pairwise[i, j] = DTW(i as reference, j).")
+      .def_property_readonly(
+          "reference", [](const rlfd::DtwReferenceChoice<double>& r) { return static_cast<long long>(r.reference); },
+          "argmin of similarity (lowest index on ties).")
+      .def_property_readonly(
+          "similarity", [](const rlfd::DtwReferenceChoice<double>& r) { return vector_out(r.similarity); },
+          "similarity[i] = sum_j DTW(i, j).")
+      .def_property_readonly(
+          "pairwise", [](const rlfd::DtwReferenceChoice<double>& r) { return matrix_out(r.pairwise); },
+          "pairwise[i, j] = DTW(i as reference, j).")
       .def_readonly("used_symmetry", &rlfd::DtwReferenceChoice<double>::used_symmetry,
                     "True when each unordered pair was computed once (symmetric cost).");
 
@@ -198,16 +209,16 @@ void bind_dtw(py::module_& m) {
         py::gil_scoped_release release;
         return rlfd::select_reference_euclidean(demos, w, o);
       },
-      py::arg("demos"), py::kw_only(), py::arg("weights") = py::none(), py::arg("band") = py::none(), py::arg("widen_band") = true,
-      py::arg("num_threads") = 0,
+      py::arg("demos"), py::kw_only(), py::arg("weights") = py::none(), py::arg("band") = py::none(),
+      py::arg("widen_band") = true, py::arg("num_threads") = 0,
       "Reference choice, Eq. (3), with the weighted Euclidean cost: all pairwise DTW costs, similarity[i] = "
       "sum_j DTW(i, j), reference = argmin. demos: list of (n_d, D) arrays. Pairs run on num_threads threads "
       "(0: one per core) with the GIL released. Returns a DtwReferenceChoice.");
 
   m.def(
       "select_reference_pose",
-      [](const py::handle& demos_obj, const py::object& alpha, const py::object& beta, const py::object& band, bool widen,
-         int threads) {
+      [](const py::handle& demos_obj, const py::object& alpha, const py::object& beta, const py::object& band,
+         bool widen, int threads) {
         const char* fn = "select_reference_pose";
         const auto demos = sample_list_arg(demos_obj, fn, "demos", 8);
         const auto al = demo_weights_arg(alpha, demos, fn, "alpha");
@@ -217,32 +228,38 @@ void bind_dtw(py::module_& m) {
         py::gil_scoped_release release;
         return rlfd::select_reference_pose(demos, al, be, o);
       },
-      py::arg("demos"), py::kw_only(), py::arg("alpha") = py::none(), py::arg("beta") = py::none(), py::arg("band") = py::none(),
-      py::arg("widen_band") = true, py::arg("num_threads") = 0,
+      py::arg("demos"), py::kw_only(), py::arg("alpha") = py::none(), py::arg("beta") = py::none(),
+      py::arg("band") = py::none(), py::arg("widen_band") = true, py::arg("num_threads") = 0,
       "Reference choice, Eq. (3), with the pose cost of Eq. (1). alpha, beta: None (1/2), a number, or one vector "
       "per demonstration (the weights on its own samples, used when it is the reference of a pair). Returns a "
       "DtwReferenceChoice.");
 
-  py::class_<rlfd::DtwAlignment<double>>(m, "DtwAlignment", "Every demonstration warped onto the reference's time base.")
-      .def_property_readonly("reference", [](const rlfd::DtwAlignment<double>& a) { return static_cast<long long>(a.reference); },
-                             "Index of the reference demonstration.")
-      .def_property_readonly("aligned", [](const rlfd::DtwAlignment<double>& a) { return aligned_out(a.aligned); },
-                             "Per demonstration, its samples on the reference's time base, (N_ref, D).")
-      .def_property_readonly("paths", [](const rlfd::DtwAlignment<double>& a) { return paths_out(a.paths); },
-                             "Per demonstration, its path (L, 2) of (i_ref, j_demo).")
-      .def_property_readonly("costs", [](const rlfd::DtwAlignment<double>& a) { return list_out(a.costs); },
-                             "Per demonstration, DTW(reference, demo).");
+  py::class_<rlfd::DtwAlignment<double>>(m, "DtwAlignment",
+                                         "Every demonstration warped onto the reference's time base.")
+      .def_property_readonly(
+          "reference", [](const rlfd::DtwAlignment<double>& a) { return static_cast<long long>(a.reference); },
+          "Index of the reference demonstration.")
+      .def_property_readonly(
+          "aligned", [](const rlfd::DtwAlignment<double>& a) { return aligned_out(a.aligned); },
+          "Per demonstration, its samples on the reference's time base, (N_ref, D).")
+      .def_property_readonly(
+          "paths", [](const rlfd::DtwAlignment<double>& a) { return paths_out(a.paths); },
+          "Per demonstration, its path (L, 2) of (i_ref, j_demo).")
+      .def_property_readonly(
+          "costs", [](const rlfd::DtwAlignment<double>& a) { return list_out(a.costs); },
+          "Per demonstration, DTW(reference, demo).");
 
   m.def(
       "align",
-      [](const py::handle& demos_obj, long long reference, const py::object& weights, int time_column, int quaternion_column,
-         const py::object& band, bool widen, int threads) {
+      [](const py::handle& demos_obj, long long reference, const py::object& weights, int time_column,
+         int quaternion_column, const py::object& band, bool widen, int threads) {
         const char* fn = "align";
         const auto demos = sample_list_arg(demos_obj, fn, "demos");
         check_same_dims(demos, fn);
         const Eigen::Index r = reference_arg(reference, demos.size(), fn);
         const Eigen::VectorXd w = euclidean_weights_arg(weights, demos[0].rows(), fn);
-        if (time_column < -1 || time_column >= demos[0].rows()) bad_argument(fn, "time_column", "is not a column (or -1)");
+        if (time_column < -1 || time_column >= demos[0].rows())
+          bad_argument(fn, "time_column", "is not a column (or -1)");
         if (quaternion_column < -1 || quaternion_column + 4 > demos[0].rows()) {
           bad_argument(fn, "quaternion_column", "is not the first of 4 columns (or -1)");
         }
@@ -250,8 +267,9 @@ void bind_dtw(py::module_& m) {
         py::gil_scoped_release release;
         return rlfd::align_euclidean(demos, r, w, o, rlfd::DtwSampleLayout{time_column, quaternion_column});
       },
-      py::arg("demos"), py::arg("reference"), py::kw_only(), py::arg("weights") = py::none(), py::arg("time_column") = -1,
-      py::arg("quaternion_column") = -1, py::arg("band") = py::none(), py::arg("widen_band") = true, py::arg("num_threads") = 0,
+      py::arg("demos"), py::arg("reference"), py::kw_only(), py::arg("weights") = py::none(),
+      py::arg("time_column") = -1, py::arg("quaternion_column") = -1, py::arg("band") = py::none(),
+      py::arg("widen_band") = true, py::arg("num_threads") = 0,
       "Aligns every demonstration onto demos[reference] with the weighted Euclidean cost: a DTW path each, then "
       "column i of the result is the mean of the samples matched with reference sample i (a quaternion block, "
       "quaternion_column, is averaged sign-consistently and re-normalised; time_column takes the reference's time). "
@@ -259,8 +277,8 @@ void bind_dtw(py::module_& m) {
 
   m.def(
       "align_pose",
-      [](const py::handle& demos_obj, long long reference, const py::handle& alpha, const py::handle& beta, const py::object& band,
-         bool widen, int threads) {
+      [](const py::handle& demos_obj, long long reference, const py::handle& alpha, const py::handle& beta,
+         const py::object& band, bool widen, int threads) {
         const char* fn = "align_pose";
         const auto demos = sample_list_arg(demos_obj, fn, "demos", 8);
         const Eigen::Index r = reference_arg(reference, demos.size(), fn);
@@ -279,7 +297,8 @@ void bind_dtw(py::module_& m) {
 
   m.def(
       "warp_to_reference",
-      [](const py::handle& ref, const py::handle& demo, const py::handle& path, int time_column, int quaternion_column) {
+      [](const py::handle& ref, const py::handle& demo, const py::handle& path, int time_column,
+         int quaternion_column) {
         const char* fn = "warp_to_reference";
         const Eigen::MatrixXd a = samples_arg(ref, fn, "reference");
         const Eigen::MatrixXd b = samples_arg(demo, fn, "demo", a.rows());
@@ -288,25 +307,36 @@ void bind_dtw(py::module_& m) {
       },
       py::arg("reference"), py::arg("demo"), py::arg("path"), py::kw_only(), py::arg("time_column") = -1,
       py::arg("quaternion_column") = -1,
-      "Warps demo onto the reference's time base along path ((L, 2) pairs (i_ref, j_demo)); see align. Returns (N_ref, D).");
+      "Warps demo onto the reference's time base along path ((L, 2) pairs (i_ref, j_demo)); see align. Returns (N_ref, "
+      "D).");
 
   py::class_<rlfd::DtwLearnedWeightsResult<double>>(m, "DtwLearnedWeights", "The result of learn_dtw_weights.")
-      .def_property_readonly("status", [](const rlfd::DtwLearnedWeightsResult<double>& r) {
+      .def_property_readonly(
+          "status",
+          [](const rlfd::DtwLearnedWeightsResult<double>& r) {
             return std::string(r.status == rlfd::DtwLearnedWeightsStatus::kConverged ? "converged" : "max_iterations");
-          }, "'converged' (reference unchanged, weights settled) or 'max_iterations'.")
+          },
+          "'converged' (reference unchanged, weights settled) or 'max_iterations'.")
       .def_readonly("iterations", &rlfd::DtwLearnedWeightsResult<double>::iterations, "Rounds run.")
-      .def_property_readonly("reference", [](const rlfd::DtwLearnedWeightsResult<double>& r) { return static_cast<long long>(r.reference); },
-                             "The final reference demonstration.")
-      .def_property_readonly("similarity", [](const rlfd::DtwLearnedWeightsResult<double>& r) { return vector_out(r.similarity); },
-                             "Its Eq. (3) scores in the last round.")
-      .def_property_readonly("alpha", [](const rlfd::DtwLearnedWeightsResult<double>& r) { return vector_out(r.alpha); },
-                             "Learned position weight per reference sample (alpha + beta = 1).")
-      .def_property_readonly("beta", [](const rlfd::DtwLearnedWeightsResult<double>& r) { return vector_out(r.beta); },
-                             "Learned orientation weight per reference sample.")
-      .def_property_readonly("aligned", [](const rlfd::DtwLearnedWeightsResult<double>& r) { return aligned_out(r.aligned); },
-                             "The demonstrations aligned onto the reference, (N_ref, 8) each.")
-      .def_property_readonly("paths", [](const rlfd::DtwLearnedWeightsResult<double>& r) { return paths_out(r.paths); },
-                             "The last round's paths.")
+      .def_property_readonly(
+          "reference",
+          [](const rlfd::DtwLearnedWeightsResult<double>& r) { return static_cast<long long>(r.reference); },
+          "The final reference demonstration.")
+      .def_property_readonly(
+          "similarity", [](const rlfd::DtwLearnedWeightsResult<double>& r) { return vector_out(r.similarity); },
+          "Its Eq. (3) scores in the last round.")
+      .def_property_readonly(
+          "alpha", [](const rlfd::DtwLearnedWeightsResult<double>& r) { return vector_out(r.alpha); },
+          "Learned position weight per reference sample (alpha + beta = 1).")
+      .def_property_readonly(
+          "beta", [](const rlfd::DtwLearnedWeightsResult<double>& r) { return vector_out(r.beta); },
+          "Learned orientation weight per reference sample.")
+      .def_property_readonly(
+          "aligned", [](const rlfd::DtwLearnedWeightsResult<double>& r) { return aligned_out(r.aligned); },
+          "The demonstrations aligned onto the reference, (N_ref, 8) each.")
+      .def_property_readonly(
+          "paths", [](const rlfd::DtwLearnedWeightsResult<double>& r) { return paths_out(r.paths); },
+          "The last round's paths.")
       .def_property_readonly(
           "history",
           [](const rlfd::DtwLearnedWeightsResult<double>& r) {
@@ -325,12 +355,13 @@ void bind_dtw(py::module_& m) {
             }
             return l;
           },
-          "One dict per round: reference, similarity, alpha, beta, weight_change, em_status, em_iterations, gmr_fallbacks.");
+          "One dict per round: reference, similarity, alpha, beta, weight_change, em_status, em_iterations, "
+          "gmr_fallbacks.");
 
   m.def(
       "learn_dtw_weights",
-      [](const py::handle& demos_obj, int k, int max_iterations, double tolerance, double reg, const py::object& band, bool widen,
-         int threads) {
+      [](const py::handle& demos_obj, int k, int max_iterations, double tolerance, double reg, const py::object& band,
+         bool widen, int threads) {
         const char* fn = "learn_dtw_weights";
         const auto demos = sample_list_arg(demos_obj, fn, "demos", 8);
         rlfd::DtwLearnedWeightsOptions<double> o;

@@ -16,13 +16,15 @@ namespace {
 using Gmm = rlfd::GaussianMixture<double>;
 using TpGmm = rlfd::TaskParameterizedGmm<double>;
 
-rlfd::ModelSettings settings_arg(const py::object& columns, const std::vector<int>& input_dims, const py::object& input_range,
-                                 const std::string& layout, double regularization, int dim, const char* fn) {
+rlfd::ModelSettings settings_arg(const py::object& columns, const std::vector<int>& input_dims,
+                                 const py::object& input_range, const std::string& layout, double regularization,
+                                 int dim, const char* fn) {
   rlfd::ModelSettings s;
   if (!columns.is_none()) {
     s.columns = py::cast<std::vector<std::string>>(columns);
     if (static_cast<int>(s.columns.size()) != dim) {
-      bad_argument(fn, "columns", "must name the " + std::to_string(dim) + " dimensions, got " + std::to_string(s.columns.size()));
+      bad_argument(fn, "columns",
+                   "must name the " + std::to_string(dim) + " dimensions, got " + std::to_string(s.columns.size()));
     }
     for (const auto& c : s.columns)
       if (c.empty() || c.find_first_of(" \t\r\n#") != std::string::npos) {
@@ -30,12 +32,16 @@ rlfd::ModelSettings settings_arg(const py::object& columns, const std::vector<in
       }
   }
   for (int d : input_dims)
-    if (d < 0 || d >= dim) bad_argument(fn, "input_dims", std::to_string(d) + " is not a dimension of the " + std::to_string(dim) + "-D model");
+    if (d < 0 || d >= dim)
+      bad_argument(fn, "input_dims",
+                   std::to_string(d) + " is not a dimension of the " + std::to_string(dim) + "-D model");
   s.input_dims = input_dims;
   if (!input_range.is_none()) {
-    const Eigen::MatrixXd r = matrix_arg(input_range, fn, "input_range", static_cast<Eigen::Index>(input_dims.size()), 2);
+    const Eigen::MatrixXd r =
+        matrix_arg(input_range, fn, "input_range", static_cast<Eigen::Index>(input_dims.size()), 2);
     for (Eigen::Index i = 0; i < r.rows(); ++i) {
-      if (!(r(i, 0) <= r(i, 1))) bad_argument(fn, "input_range", "row " + std::to_string(i) + " must be (min, max) with min <= max");
+      if (!(r(i, 0) <= r(i, 1)))
+        bad_argument(fn, "input_range", "row " + std::to_string(i) + " must be (min, max) with min <= max");
       s.input_min.push_back(r(i, 0));
       s.input_max.push_back(r(i, 1));
     }
@@ -49,7 +55,8 @@ rlfd::ModelSettings settings_arg(const py::object& columns, const std::vector<in
   } else {
     bad_argument(fn, "frame_layout", "must be 'none', 'affine' or 'pose', got '" + layout + "'");
   }
-  if (!(regularization >= 0) || !std::isfinite(regularization)) bad_argument(fn, "regularization", "must be finite and >= 0");
+  if (!(regularization >= 0) || !std::isfinite(regularization))
+    bad_argument(fn, "regularization", "must be finite and >= 0");
   s.regularization = regularization;
   return s;
 }
@@ -59,7 +66,8 @@ py::dict settings_out(const rlfd::ModelSettings& s) {
   d["columns"] = s.columns;
   d["input_dims"] = s.input_dims;
   py::list range;
-  for (std::size_t i = 0; i < s.input_min.size() && i < s.input_max.size(); ++i) range.append(py::make_tuple(s.input_min[i], s.input_max[i]));
+  for (std::size_t i = 0; i < s.input_min.size() && i < s.input_max.size(); ++i)
+    range.append(py::make_tuple(s.input_min[i], s.input_max[i]));
   d["input_range"] = range;
   d["frame_layout"] = rlfd::detail::frame_layout_name(s.frame_layout);
   d["regularization"] = s.regularization;
@@ -71,8 +79,8 @@ py::dict settings_out(const rlfd::ModelSettings& s) {
 void bind_io(py::module_& m) {
   m.def(
       "save_model",
-      [](const std::string& path, const py::object& model, const py::object& columns, const std::vector<int>& input_dims,
-         const py::object& input_range, const py::object& layout, double reg) {
+      [](const std::string& path, const py::object& model, const py::object& columns,
+         const std::vector<int>& input_dims, const py::object& input_range, const py::object& layout, double reg) {
         const char* fn = "save_model";
         rlfd::ModelFile file;
         if (py::isinstance<Gmm>(model)) {
@@ -90,13 +98,15 @@ void bind_io(py::module_& m) {
         py::gil_scoped_release release;
         rlfd::write_file_atomically(path, text);
       },
-      py::arg("path"), py::arg("model"), py::kw_only(), py::arg("columns") = py::none(), py::arg("input_dims") = std::vector<int>{0},
-      py::arg("input_range") = py::none(), py::arg("frame_layout") = py::none(), py::arg("regularization") = 0.0,
+      py::arg("path"), py::arg("model"), py::kw_only(), py::arg("columns") = py::none(),
+      py::arg("input_dims") = std::vector<int>{0}, py::arg("input_range") = py::none(),
+      py::arg("frame_layout") = py::none(), py::arg("regularization") = 0.0,
       "Writes a GaussianMixture or TaskParameterizedGmm to the library's text model file (format version 1; numbers "
       "in shortest exact form, so a load gives the same bits), atomically. columns: names of the D dimensions; "
       "input_dims: the GMR inputs (default [0], time); input_range: (min, max) per input; frame_layout: 'none', "
       "'affine' or 'pose' (how a TP-GMM's frames are given; default 'none' for a GMM, 'affine' for a TP-GMM); "
-      "regularization: the EM regularisation, for the record. Raises OSError (RuntimeError) when the file cannot be written.");
+      "regularization: the EM regularisation, for the record. Raises OSError (RuntimeError) when the file cannot be "
+      "written.");
 
   m.def(
       "load_model",

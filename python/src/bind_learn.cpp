@@ -6,8 +6,8 @@
 #include "rlfd/learn/gmm.hpp"
 #include "rlfd/learn/gmr.hpp"
 #include "rlfd/learn/model_selection.hpp"
-#include "rlfd/learn/tpgmm.hpp"
 #include "rlfd/learn/tp_gmr.hpp"
+#include "rlfd/learn/tpgmm.hpp"
 
 #include <pybind11/stl.h>
 
@@ -27,7 +27,8 @@ using Frame = rlfd::TaskFrame<double>;
 /// A float64 array of exactly `ndim` dimensions, finite.
 py::array tensor_arg(const py::handle& obj, const char* fn, const char* name, py::ssize_t ndim, const char* layout) {
   py::array a = as_float_array(obj, fn, name);
-  if (a.ndim() != ndim) bad_argument(fn, name, std::string("must have shape ") + layout + ", got shape " + shape_text(a));
+  if (a.ndim() != ndim)
+    bad_argument(fn, name, std::string("must have shape ") + layout + ", got shape " + shape_text(a));
   require_finite(a, fn, name);
   return a;
 }
@@ -39,10 +40,12 @@ Gmm make_gmm(const py::handle& priors, const py::handle& means, const py::handle
   const py::array sigma = tensor_arg(covariances, fn, "covariances", 3, "(n_components, n_dims, n_dims)");
   const py::ssize_t k = pi.size(), d = mu.shape(1);
   if (k < 1) bad_argument(fn, "priors", "is empty: a mixture needs at least one component");
-  if (mu.shape(0) != k) bad_argument(fn, "means", "must have " + std::to_string(k) + " rows (one per prior), got shape " + shape_text(mu));
+  if (mu.shape(0) != k)
+    bad_argument(fn, "means", "must have " + std::to_string(k) + " rows (one per prior), got shape " + shape_text(mu));
   if (sigma.shape(0) != k || sigma.shape(1) != d || sigma.shape(2) != d) {
-    bad_argument(fn, "covariances", "must have shape (" + std::to_string(k) + ", " + std::to_string(d) + ", " +
-                                        std::to_string(d) + "), got shape " + shape_text(sigma));
+    bad_argument(fn, "covariances",
+                 "must have shape (" + std::to_string(k) + ", " + std::to_string(d) + ", " + std::to_string(d) +
+                     "), got shape " + shape_text(sigma));
   }
   Gmm g(static_cast<int>(k), static_cast<int>(d));
   g.priors = pi;
@@ -68,11 +71,14 @@ TpGmm make_tpgmm(const py::handle& priors, const py::handle& means, const py::ha
   const py::ssize_t k = pi.size(), p = mu.shape(1), d = mu.shape(2);
   if (k < 1) bad_argument(fn, "priors", "is empty: a mixture needs at least one component");
   if (mu.shape(0) != k || p < 1 || d < 1) {
-    bad_argument(fn, "means", "must have shape (" + std::to_string(k) + ", n_frames >= 1, n_dims >= 1), got shape " + shape_text(mu));
+    bad_argument(
+        fn, "means",
+        "must have shape (" + std::to_string(k) + ", n_frames >= 1, n_dims >= 1), got shape " + shape_text(mu));
   }
   if (sigma.shape(0) != k || sigma.shape(1) != p || sigma.shape(2) != d || sigma.shape(3) != d) {
-    bad_argument(fn, "covariances", "must have shape (" + std::to_string(k) + ", " + std::to_string(p) + ", " + std::to_string(d) +
-                                        ", " + std::to_string(d) + "), got shape " + shape_text(sigma));
+    bad_argument(fn, "covariances",
+                 "must have shape (" + std::to_string(k) + ", " + std::to_string(p) + ", " + std::to_string(d) + ", " +
+                     std::to_string(d) + "), got shape " + shape_text(sigma));
   }
   TpGmm g(static_cast<int>(k), static_cast<int>(p), static_cast<int>(d));
   g.priors = pi;
@@ -129,7 +135,8 @@ py::array_t<double> tpgmm_covariances(const TpGmm& g) {
     for (py::ssize_t f = 0; f < p; ++f)
       for (py::ssize_t r = 0; r < d; ++r)
         for (py::ssize_t c = 0; c < d; ++c)
-          out[((i * p + f) * d + r) * d + c] = g.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(f)](r, c);
+          out[((i * p + f) * d + r) * d + c] =
+              g.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(f)](r, c);
   return a;
 }
 
@@ -142,10 +149,10 @@ struct EmKwargs {
   double init_regularization;
 };
 
-#define RLFD_EM_ARGS                                                                                                  \
-  py::kw_only(), py::arg("init") = "kmeans", py::arg("seed") = 1, py::arg("regularization") = 1e-6,                    \
-      py::arg("tolerance") = 1e-4, py::arg("min_iterations") = 5, py::arg("max_iterations") = 200,                       \
-      py::arg("kmeans_restarts") = 3, py::arg("time_column") = 0, py::arg("init_regularization") = 1e-6
+#define RLFD_EM_ARGS                                                                                          \
+  py::kw_only(), py::arg("init") = "kmeans", py::arg("seed") = 1, py::arg("regularization") = 1e-6,           \
+                 py::arg("tolerance") = 1e-4, py::arg("min_iterations") = 5, py::arg("max_iterations") = 200, \
+                 py::arg("kmeans_restarts") = 3, py::arg("time_column") = 0, py::arg("init_regularization") = 1e-6
 
 rlfd::EmOptions<double> em_options(const EmKwargs& a, const char* fn, bool allow_given) {
   rlfd::EmOptions<double> o;
@@ -158,20 +165,24 @@ rlfd::EmOptions<double> em_options(const EmKwargs& a, const char* fn, bool allow
     } else if (s == "time_bins_pbdlib") {
       o.init = rlfd::EmInit::kTimeBinsPbdlib;
     } else {
-      bad_argument(fn, "init", "must be 'kmeans', 'time_bins', 'time_bins_pbdlib'" +
-                                   std::string(allow_given ? " or an initial model" : "") + ", got '" + s + "'");
+      bad_argument(fn, "init",
+                   "must be 'kmeans', 'time_bins', 'time_bins_pbdlib'" +
+                       std::string(allow_given ? " or an initial model" : "") + ", got '" + s + "'");
     }
   } else if (allow_given) {
     o.init = rlfd::EmInit::kGiven;
   } else {
-    bad_argument(fn, "init", "must be 'kmeans', 'time_bins' or 'time_bins_pbdlib' (a sweep over K cannot start from one model)");
+    bad_argument(fn, "init",
+                 "must be 'kmeans', 'time_bins' or 'time_bins_pbdlib' (a sweep over K cannot start from one model)");
   }
   const py::object neg = a.seed.attr("__lt__")(0);
   if (py::cast<bool>(neg) || py::cast<bool>(a.seed.attr("__ge__")(py::int_(1).attr("__lshift__")(64)))) {
-    bad_argument(fn, "seed", "must be in [0, 2**64), got " + py::cast<std::string>(py::handle(a.seed).attr("__repr__")()));
+    bad_argument(fn, "seed",
+                 "must be in [0, 2**64), got " + py::cast<std::string>(py::handle(a.seed).attr("__repr__")()));
   }
   o.seed = py::cast<std::uint64_t>(a.seed);
-  if (!(a.regularization >= 0) || !std::isfinite(a.regularization)) bad_argument(fn, "regularization", "must be finite and >= 0");
+  if (!(a.regularization >= 0) || !std::isfinite(a.regularization))
+    bad_argument(fn, "regularization", "must be finite and >= 0");
   if (!(a.init_regularization >= 0) || !std::isfinite(a.init_regularization)) {
     bad_argument(fn, "init_regularization", "must be finite and >= 0");
   }
@@ -180,7 +191,8 @@ rlfd::EmOptions<double> em_options(const EmKwargs& a, const char* fn, bool allow
   if (a.min_iterations < 0 || a.min_iterations > a.max_iterations) {
     bad_argument(fn, "min_iterations", "must be in [0, max_iterations], got " + std::to_string(a.min_iterations));
   }
-  if (a.kmeans_restarts < 1) bad_argument(fn, "kmeans_restarts", "must be >= 1, got " + std::to_string(a.kmeans_restarts));
+  if (a.kmeans_restarts < 1)
+    bad_argument(fn, "kmeans_restarts", "must be >= 1, got " + std::to_string(a.kmeans_restarts));
   if (a.time_column < 0) bad_argument(fn, "time_column", "must be >= 0, got " + std::to_string(a.time_column));
   o.regularization = a.regularization;
   o.init_regularization = a.init_regularization;
@@ -201,8 +213,9 @@ void check_components(int k, Eigen::Index n, const char* fn, const char* name) {
 
 void check_time_column(const rlfd::EmOptions<double>& o, Eigen::Index dims, const char* fn) {
   if ((o.init == rlfd::EmInit::kTimeBins || o.init == rlfd::EmInit::kTimeBinsPbdlib) && o.time_row >= dims) {
-    bad_argument(fn, "time_column", "(" + std::to_string(o.time_row) + ") is not a column of the data (" +
-                                        std::to_string(dims) + " columns)");
+    bad_argument(
+        fn, "time_column",
+        "(" + std::to_string(o.time_row) + ") is not a column of the data (" + std::to_string(dims) + " columns)");
   }
 }
 
@@ -217,10 +230,13 @@ rlfd::GmmFit<double> fit_gmm_py(const py::handle& x_obj, const py::object& k_obj
     o.initial_model = py::cast<Gmm>(kw.init);
     k = o.initial_model.num_components();
     if (o.initial_model.dim() != x.rows()) {
-      bad_argument(fn, "init", "has dimension " + std::to_string(o.initial_model.dim()) + ", X has " + std::to_string(x.rows()) + " columns");
+      bad_argument(fn, "init",
+                   "has dimension " + std::to_string(o.initial_model.dim()) + ", X has " + std::to_string(x.rows()) +
+                       " columns");
     }
     if (!k_obj.is_none() && py::cast<int>(k_obj) != k) {
-      bad_argument(fn, "n_components", "(" + std::string(py::str(k_obj)) + ") differs from the initial model's " + std::to_string(k));
+      bad_argument(fn, "n_components",
+                   "(" + std::string(py::str(k_obj)) + ") differs from the initial model's " + std::to_string(k));
     }
   } else {
     if (k_obj.is_none()) bad_argument(fn, "n_components", "is needed unless init is a GaussianMixture");
@@ -237,8 +253,9 @@ rlfd::TpgmmFit<double> fit_tpgmm_py(const py::handle& data_obj, const py::object
   for (std::size_t p = 1; p < data.size(); ++p)
     if (data[p].rows() != data[0].rows() || data[p].cols() != data[0].cols()) {
       bad_argument(fn, ("frame_data[" + std::to_string(p) + "]").c_str(),
-                   "has shape (" + std::to_string(data[p].cols()) + ", " + std::to_string(data[p].rows()) + "), frame_data[0] (" +
-                       std::to_string(data[0].cols()) + ", " + std::to_string(data[0].rows()) + ")");
+                   "has shape (" + std::to_string(data[p].cols()) + ", " + std::to_string(data[p].rows()) +
+                       "), frame_data[0] (" + std::to_string(data[0].cols()) + ", " + std::to_string(data[0].rows()) +
+                       ")");
     }
   const rlfd::EmOptions<double> o = em_options(kw, fn, true);
   check_time_column(o, data[0].rows(), fn);
@@ -246,8 +263,10 @@ rlfd::TpgmmFit<double> fit_tpgmm_py(const py::handle& data_obj, const py::object
     if (!py::isinstance<TpGmm>(kw.init)) bad_argument(fn, "init", "must be a string or a TaskParameterizedGmm");
     const TpGmm initial = py::cast<TpGmm>(kw.init);
     if (initial.num_frames() != static_cast<int>(data.size()) || initial.dim() != data[0].rows()) {
-      bad_argument(fn, "init", "has " + std::to_string(initial.num_frames()) + " frames of dimension " + std::to_string(initial.dim()) +
-                                   ", frame_data " + std::to_string(data.size()) + " of " + std::to_string(data[0].rows()));
+      bad_argument(fn, "init",
+                   "has " + std::to_string(initial.num_frames()) + " frames of dimension " +
+                       std::to_string(initial.dim()) + ", frame_data " + std::to_string(data.size()) + " of " +
+                       std::to_string(data[0].rows()));
     }
     if (!k_obj.is_none() && py::cast<int>(k_obj) != initial.num_components()) {
       bad_argument(fn, "n_components", "differs from the initial model's " + std::to_string(initial.num_components()));
@@ -265,9 +284,11 @@ rlfd::TpgmmFit<double> fit_tpgmm_py(const py::handle& data_obj, const py::object
 
 void check_range(int k_min, int k_max, Eigen::Index n, const char* fn) {
   if (k_min < 1) bad_argument(fn, "k_min", "must be >= 1, got " + std::to_string(k_min));
-  if (k_max < k_min) bad_argument(fn, "k_max", "must be >= k_min (" + std::to_string(k_min) + "), got " + std::to_string(k_max));
+  if (k_max < k_min)
+    bad_argument(fn, "k_max", "must be >= k_min (" + std::to_string(k_min) + "), got " + std::to_string(k_max));
   if (k_max > n) {
-    bad_argument(fn, "k_max", "(" + std::to_string(k_max) + ") exceeds the number of samples (" + std::to_string(n) + ")");
+    bad_argument(fn, "k_max",
+                 "(" + std::to_string(k_max) + ") exceeds the number of samples (" + std::to_string(n) + ")");
   }
 }
 
@@ -279,37 +300,48 @@ py::list status_list(const std::vector<rlfd::EmStatus>& s) {
 
 template <typename Selection>
 void bind_curve(py::class_<Selection>& c) {
-  c.def_property_readonly("best_n_components", [](const Selection& s) { return s.curve.best_num_components; },
-                          "K of the lowest BIC among the fits that are not degenerate.")
-      .def_property_readonly("best_index", [](const Selection& s) { return s.curve.best_index; },
-                             "Index of that K in the curve's arrays.")
-      .def_property_readonly("n_components", [](const Selection& s) { return list_out(s.curve.num_components); },
-                             "The K values swept, in order.")
-      .def_property_readonly("log_likelihood", [](const Selection& s) { return list_out(s.curve.log_likelihood); },
-                             "Total log-likelihood of each fit.")
-      .def_property_readonly("n_parameters", [](const Selection& s) { return list_out(s.curve.num_parameters); },
-                             "Free parameters of each fit, (K-1) + K*P*(D + D(D+1)/2).")
-      .def_property_readonly("bic", [](const Selection& s) { return list_out(s.curve.bic); },
-                             "BIC = -2 LL + n_parameters ln N of each fit.")
-      .def_property_readonly("status", [](const Selection& s) { return status_list(s.curve.status); },
-                             "EM status of each fit.")
-      .def_property_readonly("iterations", [](const Selection& s) { return list_out(s.curve.iterations); },
-                             "EM iterations of each fit.");
+  c.def_property_readonly(
+       "best_n_components", [](const Selection& s) { return s.curve.best_num_components; },
+       "K of the lowest BIC among the fits that are not degenerate.")
+      .def_property_readonly(
+          "best_index", [](const Selection& s) { return s.curve.best_index; }, "Index of that K in the curve's arrays.")
+      .def_property_readonly(
+          "n_components", [](const Selection& s) { return list_out(s.curve.num_components); },
+          "The K values swept, in order.")
+      .def_property_readonly(
+          "log_likelihood", [](const Selection& s) { return list_out(s.curve.log_likelihood); },
+          "Total log-likelihood of each fit.")
+      .def_property_readonly(
+          "n_parameters", [](const Selection& s) { return list_out(s.curve.num_parameters); },
+          "Free parameters of each fit, (K-1) + K*P*(D + D(D+1)/2).")
+      .def_property_readonly(
+          "bic", [](const Selection& s) { return list_out(s.curve.bic); },
+          "BIC = -2 LL + n_parameters ln N of each fit.")
+      .def_property_readonly(
+          "status", [](const Selection& s) { return status_list(s.curve.status); }, "EM status of each fit.")
+      .def_property_readonly(
+          "iterations", [](const Selection& s) { return list_out(s.curve.iterations); }, "EM iterations of each fit.");
 }
 
 template <typename Fit>
 void bind_fit(py::class_<Fit>& c) {
-  c.def_property_readonly("status", [](const Fit& f) { return std::string(rlfd::to_string(f.result.status)); },
-                          "'converged', 'max_iterations' or 'degenerate' (the last valid model is kept).")
-      .def_property_readonly("iterations", [](const Fit& f) { return f.result.iterations; }, "M-steps performed.")
-      .def_property_readonly("log_likelihood", [](const Fit& f) { return f.result.log_likelihood; },
-                             "Total log-likelihood of the returned model, sum over samples of ln p(x).")
-      .def_property_readonly("avg_log_likelihood", [](const Fit& f) { return f.result.average_log_likelihood; },
-                             "log_likelihood divided by the number of samples.")
-      .def_property_readonly("log_likelihood_history", [](const Fit& f) { return list_out(f.result.log_likelihood_history); },
-                             "Average log-likelihood of the parameters before each M-step.")
-      .def_property_readonly("message", [](const Fit& f) { return f.result.message; },
-                             "What went wrong when status is 'degenerate' (else empty).");
+  c.def_property_readonly(
+       "status", [](const Fit& f) { return std::string(rlfd::to_string(f.result.status)); },
+       "'converged', 'max_iterations' or 'degenerate' (the last valid model is kept).")
+      .def_property_readonly(
+          "iterations", [](const Fit& f) { return f.result.iterations; }, "M-steps performed.")
+      .def_property_readonly(
+          "log_likelihood", [](const Fit& f) { return f.result.log_likelihood; },
+          "Total log-likelihood of the returned model, sum over samples of ln p(x).")
+      .def_property_readonly(
+          "avg_log_likelihood", [](const Fit& f) { return f.result.average_log_likelihood; },
+          "log_likelihood divided by the number of samples.")
+      .def_property_readonly(
+          "log_likelihood_history", [](const Fit& f) { return list_out(f.result.log_likelihood_history); },
+          "Average log-likelihood of the parameters before each M-step.")
+      .def_property_readonly(
+          "message", [](const Fit& f) { return f.result.message; },
+          "What went wrong when status is 'degenerate' (else empty).");
 }
 
 /// A list of frames: TaskFrame objects or (A, b) pairs.
@@ -357,7 +389,9 @@ std::vector<Frame> model_frames_arg(const py::handle& obj, int frames, int dim, 
 std::vector<int> dims_arg(const std::vector<int>& v, int dim, const char* fn, const char* name) {
   if (v.empty()) bad_argument(fn, name, "is empty");
   for (int d : v)
-    if (d < 0 || d >= dim) bad_argument(fn, name, "has " + std::to_string(d) + ", not a dimension of the " + std::to_string(dim) + "-D model");
+    if (d < 0 || d >= dim)
+      bad_argument(fn, name,
+                   "has " + std::to_string(d) + ", not a dimension of the " + std::to_string(dim) + "-D model");
   return v;
 }
 
@@ -368,7 +402,8 @@ std::pair<Eigen::MatrixXd, bool> predict_inputs(const py::handle& obj, int n_in,
   Eigen::MatrixXd x;
   bool single = false;
   if (a.ndim() == 0 || (a.ndim() == 1 && n_in > 1)) {
-    if (a.size() != n_in) bad_argument(fn, "x", "must have " + std::to_string(n_in) + " input values, got shape " + shape_text(a));
+    if (a.size() != n_in)
+      bad_argument(fn, "x", "must have " + std::to_string(n_in) + " input values, got shape " + shape_text(a));
     single = true;
     x.resize(n_in, 1);
   } else if (a.ndim() == 1) {
@@ -376,8 +411,9 @@ std::pair<Eigen::MatrixXd, bool> predict_inputs(const py::handle& obj, int n_in,
   } else if (a.ndim() == 2 && a.shape(1) == n_in) {
     x.resize(n_in, a.shape(0));
   } else {
-    bad_argument(fn, "x", "must be one input (" + std::to_string(n_in) + " numbers) or an (n, " + std::to_string(n_in) +
-                              ") array, got shape " + shape_text(a));
+    bad_argument(fn, "x",
+                 "must be one input (" + std::to_string(n_in) + " numbers) or an (n, " + std::to_string(n_in) +
+                     ") array, got shape " + shape_text(a));
   }
   if (x.size() > 0) std::memcpy(x.data(), a.data(), static_cast<std::size_t>(x.size()) * sizeof(double));
   for (Eigen::Index i = 0; i < x.size(); ++i)
@@ -430,8 +466,12 @@ struct PyTpGmr {
   rlfd::TpGmr<double> gmr;
   rlfd::TpGmr<double>::Workspace ws;
   int frames, dim, n_in, n_out;
-  PyTpGmr(const TpGmm& model, const std::vector<int>& in, const std::vector<int>& out, const rlfd::TpReproductionOptions<double>& o)
-      : gmr(model, in, out, o), frames(model.num_frames()), dim(model.dim()), n_in(static_cast<int>(in.size())),
+  PyTpGmr(const TpGmm& model, const std::vector<int>& in, const std::vector<int>& out,
+          const rlfd::TpReproductionOptions<double>& o)
+      : gmr(model, in, out, o),
+        frames(model.num_frames()),
+        dim(model.dim()),
+        n_in(static_cast<int>(in.size())),
         n_out(static_cast<int>(out.size())) {
     ws = gmr.make_workspace();
   }
@@ -449,7 +489,8 @@ struct PyGmr {
 rlfd::GmrOptions<double> gmr_options(double reg, int quat, int n_out, const char* fn) {
   if (!(reg >= 0) || !std::isfinite(reg)) bad_argument(fn, "output_regularization", "must be finite and >= 0");
   if (quat < -1 || (quat >= 0 && quat + 4 > n_out)) {
-    bad_argument(fn, "quaternion_output", "must be -1 or the position of 4 output dimensions, got " + std::to_string(quat));
+    bad_argument(fn, "quaternion_output",
+                 "must be -1 or the position of 4 output dimensions, got " + std::to_string(quat));
   }
   rlfd::GmrOptions<double> o;
   o.output_regularization = reg;
@@ -477,10 +518,12 @@ void bind_learn(py::module_& m) {
   py::class_<Gmm>(m, "GaussianMixture",
                   "A mixture of K Gaussians in D dimensions with full covariances: priors (K,), means (K, D), "
                   "covariances (K, D, D).")
-      .def(py::init(&make_gmm), py::arg("priors"), py::arg("means"), py::arg("covariances"),
-           "A mixture from its parameters; raises ValueError unless the shapes agree, every value is finite, the priors "
-           "are >= 0 and sum to one and every covariance is symmetric positive definite.")
-      .def_property_readonly("priors", [](const Gmm& g) { return vector_out(g.priors); }, "Priors pi_i, shape (K,).")
+      .def(
+          py::init(&make_gmm), py::arg("priors"), py::arg("means"), py::arg("covariances"),
+          "A mixture from its parameters; raises ValueError unless the shapes agree, every value is finite, the priors "
+          "are >= 0 and sum to one and every covariance is symmetric positive definite.")
+      .def_property_readonly(
+          "priors", [](const Gmm& g) { return vector_out(g.priors); }, "Priors pi_i, shape (K,).")
       .def_property_readonly("means", &gmm_means, "Means mu_i, shape (K, D).")
       .def_property_readonly("covariances", &gmm_covariances, "Covariances Sigma_i, shape (K, D, D).")
       .def_property_readonly("n_components", &Gmm::num_components, "K.")
@@ -494,7 +537,8 @@ void bind_learn(py::module_& m) {
           },
           py::arg("X"), "Total log-likelihood sum_n ln sum_i pi_i N(x_n | mu_i, Sigma_i) of the rows of X (n, D).")
       .def("__repr__", [](const Gmm& g) {
-        return "GaussianMixture(n_components=" + std::to_string(g.num_components()) + ", dim=" + std::to_string(g.dim()) + ")";
+        return "GaussianMixture(n_components=" + std::to_string(g.num_components()) +
+               ", dim=" + std::to_string(g.dim()) + ")";
       });
 
   py::class_<TpGmm>(m, "TaskParameterizedGmm",
@@ -502,7 +546,8 @@ void bind_learn(py::module_& m) {
                     "(frame-local): priors (K,), means (K, P, D), covariances (K, P, D, D).")
       .def(py::init(&make_tpgmm), py::arg("priors"), py::arg("means"), py::arg("covariances"),
            "A TP-GMM from its parameters; raises ValueError on inconsistent shapes or invalid values.")
-      .def_property_readonly("priors", [](const TpGmm& g) { return vector_out(g.priors); }, "Priors, shape (K,).")
+      .def_property_readonly(
+          "priors", [](const TpGmm& g) { return vector_out(g.priors); }, "Priors, shape (K,).")
       .def_property_readonly("means", &tpgmm_means, "Frame-local means, shape (K, P, D).")
       .def_property_readonly("covariances", &tpgmm_covariances, "Frame-local covariances, shape (K, P, D, D).")
       .def_property_readonly("n_components", &TpGmm::num_components, "K.")
@@ -511,7 +556,8 @@ void bind_learn(py::module_& m) {
       .def(
           "frame_mixture",
           [](const TpGmm& g, int p) {
-            if (p < 0 || p >= g.num_frames()) bad_argument("TaskParameterizedGmm.frame_mixture", "p", "is not a frame index");
+            if (p < 0 || p >= g.num_frames())
+              bad_argument("TaskParameterizedGmm.frame_mixture", "p", "is not a frame index");
             return Gmm(g.frame_mixture(p));
           },
           py::arg("p"), "Frame p's marginal as a GaussianMixture (shared priors, frame-p Gaussians).")
@@ -533,8 +579,8 @@ void bind_learn(py::module_& m) {
           },
           py::arg("frame_data"), "Total log-likelihood of frame data (one (n, D) array per frame).")
       .def("__repr__", [](const TpGmm& g) {
-        return "TaskParameterizedGmm(n_components=" + std::to_string(g.num_components()) + ", n_frames=" +
-               std::to_string(g.num_frames()) + ", dim=" + std::to_string(g.dim()) + ")";
+        return "TaskParameterizedGmm(n_components=" + std::to_string(g.num_components()) +
+               ", n_frames=" + std::to_string(g.num_frames()) + ", dim=" + std::to_string(g.dim()) + ")";
       });
 
   // ------------------------------------------------------------------ task frames
@@ -555,9 +601,12 @@ void bind_learn(py::module_& m) {
           py::arg("position"), py::arg("quaternion"),
           "The frame of a pose for the 8-D layout [t, x, y, z, qw, qx, qy, qz]: A = blockdiag(1, R(q), L(q)), "
           "b = [0, p, 0]. The quaternion (w, x, y, z) is normalised.")
-      .def_property_readonly("A", [](const Frame& f) { return matrix_out(f.A); }, "Linear part, (D, D).")
-      .def_property_readonly("b", [](const Frame& f) { return vector_out(f.b); }, "Offset, (D,).")
-      .def_property_readonly("dim", [](const Frame& f) { return f.dim(); }, "D.")
+      .def_property_readonly(
+          "A", [](const Frame& f) { return matrix_out(f.A); }, "Linear part, (D, D).")
+      .def_property_readonly(
+          "b", [](const Frame& f) { return vector_out(f.b); }, "Offset, (D,).")
+      .def_property_readonly(
+          "dim", [](const Frame& f) { return f.dim(); }, "D.")
       .def(
           "to_local",
           [](const Frame& f, const py::handle& x) {
@@ -579,7 +628,9 @@ void bind_learn(py::module_& m) {
         const char* fn = "frame_data";
         const auto demos = sample_list_arg(demos_obj, fn, "demos");
         if (!py::isinstance<py::sequence>(frames_obj) || py::len(frames_obj) != demos.size()) {
-          bad_argument(fn, "frames", "must be a list with one list of frames per demonstration (" + std::to_string(demos.size()) + ")");
+          bad_argument(
+              fn, "frames",
+              "must be a list with one list of frames per demonstration (" + std::to_string(demos.size()) + ")");
         }
         const py::sequence fs = py::reinterpret_borrow<py::sequence>(frames_obj);
         std::vector<std::vector<Frame>> frames;
@@ -587,14 +638,16 @@ void bind_learn(py::module_& m) {
           const std::string name = "frames[" + std::to_string(m_i) + "]";
           frames.push_back(frame_list_arg(fs[m_i], fn, name.c_str()));
           if (demos[m_i].rows() != demos[0].rows()) {
-            bad_argument(fn, ("demos[" + std::to_string(m_i) + "]").c_str(), "has another number of columns than demos[0]");
+            bad_argument(fn, ("demos[" + std::to_string(m_i) + "]").c_str(),
+                         "has another number of columns than demos[0]");
           }
           if (frames.back().empty() || frames.back().size() != frames[0].size()) {
             bad_argument(fn, name.c_str(), "must have as many frames as frames[0] (at least one)");
           }
           for (std::size_t p = 0; p < frames.back().size(); ++p)
             if (frames.back()[p].dim() != demos[0].rows()) {
-              bad_argument(fn, (name + "[" + std::to_string(p) + "]").c_str(), "does not have the demonstrations' dimension");
+              bad_argument(fn, (name + "[" + std::to_string(p) + "]").c_str(),
+                           "does not have the demonstrations' dimension");
             }
         }
         const std::size_t p_count = frames[0].size();
@@ -619,10 +672,13 @@ void bind_learn(py::module_& m) {
 
   // ------------------------------------------------------------------ EM
   py::class_<rlfd::GmmFit<double>> gmm_fit(m, "GmmFit", "A GMM learned by EM and the numerical outcome of EM.");
-  gmm_fit.def_property_readonly("model", [](const rlfd::GmmFit<double>& f) { return f.model; }, "The GaussianMixture.");
+  gmm_fit.def_property_readonly(
+      "model", [](const rlfd::GmmFit<double>& f) { return f.model; }, "The GaussianMixture.");
   bind_fit(gmm_fit);
-  py::class_<rlfd::TpgmmFit<double>> tpgmm_fit(m, "TpgmmFit", "A TP-GMM learned by EM and the numerical outcome of EM.");
-  tpgmm_fit.def_property_readonly("model", [](const rlfd::TpgmmFit<double>& f) { return f.model; }, "The TaskParameterizedGmm.");
+  py::class_<rlfd::TpgmmFit<double>> tpgmm_fit(m, "TpgmmFit",
+                                               "A TP-GMM learned by EM and the numerical outcome of EM.");
+  tpgmm_fit.def_property_readonly(
+      "model", [](const rlfd::TpgmmFit<double>& f) { return f.model; }, "The TaskParameterizedGmm.");
   bind_fit(tpgmm_fit);
 
   m.def(
@@ -650,19 +706,23 @@ void bind_learn(py::module_& m) {
       "while EM runs. Returns a TpgmmFit.");
 
   py::class_<rlfd::GmmSelection<double>> gmm_sel(m, "GmmSelection", "A BIC sweep over K of GMMs and its best fit.");
-  gmm_sel.def_property_readonly("best", [](const rlfd::GmmSelection<double>& s) { return s.best; }, "The GmmFit of lowest BIC.");
+  gmm_sel.def_property_readonly(
+      "best", [](const rlfd::GmmSelection<double>& s) { return s.best; }, "The GmmFit of lowest BIC.");
   bind_curve(gmm_sel);
-  py::class_<rlfd::TpgmmSelection<double>> tp_sel(m, "TpgmmSelection", "A BIC sweep over K of TP-GMMs and its best fit.");
-  tp_sel.def_property_readonly("best", [](const rlfd::TpgmmSelection<double>& s) { return s.best; }, "The TpgmmFit of lowest BIC.");
+  py::class_<rlfd::TpgmmSelection<double>> tp_sel(m, "TpgmmSelection",
+                                                  "A BIC sweep over K of TP-GMMs and its best fit.");
+  tp_sel.def_property_readonly(
+      "best", [](const rlfd::TpgmmSelection<double>& s) { return s.best; }, "The TpgmmFit of lowest BIC.");
   bind_curve(tp_sel);
 
   m.def(
       "select_gmm_components",
-      [](const py::handle& x_obj, int k_min, int k_max, const py::object& init, const py::int_& seed, double reg, double tol,
-         int min_it, int max_it, int restarts, int time_column, double init_reg) {
+      [](const py::handle& x_obj, int k_min, int k_max, const py::object& init, const py::int_& seed, double reg,
+         double tol, int min_it, int max_it, int restarts, int time_column, double init_reg) {
         const char* fn = "select_gmm_components";
         const Eigen::MatrixXd x = samples_arg(x_obj, fn, "X");
-        const auto o = em_options(EmKwargs{init, seed, reg, tol, min_it, max_it, restarts, time_column, init_reg}, fn, false);
+        const auto o =
+            em_options(EmKwargs{init, seed, reg, tol, min_it, max_it, restarts, time_column, init_reg}, fn, false);
         check_time_column(o, x.rows(), fn);
         check_range(k_min, k_max, x.cols(), fn);
         py::gil_scoped_release release;
@@ -674,15 +734,16 @@ void bind_learn(py::module_& m) {
       "Returns a GmmSelection; RuntimeError if every fit was degenerate.");
   m.def(
       "select_tpgmm_components",
-      [](const py::handle& d_obj, int k_min, int k_max, const py::object& init, const py::int_& seed, double reg, double tol,
-         int min_it, int max_it, int restarts, int time_column, double init_reg) {
+      [](const py::handle& d_obj, int k_min, int k_max, const py::object& init, const py::int_& seed, double reg,
+         double tol, int min_it, int max_it, int restarts, int time_column, double init_reg) {
         const char* fn = "select_tpgmm_components";
         const auto data = sample_list_arg(d_obj, fn, "frame_data");
         for (std::size_t p = 1; p < data.size(); ++p)
           if (data[p].rows() != data[0].rows() || data[p].cols() != data[0].cols()) {
             bad_argument(fn, ("frame_data[" + std::to_string(p) + "]").c_str(), "has another shape than frame_data[0]");
           }
-        const auto o = em_options(EmKwargs{init, seed, reg, tol, min_it, max_it, restarts, time_column, init_reg}, fn, false);
+        const auto o =
+            em_options(EmKwargs{init, seed, reg, tol, min_it, max_it, restarts, time_column, init_reg}, fn, false);
         check_time_column(o, data[0].rows(), fn);
         check_range(k_min, k_max, data[0].cols(), fn);
         py::gil_scoped_release release;
@@ -693,38 +754,46 @@ void bind_learn(py::module_& m) {
       "(K-1) + K P (D + D(D+1)/2). Returns a TpgmmSelection.");
 
   m.def("mixture_num_parameters", &rlfd::mixture_num_parameters, py::arg("n_components"), py::arg("dim"),
-        py::arg("n_frames") = 1, "Free parameters of a K-component (TP-)GMM with full covariances: (K-1) + K P (D + D(D+1)/2).");
+        py::arg("n_frames") = 1,
+        "Free parameters of a K-component (TP-)GMM with full covariances: (K-1) + K P (D + D(D+1)/2).");
   m.def(
-      "bic", [](double ll, long long n_params, long long n) { return rlfd::bic(ll, n_params, static_cast<Eigen::Index>(n)); },
-      py::arg("log_likelihood"), py::arg("n_parameters"), py::arg("n_samples"), "BIC = -2 LL + n_parameters ln(n_samples).");
+      "bic",
+      [](double ll, long long n_params, long long n) { return rlfd::bic(ll, n_params, static_cast<Eigen::Index>(n)); },
+      py::arg("log_likelihood"), py::arg("n_parameters"), py::arg("n_samples"),
+      "BIC = -2 LL + n_parameters ln(n_samples).");
 
   // ------------------------------------------------------------------ GMR
   py::class_<PyGmr>(m, "Gmr",
                     "Gaussian mixture regression from a mixture's input dimensions to its output dimensions: the "
                     "conditional mean and covariance, and the derivative of the mean.")
-      .def(py::init([](const Gmm& model, const std::vector<int>& in, const std::vector<int>& out, double reg, int quat) {
-             const char* fn = "Gmr";
-             dims_arg(in, model.dim(), fn, "input_dims");
-             dims_arg(out, model.dim(), fn, "output_dims");
-             return std::make_unique<PyGmr>(model, in, out, gmr_options(reg, quat, static_cast<int>(out.size()), fn));
-           }),
-           py::arg("model"), py::arg("input_dims"), py::arg("output_dims"), py::kw_only(), py::arg("output_regularization") = 0.0,
-           py::arg("quaternion_output") = -1,
-           "GMR for a GaussianMixture. input_dims, output_dims: disjoint dimension indices. output_regularization is "
-           "added to the output covariance's diagonal; quaternion_output: the position, within the outputs, of a "
-           "(w, x, y, z) block whose mean is re-normalised (-1: none).")
-      .def_property_readonly("n_components", [](const PyGmr& g) { return g.gmr.num_components(); }, "K.")
-      .def_property_readonly("input_dim", [](const PyGmr& g) { return g.gmr.input_dim(); }, "Number of inputs.")
-      .def_property_readonly("output_dim", [](const PyGmr& g) { return g.gmr.output_dim(); }, "Number of outputs.")
+      .def(
+          py::init([](const Gmm& model, const std::vector<int>& in, const std::vector<int>& out, double reg, int quat) {
+            const char* fn = "Gmr";
+            dims_arg(in, model.dim(), fn, "input_dims");
+            dims_arg(out, model.dim(), fn, "output_dims");
+            return std::make_unique<PyGmr>(model, in, out, gmr_options(reg, quat, static_cast<int>(out.size()), fn));
+          }),
+          py::arg("model"), py::arg("input_dims"), py::arg("output_dims"), py::kw_only(),
+          py::arg("output_regularization") = 0.0, py::arg("quaternion_output") = -1,
+          "GMR for a GaussianMixture. input_dims, output_dims: disjoint dimension indices. output_regularization is "
+          "added to the output covariance's diagonal; quaternion_output: the position, within the outputs, of a "
+          "(w, x, y, z) block whose mean is re-normalised (-1: none).")
+      .def_property_readonly(
+          "n_components", [](const PyGmr& g) { return g.gmr.num_components(); }, "K.")
+      .def_property_readonly(
+          "input_dim", [](const PyGmr& g) { return g.gmr.input_dim(); }, "Number of inputs.")
+      .def_property_readonly(
+          "output_dim", [](const PyGmr& g) { return g.gmr.output_dim(); }, "Number of outputs.")
       .def(
           "predict",
           [](PyGmr& g, const py::handle& x, bool derivative, bool return_status) {
             const auto [xs, single] = predict_inputs(x, g.gmr.input_dim(), "Gmr.predict");
-            return predict_all(xs, single, g.gmr.output_dim(), derivative, return_status,
-                               [&](const Eigen::VectorXd& xi, Eigen::VectorXd& mu, Eigen::MatrixXd& c, Eigen::MatrixXd& j, bool d) {
-                                 if (!d) return g.gmr.predict(xi, mu, c, g.ws);
-                                 return g.gmr.predict(xi, mu, c, j, g.ws);
-                               });
+            return predict_all(
+                xs, single, g.gmr.output_dim(), derivative, return_status,
+                [&](const Eigen::VectorXd& xi, Eigen::VectorXd& mu, Eigen::MatrixXd& c, Eigen::MatrixXd& j, bool d) {
+                  if (!d) return g.gmr.predict(xi, mu, c, g.ws);
+                  return g.gmr.predict(xi, mu, c, j, g.ws);
+                });
           },
           py::arg("x"), py::kw_only(), py::arg("derivative") = false, py::arg("return_status") = false,
           "GMR at x: (mean, covariance[, dmean_dx][, status]). x is one input (a number, or input_dim numbers) or "
@@ -734,8 +803,8 @@ void bind_learn(py::module_& m) {
   py::class_<PyTpGmr>(m, "TpGmr",
                       "TP-GMR, the paper's reproduction: the product of the frame Gaussians for the current frames "
                       "(Eq. 4), then GMR from the input dimensions (time) to the outputs.")
-      .def(py::init([](const TpGmm& model, const std::vector<int>& in, const std::vector<int>& out, const py::object& frames,
-                       double reg, int quat, bool orthogonal, bool skip) {
+      .def(py::init([](const TpGmm& model, const std::vector<int>& in, const std::vector<int>& out,
+                       const py::object& frames, double reg, int quat, bool orthogonal, bool skip) {
              const char* fn = "TpGmr";
              dims_arg(in, model.dim(), fn, "input_dims");
              dims_arg(out, model.dim(), fn, "output_dims");
@@ -750,9 +819,9 @@ void bind_learn(py::module_& m) {
              }
              return g;
            }),
-           py::arg("model"), py::arg("input_dims"), py::arg("output_dims"), py::arg("frames") = py::none(), py::kw_only(),
-           py::arg("output_regularization") = 0.0, py::arg("quaternion_output") = -1, py::arg("orthogonal_frames") = false,
-           py::arg("skip_negligible_components") = false,
+           py::arg("model"), py::arg("input_dims"), py::arg("output_dims"), py::arg("frames") = py::none(),
+           py::kw_only(), py::arg("output_regularization") = 0.0, py::arg("quaternion_output") = -1,
+           py::arg("orthogonal_frames") = false, py::arg("skip_negligible_components") = false,
            "TP-GMR for a TaskParameterizedGmm; frames (one TaskFrame per model frame) default to identities. "
            "orthogonal_frames: every A is orthogonal (rigid frames), so no inversion. skip_negligible_components: "
            "form a component's product only when its time activation can matter (one input dimension only).")
@@ -761,15 +830,21 @@ void bind_learn(py::module_& m) {
           [](PyTpGmr& g, const py::handle& frames) {
             const auto f = model_frames_arg(frames, g.frames, g.dim, "TpGmr.set_frames", "frames");
             for (std::size_t p = 0; p < f.size(); ++p)
-              if (!g.gmr.set_frame(static_cast<int>(p), f[p])) bad_argument("TpGmr.set_frames", "frames", "were refused");
+              if (!g.gmr.set_frame(static_cast<int>(p), f[p]))
+                bad_argument("TpGmr.set_frames", "frames", "were refused");
             return std::string(product_status_name(g.gmr.update()));
           },
-          py::arg("frames"), "New task frames (one per model frame); recomputes the product. Returns the product's status.")
-      .def_property_readonly("n_frames", [](const PyTpGmr& g) { return g.frames; }, "P.")
-      .def_property_readonly("input_dim", [](const PyTpGmr& g) { return g.n_in; }, "Number of inputs.")
-      .def_property_readonly("output_dim", [](const PyTpGmr& g) { return g.n_out; }, "Number of outputs.")
+          py::arg("frames"),
+          "New task frames (one per model frame); recomputes the product. Returns the product's status.")
       .def_property_readonly(
-          "product", [](PyTpGmr& g) {
+          "n_frames", [](const PyTpGmr& g) { return g.frames; }, "P.")
+      .def_property_readonly(
+          "input_dim", [](const PyTpGmr& g) { return g.n_in; }, "Number of inputs.")
+      .def_property_readonly(
+          "output_dim", [](const PyTpGmr& g) { return g.n_out; }, "Number of outputs.")
+      .def_property_readonly(
+          "product",
+          [](PyTpGmr& g) {
             g.gmr.update();
             return Gmm(g.gmr.product().product());
           },
@@ -778,14 +853,16 @@ void bind_learn(py::module_& m) {
           "predict",
           [](PyTpGmr& g, const py::handle& x, bool derivative, bool return_status) {
             const auto [xs, single] = predict_inputs(x, g.n_in, "TpGmr.predict");
-            return predict_all(xs, single, g.n_out, derivative, return_status,
-                               [&](const Eigen::VectorXd& xi, Eigen::VectorXd& mu, Eigen::MatrixXd& c, Eigen::MatrixXd& j, bool d) {
-                                 if (!d) return g.gmr.predict(xi, mu, c, g.ws);
-                                 return g.gmr.predict(xi, mu, c, j, g.ws);
-                               });
+            return predict_all(
+                xs, single, g.n_out, derivative, return_status,
+                [&](const Eigen::VectorXd& xi, Eigen::VectorXd& mu, Eigen::MatrixXd& c, Eigen::MatrixXd& j, bool d) {
+                  if (!d) return g.gmr.predict(xi, mu, c, g.ws);
+                  return g.gmr.predict(xi, mu, c, j, g.ws);
+                });
           },
           py::arg("x"), py::kw_only(), py::arg("derivative") = false, py::arg("return_status") = false,
-          "TP-GMR at x for the current frames: (mean, covariance[, dmean_dx][, status]), single or vectorised as Gmr.predict.");
+          "TP-GMR at x for the current frames: (mean, covariance[, dmean_dx][, status]), single or vectorised as "
+          "Gmr.predict.");
 }
 
 }  // namespace rlfd_python

@@ -45,7 +45,8 @@ inline py::array as_float_array(const py::handle& obj, const char* fn, const cha
       bad_argument(fn, name, "must be a float64 array, got dtype " + std::string(py::str(a.dtype())));
     }
     if (!(a.flags() & py::array::c_style)) {
-      bad_argument(fn, name, "must be C-contiguous, got a strided view (numpy.ascontiguousarray makes a C-contiguous copy)");
+      bad_argument(fn, name,
+                   "must be C-contiguous, got a strided view (numpy.ascontiguousarray makes a C-contiguous copy)");
     }
     return a;
   }
@@ -111,8 +112,8 @@ inline Eigen::MatrixXd matrix_arg(const py::handle& obj, const char* fn, const c
                                   Eigen::Index cols = -1) {
   const py::array a = as_float_array(obj, fn, name);
   if (a.ndim() != 2 || (rows >= 0 && a.shape(0) != rows) || (cols >= 0 && a.shape(1) != cols)) {
-    const std::string want = rows >= 0 && cols >= 0 ? "(" + std::to_string(rows) + ", " + std::to_string(cols) + ")"
-                                                    : std::string("2-D");
+    const std::string want =
+        rows >= 0 && cols >= 0 ? "(" + std::to_string(rows) + ", " + std::to_string(cols) + ")" : std::string("2-D");
     bad_argument(fn, name, "must have shape " + want + ", got shape " + shape_text(a));
   }
   require_finite(a, fn, name);
@@ -127,8 +128,8 @@ inline Eigen::VectorXd vector_arg(const py::handle& obj, const char* fn, const c
   const py::array a = as_float_array(obj, fn, name);
   if (a.ndim() > 1 || (size >= 0 && a.size() != size)) {
     bad_argument(fn, name,
-                 "must be a vector of " + (size >= 0 ? std::to_string(size) : std::string("n")) + " numbers, got shape " +
-                     shape_text(a));
+                 "must be a vector of " + (size >= 0 ? std::to_string(size) : std::string("n")) +
+                     " numbers, got shape " + shape_text(a));
   }
   if (finite) require_finite(a, fn, name);
   Eigen::VectorXd v(a.size());
@@ -150,7 +151,8 @@ inline std::vector<Eigen::MatrixXd> sample_list_arg(const py::handle& obj, const
   }
   const py::sequence seq = py::reinterpret_borrow<py::sequence>(obj);
   if (seq.size() < min_count) {
-    bad_argument(fn, name, "needs at least " + std::to_string(min_count) + " arrays, got " + std::to_string(seq.size()));
+    bad_argument(fn, name,
+                 "needs at least " + std::to_string(min_count) + " arrays, got " + std::to_string(seq.size()));
   }
   std::vector<Eigen::MatrixXd> out;
   out.reserve(seq.size());

@@ -67,16 +67,21 @@ TEST_CASE("rlfd fk agrees with the KDL reference rows", "[cli][fk]") {
       std::string q;
       for (int j = 0; j < 7; ++j) q += ' ' + rlfd::format_number(table.values(r, 1 + j));
       for (const std::string frame : {"tcp", "tool0"}) {
-        const Run run = rlfd_cli("fk --arm " + arm + " --geometry " + geometry + " --frame " + frame + " --jacobian" + q);
+        const Run run =
+            rlfd_cli("fk --arm " + arm + " --geometry " + geometry + " --frame " + frame + " --jacobian" + q);
         REQUIRE(run.exit_code == 0);
         const Eigen::Index base = table.column(frame + "_x");
-        for (int k = 0; k < 3; ++k) CHECK(run.number("position", static_cast<std::size_t>(k)) == Approx(table.values(r, base + k)).margin(1e-10));
-        for (int k = 0; k < 4; ++k) CHECK(run.number("quaternion", static_cast<std::size_t>(k)) == Approx(table.values(r, base + 3 + k)).margin(1e-10));
+        for (int k = 0; k < 3; ++k)
+          CHECK(run.number("position", static_cast<std::size_t>(k)) == Approx(table.values(r, base + k)).margin(1e-10));
+        for (int k = 0; k < 4; ++k)
+          CHECK(run.number("quaternion", static_cast<std::size_t>(k)) ==
+                Approx(table.values(r, base + 3 + k)).margin(1e-10));
         if (frame == "tcp") {
           for (int i = 0; i < 6; ++i)
             for (int j = 0; j < 7; ++j)
               CHECK(run.number("jacobian_row_" + std::to_string(i + 1), static_cast<std::size_t>(j)) ==
-                    Approx(table.values(r, table.column("J_" + std::to_string(i) + "_" + std::to_string(j)))).margin(1e-9));
+                    Approx(table.values(r, table.column("J_" + std::to_string(i) + "_" + std::to_string(j))))
+                        .margin(1e-9));
         }
       }
     }
@@ -85,7 +90,8 @@ TEST_CASE("rlfd fk agrees with the KDL reference rows", "[cli][fk]") {
   CHECK(json.exit_code == 0);
   CHECK_THAT(json.out, Catch::StartsWith("{\"arm\":\"yumi-left\"") && Catch::Contains("\"position\":["));
   CHECK_THAT(rlfd_cli("fk --arm yumi-left 0 0 0").err, Catch::Contains("expected 7 joint angles"));
-  CHECK_THAT(rlfd_cli("fk --arm yumi-left 0 0 0 0 0 0 x").err, Catch::Contains("joint angle Q7: expected a finite number"));
+  CHECK_THAT(rlfd_cli("fk --arm yumi-left 0 0 0 0 0 0 x").err,
+             Catch::Contains("joint angle Q7: expected a finite number"));
   CHECK_THAT(rlfd_cli("fk --arm abb 0 0 0 0 0 0 0").err, Catch::Contains("--arm must be yumi-left or yumi-right"));
 }
 
@@ -110,7 +116,8 @@ TEST_CASE("rlfd dtw agrees with the naive recursion and writes the path", "[cli]
   const Run weighted = rlfd_cli("dtw " + dir.file("a.csv") + " " + dir.file("b.csv") + " --weights 4,0.25,1");
   REQUIRE(weighted.exit_code == 0);
   const Eigen::RowVector3d s = w.cwiseSqrt().transpose();
-  CHECK(weighted.number("cost") == Approx(naive_dtw(a.array().rowwise() * s.array(), b.array().rowwise() * s.array())).epsilon(1e-12));
+  CHECK(weighted.number("cost") ==
+        Approx(naive_dtw(a.array().rowwise() * s.array(), b.array().rowwise() * s.array())).epsilon(1e-12));
   CHECK_THAT(rlfd_cli("dtw " + dir.file("a.csv")).err, Catch::Contains("expected two files"));
   CHECK_THAT(rlfd_cli("dtw " + dir.file("a.csv") + " " + dir.file("b.csv") + " --weights 1,2").err,
              Catch::Contains("--weights has 2 values for 3 columns"));
@@ -125,7 +132,8 @@ TEST_CASE("rlfd align writes aligned pose demonstrations and weights", "[cli][al
     for (int k = 0; k < n; ++k) {
       const double s = static_cast<double>(k) / (n - 1), warped = std::pow(s, 1.0 + 0.2 * d);
       const double angle = 1.2 * warped;
-      demo.row(k) << s * 2.0, 0.3 + 0.2 * warped, 0.1 * std::sin(3 * warped), 0.2, std::cos(angle / 2), 0, std::sin(angle / 2), 0;
+      demo.row(k) << s * 2.0, 0.3 + 0.2 * warped, 0.1 * std::sin(3 * warped), 0.2, std::cos(angle / 2), 0,
+          std::sin(angle / 2), 0;
     }
     const std::string path = dir.file("demo" + std::to_string(d) + ".csv");
     rlfd::write_csv(path, {"t", "x", "y", "z", "qw", "qx", "qy", "qz"}, demo);
@@ -163,8 +171,10 @@ TEST_CASE("rlfd gmm-fit with pbdlib's time init reproduces pbdlib's EM (gmr01)",
   if (!have_peer("pbdlib-oracle/gmr01")) return;
   const std::string data = peer_dir() + "/pbdlib-oracle/gmr01";
   const rlfd::test::TempDir dir;
-  const Run run = rlfd_cli("gmm-fit " + data + "/demos.csv --columns t,x1,x2 --components 4 --init time-pbdlib --reg 1e-4 "
-                           "--tol 1e-4 --min-iterations 6 --max-iterations 99 --out " + dir.file("g.model"));
+  const Run run = rlfd_cli("gmm-fit " + data +
+                           "/demos.csv --columns t,x1,x2 --components 4 --init time-pbdlib --reg 1e-4 "
+                           "--tol 1e-4 --min-iterations 6 --max-iterations 99 --out " +
+                           dir.file("g.model"));
   INFO(run.err);
   REQUIRE(run.exit_code == 0);
   CHECK(run.number("iterations") == 33);
@@ -183,7 +193,8 @@ TEST_CASE("rlfd gmm-fit with pbdlib's time init reproduces pbdlib's EM (gmr01)",
   }
   // BIC by hand from the printed log-likelihood: n_params = (K-1) + K (D + D(D+1)/2) = 3 + 4*9.
   CHECK(run.number("bic") == Approx(-2 * run.number("log_likelihood") + 39 * std::log(1000.0)).epsilon(1e-12));
-  const Run sweep = rlfd_cli("gmm-fit " + data + "/demos.csv --columns t,x1,x2 --components auto:1-4 --init time-pbdlib --reg 1e-4");
+  const Run sweep =
+      rlfd_cli("gmm-fit " + data + "/demos.csv --columns t,x1,x2 --components auto:1-4 --init time-pbdlib --reg 1e-4");
   REQUIRE(sweep.exit_code == 0);
   double best = 1e300;
   for (int k = 1; k <= 4; ++k) best = std::min(best, sweep.number("bic_" + std::to_string(k)));
@@ -201,13 +212,16 @@ TEST_CASE("rlfd tpgmm-fit and reproduce match pbdlib's TP-GMR (tpgmr01)", "[cli]
     for (Eigen::Index r = 0; r < demos.values.rows(); ++r)
       if (demos.values(r, 0) == d) rows.push_back(r);
     Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), 3);
-    for (std::size_t k = 0; k < rows.size(); ++k) m.row(static_cast<Eigen::Index>(k)) = demos.values.block(rows[k], 2, 1, 3);
+    for (std::size_t k = 0; k < rows.size(); ++k)
+      m.row(static_cast<Eigen::Index>(k)) = demos.values.block(rows[k], 2, 1, 3);
     const std::string path = dir.file("demo" + std::to_string(d) + ".csv");
     rlfd::write_csv(path, {"t", "x1", "x2"}, m);
     files += ' ' + path;
   }
-  const Run fit = rlfd_cli("tpgmm-fit --frames " + data + "/frames.csv --components 3 --init time-pbdlib --reg 1e-4 "
-                           "--tol 1e-5 --min-iterations 6 --max-iterations 99 --out " + dir.file("tp.model") + files);
+  const Run fit = rlfd_cli("tpgmm-fit --frames " + data +
+                           "/frames.csv --components 3 --init time-pbdlib --reg 1e-4 "
+                           "--tol 1e-5 --min-iterations 6 --max-iterations 99 --out " +
+                           dir.file("tp.model") + files);
   INFO(fit.err);
   REQUIRE(fit.exit_code == 0);
   CHECK(fit.number("frames") == 2);
@@ -233,7 +247,8 @@ TEST_CASE("rlfd tpgmm-fit and reproduce match pbdlib's TP-GMR (tpgmr01)", "[cli]
         times.push_back(expected.values(k, 2));
         exp_rows.push_back(k);
       }
-    rlfd::write_csv(dir.file("t.csv"), {"t"}, Eigen::Map<const Eigen::VectorXd>(times.data(), static_cast<Eigen::Index>(times.size())));
+    rlfd::write_csv(dir.file("t.csv"), {"t"},
+                    Eigen::Map<const Eigen::VectorXd>(times.data(), static_cast<Eigen::Index>(times.size())));
     const Run rep = rlfd_cli("reproduce " + dir.file("tp.model") + " --frames " + dir.file("frames.csv") + " --times " +
                              dir.file("t.csv") + " --reg 1e-8 --full-cov --out " + dir.file("traj.csv"));
     INFO("reproduction " << r << ": " << rep.err);

@@ -72,7 +72,9 @@ Eigen::Vector3d vector_of(const CliRun& run, const std::string& name) {
 TEST_CASE("rlfd esf equals the dense-sampled minimum of the point field along the axis", "[cli][esf]") {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> unit(-1.0, 1.0), positive(0.0, 1.0);
-  auto random_vector = [&](double scale) -> Eigen::Vector3d { return Eigen::Vector3d(unit(rng), unit(rng), unit(rng)) * scale; };
+  auto random_vector = [&](double scale) -> Eigen::Vector3d {
+    return Eigen::Vector3d(unit(rng), unit(rng), unit(rng)) * scale;
+  };
   int checked = 0;
   for (int trial = 0; trial < 24; ++trial) {
     EsfScene scene;
@@ -166,9 +168,11 @@ TEST_CASE("rlfd esf refuses bad arguments, naming the option", "[cli][esf][error
   const std::vector<Case> cases = {
       {"esf" + obstacle, "'rlfd esf' needs --capsule"},
       {"esf" + capsule, "'rlfd esf' needs --obstacle"},
-      {"esf --capsule 0,0,0,1,0,0" + obstacle, "--capsule: expected 7 comma-separated numbers ax,ay,az,bx,by,bz,radius, got 6"},
+      {"esf --capsule 0,0,0,1,0,0" + obstacle,
+       "--capsule: expected 7 comma-separated numbers ax,ay,az,bx,by,bz,radius, got 6"},
       {"esf --capsule 0,0,0,1,0,0,0.1,2" + obstacle, "--capsule: expected 7 comma-separated numbers"},
-      {"esf" + capsule + " --obstacle 0.5,0.4,0.1", "--obstacle: expected 7 comma-separated numbers cx,cy,cz,radius,vx,vy,vz, got 3"},
+      {"esf" + capsule + " --obstacle 0.5,0.4,0.1",
+       "--obstacle: expected 7 comma-separated numbers cx,cy,cz,radius,vx,vy,vz, got 3"},
       {"esf" + capsule + obstacle + " --omega 1,2", "--omega: expected 3 comma-separated numbers wx,wy,wz, got 2"},
       {"esf" + capsule + obstacle + " --velocity-a 1,,2", "--velocity-a vy: expected a finite number, got ''"},
       {"esf" + capsule + " --obstacle nan,0.4,0,0.1,0,0,0", "--obstacle cx: expected a finite number, got 'nan'"},
@@ -215,9 +219,11 @@ struct SimScene {
     const Chain chain;
     Chain::Data data;
     const Eigen::Matrix3d R_frame = rlfd::quat_to_rotation(frame_quaternion);
-    const Eigen::Vector4d conj_frame(frame_quaternion(0), -frame_quaternion(1), -frame_quaternion(2), -frame_quaternion(3));
-    std::string model = "rlfd-model 1\ntype tpgmm\ndim 8\nframes 1\ncomponents 3\ncolumns t x y z qw qx qy qz\n"
-                        "input_dims 0\ninput_range 0 1\nframe_layout pose\nregularization 1e-06\n";
+    const Eigen::Vector4d conj_frame(frame_quaternion(0), -frame_quaternion(1), -frame_quaternion(2),
+                                     -frame_quaternion(3));
+    std::string model =
+        "rlfd-model 1\ntype tpgmm\ndim 8\nframes 1\ncomponents 3\ncolumns t x y z qw qx qy qz\n"
+        "input_dims 0\ninput_range 0 1\nframe_layout pose\nregularization 1e-06\n";
     for (std::size_t i = 0; i < 3; ++i) {
       const Joints q = q_a + times[i] * (q_b - q_a);
       chain.forward_kinematics(q, data);
@@ -227,8 +233,8 @@ struct SimScene {
       // Frame-local mean: A^-1 (x - b), A = blockdiag(1, R, L(q_frame)).
       const Eigen::Vector3d p_local = R_frame.transpose() * (data.p_tool - frame_position);
       const Eigen::Vector4d q_local = rlfd::quat_multiply(conj_frame, q_world);
-      model += "component " + std::to_string(i + 1) + "\nprior " + rlfd::format_number(1.0 / 3.0) +
-               "\nframe 1\nmean " + rlfd::format_number(times[i]);
+      model += "component " + std::to_string(i + 1) + "\nprior " + rlfd::format_number(1.0 / 3.0) + "\nframe 1\nmean " +
+               rlfd::format_number(times[i]);
       for (int d = 0; d < 3; ++d) model += " " + rlfd::format_number(p_local(d));
       for (int d = 0; d < 4; ++d) model += " " + rlfd::format_number(q_local(d));
       model += "\ncovariance\n";
@@ -246,9 +252,7 @@ struct SimScene {
   }
 
   std::string file(const std::string& name) const { return dir.file(name); }
-  std::string q0() const {
-    return list_of({q_a(0), q_a(1), q_a(2), q_a(3), q_a(4), q_a(5), q_a(6)});
-  }
+  std::string q0() const { return list_of({q_a(0), q_a(1), q_a(2), q_a(3), q_a(4), q_a(5), q_a(6)}); }
   std::string command(const std::string& extra) const {
     return "simulate " + file("task.model") + " --frames " + file("frames.csv") + " --q0 " + q0() + " " + extra;
   }
@@ -290,7 +294,8 @@ std::string obstacle_csv(const std::vector<std::pair<int, std::vector<Waypoint>>
   for (const auto& [id, track] : obstacles)
     for (const auto& w : track)
       text += rlfd::format_number(w.t) + "," + std::to_string(id) + "," + rlfd::format_number(w.p.x()) + "," +
-              rlfd::format_number(w.p.y()) + "," + rlfd::format_number(w.p.z()) + "," + rlfd::format_number(w.radius) + "\n";
+              rlfd::format_number(w.p.y()) + "," + rlfd::format_number(w.p.z()) + "," + rlfd::format_number(w.radius) +
+              "\n";
   return text;
 }
 
@@ -311,9 +316,31 @@ double clearance_at(const Joints& q, const Eigen::Vector3d& center, double radiu
   return best;
 }
 
-const std::vector<std::string> kCycleColumns = {
-    "t",  "q1", "q2", "q3", "q4", "q5", "q6", "q7",   "x",    "y",       "z",   "qw",  "qx",
-    "qy", "qz", "xn", "yn", "zn", "mode", "k", "esf_min", "closest_capsule", "closest_obstacle", "clearance", "status"};
+const std::vector<std::string> kCycleColumns = {"t",
+                                                "q1",
+                                                "q2",
+                                                "q3",
+                                                "q4",
+                                                "q5",
+                                                "q6",
+                                                "q7",
+                                                "x",
+                                                "y",
+                                                "z",
+                                                "qw",
+                                                "qx",
+                                                "qy",
+                                                "qz",
+                                                "xn",
+                                                "yn",
+                                                "zn",
+                                                "mode",
+                                                "k",
+                                                "esf_min",
+                                                "closest_capsule",
+                                                "closest_obstacle",
+                                                "clearance",
+                                                "status"};
 
 }  // namespace
 
@@ -366,7 +393,8 @@ TEST_CASE("rlfd simulate follows the model's target with a far obstacle and writ
   // --duration not a whole number of --dt: rounded down; --json prints the same summary.
   const CliRun json = rlfd_cli(scene.command("--dt 0.03 --duration 1 --json --out " + scene.file("c2.csv")));
   REQUIRE(json.exit_code == 0);
-  CHECK_THAT(json.out, Catch::StartsWith("{\"cycles\":33,\"controller\":\"paper\",\"obstacles\":0,\"min_esf\":\"none\""));
+  CHECK_THAT(json.out,
+             Catch::StartsWith("{\"cycles\":33,\"controller\":\"paper\",\"obstacles\":0,\"min_esf\":\"none\""));
   CHECK(rlfd::read_csv(scene.file("c2.csv")).values.rows() == 33);
 }
 
@@ -381,8 +409,9 @@ TEST_CASE("rlfd simulate: an obstacle crossing the arm, interpolated and held, u
   rlfd::test::write_text(scene.file("obstacles.csv"), obstacle_csv({{7, crossing}, {2, still}}));
   const Chain chain;
   for (const std::string controller : {"no-avoidance", "clik-only", "paper"}) {
-    const CliRun run = rlfd_cli(scene.command("--obstacles " + scene.file("obstacles.csv") + " --controller " + controller +
-                                              " --dt 0.01 --duration 1.2 --out " + scene.file("cycles.csv")));
+    const CliRun run =
+        rlfd_cli(scene.command("--obstacles " + scene.file("obstacles.csv") + " --controller " + controller +
+                               " --dt 0.01 --duration 1.2 --out " + scene.file("cycles.csv")));
     INFO(controller << ": " << run.err);
     REQUIRE(run.exit_code == 0);
     CHECK(run.number("cycles") == 120);
@@ -427,7 +456,7 @@ TEST_CASE("rlfd simulate: an obstacle crossing the arm, interpolated and held, u
       CHECK(modes[0] == 120);  // the task alone, whatever the obstacles do
       CHECK(collisions > 0);   // the obstacle passes through the gripper
     } else {
-      CHECK(modes[0] < 120);   // the obstacle's approach switches the mode
+      CHECK(modes[0] < 120);  // the obstacle's approach switches the mode
     }
     if (controller == "clik-only") CHECK(modes[2] + modes[3] == 0);  // never the variant or a stop
     if (controller == "paper") CHECK(modes[3] > 0);  // ESF_min <= 0 as the obstacle hits: protective stop
@@ -453,15 +482,19 @@ TEST_CASE("rlfd simulate refuses bad files and arguments, naming them", "[cli][s
       {scene.command("--dt 0.5 --duration 0.2 --out " + out), "--duration 0.2 is shorter than one --dt", 2},
       {scene.command("--dt 0.02 --out " + out), "'rlfd simulate' needs --duration", 2},
       {scene.command("--dt 0.02 --duration 0.2"), "'rlfd simulate' needs --out", 2},
-      {scene.command("--controller fast" + timing), "--controller must be paper, clik-only or no-avoidance, got 'fast'", 2},
+      {scene.command("--controller fast" + timing), "--controller must be paper, clik-only or no-avoidance, got 'fast'",
+       2},
       {"simulate " + scene.file("task.model") + " --frames " + scene.file("frames.csv") + " --q0 0,0,0,0,0,0" + timing,
        "--q0: expected 7 comma-separated numbers q1,q2,q3,q4,q5,q6,q7, got 6", 2},
-      {"simulate " + scene.file("task.model") + " --frames " + scene.file("frames.csv") + " --q0 0,0,0,0,0,0,x" + timing,
+      {"simulate " + scene.file("task.model") + " --frames " + scene.file("frames.csv") + " --q0 0,0,0,0,0,0,x" +
+           timing,
        "--q0 q7: expected a finite number, got 'x'", 2},
-      {"simulate " + scene.file("task.model") + " --frames " + scene.file("frames.csv") + " --q0 0,1.5,0,0,0,0,0" + timing,
+      {"simulate " + scene.file("task.model") + " --frames " + scene.file("frames.csv") + " --q0 0,1.5,0,0,0,0,0" +
+           timing,
        "--q0 q2 = 1.5 is outside the joint's limits", 2},
       {"simulate --frames " + scene.file("frames.csv") + " --q0 " + scene.q0() + timing, "expected one MODEL file", 2},
-      {"simulate " + scene.file("nope.model") + " --frames " + scene.file("frames.csv") + " --q0 " + scene.q0() + timing,
+      {"simulate " + scene.file("nope.model") + " --frames " + scene.file("frames.csv") + " --q0 " + scene.q0() +
+           timing,
        "nope.model: cannot open the model file", 1},
       {"simulate " + scene.file("task.model") + " --frames " + scene.file("nope.csv") + " --q0 " + scene.q0() + timing,
        "nope.csv: cannot open", 1},
@@ -474,9 +507,12 @@ TEST_CASE("rlfd simulate refuses bad files and arguments, naming them", "[cli][s
        "o3.csv:3: radius must be >= 0, got -0.1", 1},
       {scene.command(obstacles("o4.csv", "t,id,x,y,z,radius\n0,1.5,0.5,0.2,0.3,0.1\n") + timing),
        "o4.csv:2: id must be a whole number", 1},
-      {scene.command(obstacles("o5.csv", "t,id,x,y,z,radius\n0,1,0.5,0.2,0.3,0.1\n0,2,1,1,1,0.1\n0,1,0.5,0.2,0.3,0.1\n") + timing),
+      {scene.command(
+           obstacles("o5.csv", "t,id,x,y,z,radius\n0,1,0.5,0.2,0.3,0.1\n0,2,1,1,1,0.1\n0,1,0.5,0.2,0.3,0.1\n") +
+           timing),
        "o5.csv:4: t = 0 of obstacle 1 is not after its previous row (line 2, t = 0)", 1},
-      {scene.command(obstacles("o6.csv", "t,id,x,y,z\n0,1,0.5,0.2,0.3\n") + timing), "o6.csv: no column named 'radius'", 1},
+      {scene.command(obstacles("o6.csv", "t,id,x,y,z\n0,1,0.5,0.2,0.3\n") + timing), "o6.csv: no column named 'radius'",
+       1},
       {scene.command(obstacles("o7.csv", "t,id,x,y,z,radius\n") + timing), "o7.csv: expected at least 1 data row", 1},
   };
   for (const auto& c : cases) {

@@ -10,7 +10,8 @@ Scalar arcsine(Scalar x) noexcept {
 }
 
 template <typename Scalar>
-void pose_strip(const Scalar* a, Eigen::Index na, const Scalar* b, Eigen::Index nb, Scalar* out, Eigen::Index count) noexcept {
+void pose_strip(const Scalar* a, Eigen::Index na, const Scalar* b, Eigen::Index nb, Scalar* out,
+                Eigen::Index count) noexcept {
   rlfd::detail::dtw_pose_strip(a, na, b, nb, out, count);
 }
 
@@ -24,7 +25,8 @@ void euclidean_strip(const Scalar* a, const Scalar* b, Scalar w, Scalar* out, Ei
 template float arcsine<float>(float) noexcept;
 template double arcsine<double>(double) noexcept;
 template void pose_strip<float>(const float*, Eigen::Index, const float*, Eigen::Index, float*, Eigen::Index) noexcept;
-template void pose_strip<double>(const double*, Eigen::Index, const double*, Eigen::Index, double*, Eigen::Index) noexcept;
+template void pose_strip<double>(const double*, Eigen::Index, const double*, Eigen::Index, double*,
+                                 Eigen::Index) noexcept;
 template void euclidean_strip<float>(const float*, const float*, float, float*, Eigen::Index) noexcept;
 template void euclidean_strip<double>(const double*, const double*, double, double*, Eigen::Index) noexcept;
 

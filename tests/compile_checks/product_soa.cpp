@@ -15,11 +15,12 @@ bool product(rlfd::detail::RigidProductSoa<Scalar>& soa, const std::vector<Eigen
   return soa.compute(bt, c, means, covs, valid);
 }
 
-#define RLFD_CHECK_PRODUCT(Scalar)                                                                                  \
-  template bool product<Scalar>(rlfd::detail::RigidProductSoa<Scalar>&, const std::vector<Eigen::Matrix<Scalar, 8, 8>>&, \
-                                const std::vector<Eigen::Matrix<Scalar, 8, 1>>&, int, int, const Eigen::Matrix<Scalar, 8, 8>*, \
-                                const Eigen::Matrix<Scalar, 8, 1>*, Eigen::Matrix<Scalar, 8, 1>*,                    \
-                                Eigen::Matrix<Scalar, 8, 8>*, std::vector<bool>&);
+#define RLFD_CHECK_PRODUCT(Scalar)                                                                      \
+  template bool product<Scalar>(rlfd::detail::RigidProductSoa<Scalar>&,                                 \
+                                const std::vector<Eigen::Matrix<Scalar, 8, 8>>&,                        \
+                                const std::vector<Eigen::Matrix<Scalar, 8, 1>>&, int, int,              \
+                                const Eigen::Matrix<Scalar, 8, 8>*, const Eigen::Matrix<Scalar, 8, 1>*, \
+                                Eigen::Matrix<Scalar, 8, 1>*, Eigen::Matrix<Scalar, 8, 8>*, std::vector<bool>&);
 RLFD_CHECK_PRODUCT(float)
 RLFD_CHECK_PRODUCT(double)
 

@@ -31,7 +31,8 @@ template <typename Arm>
 Eigen::Matrix<double, Arm::dof, 1> random_q(std::mt19937& rng) {
   Eigen::Matrix<double, Arm::dof, 1> q;
   for (int i = 0; i < Arm::dof; ++i) {
-    std::uniform_real_distribution<double> u(Arm::q_min[static_cast<std::size_t>(i)], Arm::q_max[static_cast<std::size_t>(i)]);
+    std::uniform_real_distribution<double> u(Arm::q_min[static_cast<std::size_t>(i)],
+                                             Arm::q_max[static_cast<std::size_t>(i)]);
     q(i) = u(rng);
   }
   return q;
@@ -67,12 +68,15 @@ TEST_CASE("angular_velocity_from_quaternion_rate matches finite differences of a
   const Eigen::Vector3d w(0.3, -1.1, 0.7);
   const Eigen::Vector4d q0 = rlfd::quat_normalized(Eigen::Vector4d(0.4, 0.1, -0.7, 0.2));
   const double t = 0.37, h = 1e-6;
-  auto q_at = [&](double s) { return Eigen::Vector4d(rlfd::quat_multiply(rlfd::quat_exp(Eigen::Vector3d(s * w)), q0)); };
+  auto q_at = [&](double s) {
+    return Eigen::Vector4d(rlfd::quat_multiply(rlfd::quat_exp(Eigen::Vector3d(s * w)), q0));
+  };
   const Eigen::Vector4d qdot = (q_at(t + h) - q_at(t - h)) / (2 * h);
   const Eigen::Vector3d got = rlfd::angular_velocity_from_quaternion_rate(q_at(t), qdot);
   CHECK((got - w).norm() < 1e-8);
   // Scale-invariant: 3 q and 3 q̇ describe the same motion.
-  const Eigen::Vector3d scaled = rlfd::angular_velocity_from_quaternion_rate(Eigen::Vector4d(3 * q_at(t)), Eigen::Vector4d(3 * qdot));
+  const Eigen::Vector3d scaled =
+      rlfd::angular_velocity_from_quaternion_rate(Eigen::Vector4d(3 * q_at(t)), Eigen::Vector4d(3 * qdot));
   CHECK((scaled - w).norm() < 1e-8);
 }
 
@@ -96,7 +100,7 @@ TEST_CASE("DlsSolver: σ_min and the damping rule against the SVD over random Yu
     Eigen::JacobiSVD<Eigen::MatrixXd> svd{Eigen::MatrixXd(J)};
     const double smin = svd.singularValues()(5);
     INFO("trial " << trial << " sigma_min " << smin << " estimate " << dls.sigma_min());
-    CHECK(dls.sigma_min() >= smin * (1 - 1e-9));  // a Rayleigh quotient: never below
+    CHECK(dls.sigma_min() >= smin * (1 - 1e-9));    // a Rayleigh quotient: never below
     CHECK(dls.sigma_min() <= smin * 1.02 + 1e-12);  // one warm-started step per call, 20 calls
     const double lambda2 = smin < params.singular_threshold
                                ? (1 - smin * smin / (params.singular_threshold * params.singular_threshold)) *
@@ -164,10 +168,11 @@ TEMPLATE_TEST_CASE("Null space: J (I − J†J) q̇0 ≈ 0 away from singulariti
     for (int i = 0; i < 6; ++i) v(i) = S(n(rng));
     for (S k : {S(0), S(0.3), S(1)}) {
       const Eigen::Matrix<S, 7, 1> direct =
-          k * dls.solve(v) + (Eigen::Matrix<S, 7, 7>::Identity() - k * (Eigen::Matrix<S, 7, 7>::Identity() - N)) * qdot0;
+          k * dls.solve(v) +
+          (Eigen::Matrix<S, 7, 7>::Identity() - k * (Eigen::Matrix<S, 7, 7>::Identity() - N)) * qdot0;
       const Eigen::Matrix<S, 7, 1> fused = dls.command(v, qdot0, k);
-      CHECK((direct - fused).norm() <= S(1e3) * std::numeric_limits<S>::epsilon() * (S(1) + direct.norm()) /
-                                           (dls.sigma_min() + S(1e-3)));
+      CHECK((direct - fused).norm() <=
+            S(1e3) * std::numeric_limits<S>::epsilon() * (S(1) + direct.norm()) / (dls.sigma_min() + S(1e-3)));
     }
   }
   CHECK(checked > 100);

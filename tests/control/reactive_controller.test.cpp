@@ -73,8 +73,8 @@ rlfd::Obstacle<double> obstacle_where(const Vec7& q, const Eigen::Vector3d& dir,
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("Controller: the YuMi converges to a still target pose (no obstacles)", "[control][controller]", float,
-                   double) {
+TEMPLATE_TEST_CASE("Controller: the YuMi converges to a still target pose (no obstacles)", "[control][controller]",
+                   float, double) {
   using S = TestType;
   using Q = Eigen::Matrix<S, 7, 1>;
   const auto model = rlfd::test::still_task<Arm, S>(kOther.cast<S>(), 3, 2);
@@ -190,8 +190,8 @@ TEST_CASE("Controller, null-space row: ρ1 < ESF_min ≤ ρ0, q̇ = q̇_T + (I �
   s.clik.feed_forward = false;
   rlfd::ReactiveController<Arm> c(model, s);
   double esf = 0;
-  const rlfd::Obstacle<double> o =
-      obstacle_where(kHome, Eigen::Vector3d(0.2, 1.0, 0.3), 0.03, [](double e) { return e <= 0.26; }, &esf);
+  const rlfd::Obstacle<double> o = obstacle_where(
+      kHome, Eigen::Vector3d(0.2, 1.0, 0.3), 0.03, [](double e) { return e <= 0.26; }, &esf);
   REQUIRE(esf > 0.2);
   const auto& cmd = c.step(0.5, kHome, &o, 1, 0.001);
   REQUIRE(cmd.status == rlfd::ControlStatus::kOk);
@@ -223,8 +223,10 @@ TEST_CASE("Controller, variant row: ESF_min ≤ ρ1, k of Eq. (17), q̇ = k q̇_
   rlfd::ReactiveController<Arm> c(model, s);
   double e1 = 0, e2 = 0;
   const Eigen::Vector3d dir(0.2, 1.0, 0.3);
-  const rlfd::Obstacle<double> o1 = obstacle_where(kHome, dir, 0.03, [](double e) { return e <= 0.19; }, &e1);
-  const rlfd::Obstacle<double> o2 = obstacle_where(kHome, dir, 0.03, [](double e) { return e <= 0.12; }, &e2);
+  const rlfd::Obstacle<double> o1 = obstacle_where(
+      kHome, dir, 0.03, [](double e) { return e <= 0.19; }, &e1);
+  const rlfd::Obstacle<double> o2 = obstacle_where(
+      kHome, dir, 0.03, [](double e) { return e <= 0.12; }, &e2);
   const auto first = c.step(0.5, kHome, &o1, 1, 0.001);  // first cycle: k = k_last = 1
   CHECK(first.mode == rlfd::ControlMode::kVariant);
   CHECK(first.k == 1.0);
@@ -260,8 +262,10 @@ TEST_CASE("Controller with keep_orientation: the variant relaxes the position ro
   rlfd::ReactiveController<Arm> c(model, s);
   double e1 = 0, e2 = 0;
   const Eigen::Vector3d dir(0.2, 1.0, 0.3);
-  const rlfd::Obstacle<double> o1 = obstacle_where(kHome, dir, 0.03, [](double e) { return e <= 0.19; }, &e1);
-  const rlfd::Obstacle<double> o2 = obstacle_where(kHome, dir, 0.03, [](double e) { return e <= 0.08; }, &e2);
+  const rlfd::Obstacle<double> o1 = obstacle_where(
+      kHome, dir, 0.03, [](double e) { return e <= 0.19; }, &e1);
+  const rlfd::Obstacle<double> o2 = obstacle_where(
+      kHome, dir, 0.03, [](double e) { return e <= 0.08; }, &e2);
   c.step(0.5, kHome, Vec7::Zero(), &o1, 1, 0.001);
   const auto& cmd = c.step(0.5, kHome, Vec7::Zero(), &o2, 1, 0.001);
   REQUIRE(cmd.mode == rlfd::ControlMode::kVariant);
@@ -315,8 +319,10 @@ TEST_CASE("Controller: outside the tube while ESF_min ≤ ρ1 resets k towards 1
   rlfd::ReactiveController<Arm> c(model, s);
   double e1 = 0, e2 = 0;
   const Eigen::Vector3d dir(0.2, 1.0, 0.3);
-  const rlfd::Obstacle<double> o1 = obstacle_where(kHome, dir, 0.03, [](double e) { return e <= 0.25; }, &e1);
-  const rlfd::Obstacle<double> o2 = obstacle_where(kHome, dir, 0.03, [](double e) { return e <= 0.05; }, &e2);
+  const rlfd::Obstacle<double> o1 = obstacle_where(
+      kHome, dir, 0.03, [](double e) { return e <= 0.25; }, &e1);
+  const rlfd::Obstacle<double> o2 = obstacle_where(
+      kHome, dir, 0.03, [](double e) { return e <= 0.05; }, &e2);
   c.step(0.5, kHome, Vec7::Zero(), &o1, 1, 0.001);
   const auto cmd = c.step(0.5, kHome, Vec7::Zero(), &o2, 1, 0.001);
   CHECK(cmd.outside_tube);
@@ -543,8 +549,8 @@ TEST_CASE("Controller setup refuses bad settings and models, naming them", "[con
   CHECK_THROWS_WITH(rlfd::ReactiveController<Arm>(wrong), Catch::Contains("dimension 8"));
 }
 
-TEMPLATE_TEST_CASE("Controller: update_frames and step are noexcept and allocation-free", "[control][controller][no_alloc]",
-                   float, double) {
+TEMPLATE_TEST_CASE("Controller: update_frames and step are noexcept and allocation-free",
+                   "[control][controller][no_alloc]", float, double) {
   using S = TestType;
   using C = rlfd::ReactiveController<Arm, S>;
   const auto model = rlfd::test::joint_path_task<Arm, S>(kHome.cast<S>(), kOther.cast<S>(), 6, 3);
@@ -567,7 +573,8 @@ TEMPLATE_TEST_CASE("Controller: update_frames and step are noexcept and allocati
   const S dt = S(0.001);
   c.step(S(0), q, obstacles.data(), 8, dt);
   RLFD_REQUIRE_NO_ALLOC {
-    c.attach_capsule(Eigen::Matrix<S, 3, 1>(S(0), S(0), S(0.02)), Eigen::Matrix<S, 3, 1>(S(0), S(0), S(0.14)), S(0.033));
+    c.attach_capsule(Eigen::Matrix<S, 3, 1>(S(0), S(0), S(0.02)), Eigen::Matrix<S, 3, 1>(S(0), S(0), S(0.14)),
+                     S(0.033));
     for (int i = 0; i < 200; ++i) {
       frames[1].b(1) = S(0.001) * S(i);
       frames[2].b(2) = S(-0.001) * S(i);
@@ -656,7 +663,8 @@ TEST_CASE("Controller robustness: seeded random calls never throw, q̇ finite an
       auto& ob = obs[static_cast<std::size_t>(o)];
       const double where = u(rng);
       // Inside links, near, or far, at speeds up to 5 m/s.
-      const Eigen::Vector3d around = where < 0.3 ? d.p[static_cast<std::size_t>(1 + o % 7)] : Eigen::Vector3d(0.3, 0.2, 0.2);
+      const Eigen::Vector3d around =
+          where < 0.3 ? d.p[static_cast<std::size_t>(1 + o % 7)] : Eigen::Vector3d(0.3, 0.2, 0.2);
       const double spread = where < 0.3 ? 0.05 : where < 0.8 ? 0.5 : 20.0;
       for (int k = 0; k < 3; ++k) {
         ob.center(k) = sprinkle(around(k) + spread * (2 * u(rng) - 1));

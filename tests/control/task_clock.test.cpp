@@ -14,7 +14,8 @@
 #include <random>
 #include <stdexcept>
 
-TEMPLATE_TEST_CASE("task clock: with k = 1 the model time is the wall-clock time", "[control][task_clock]", float, double) {
+TEMPLATE_TEST_CASE("task clock: with k = 1 the model time is the wall-clock time", "[control][task_clock]", float,
+                   double) {
   using S = TestType;
   rlfd::TaskClock<S> clock;
   const S dt = S(0.001);
@@ -46,7 +47,8 @@ TEMPLATE_TEST_CASE("task clock: a constant k runs the clock at the linear rate b
   }
 }
 
-TEMPLATE_TEST_CASE("task clock: after a stop it resumes along the ramp's integral", "[control][task_clock]", float, double) {
+TEMPLATE_TEST_CASE("task clock: after a stop it resumes along the ramp's integral", "[control][task_clock]", float,
+                   double) {
   using S = TestType;
   rlfd::TaskClockParams<S> p;
   p.resume_time = S(0.4);

@@ -82,8 +82,8 @@ TEST_CASE("quat_angle and the rotation matrix differentiate like finite differen
     const auto ad = seed<4>(a);
     const AD4 theta = rlfd::quat_angle(ad, b.cast<AD4>());
     const auto f = [&](const VecX& x) -> VecX { return VecX::Constant(1, rlfd::quat_angle(x, b)); };
-    RLFD_CHECK_APPROX(jacobian_of(Eigen::Matrix<AD4, 1, 1>(theta), 4), rlfd::test::central_jacobian<double>(f, a),
-                      1e-8, 1e-7);
+    RLFD_CHECK_APPROX(jacobian_of(Eigen::Matrix<AD4, 1, 1>(theta), 4), rlfd::test::central_jacobian<double>(f, a), 1e-8,
+                      1e-7);
     const Eigen::Matrix<AD4, 3, 3> r = rlfd::quat_to_rotation(ad);
     const Eigen::Map<const Eigen::Matrix<AD4, 9, 1>> r_flat(r.data());
     const auto g = [](const VecX& x) -> VecX {

@@ -96,8 +96,7 @@ TEMPLATE_TEST_CASE("Moving frames give one pose per time step", "[core][demonstr
                     Catch::Contains("moving: task frame 1 has 19 poses") && Catch::Contains("N = 20"));
 }
 
-TEMPLATE_TEST_CASE("Demonstration validation names the problem and the index", "[core][demonstration]", float,
-                   double) {
+TEMPLATE_TEST_CASE("Demonstration validation names the problem and the index", "[core][demonstration]", float, double) {
   using Scalar = TestType;
   using Demo = rlfd::Demonstration<Scalar>;
   using F = rlfd::TaskFrame<Scalar>;
@@ -195,6 +194,6 @@ TEST_CASE("2-D time-first demonstrations (pbdlib / LASA layout)", "[core][demons
   const auto local = demo.local_samples(0);
   // Rotation by +90 degrees about the origin shifted by (1, 1): local = R^T (x - b); time passes through.
   RLFD_CHECK_APPROX(local.row(0).eval(), s.row(0).eval(), 0, 0);
-  CHECK(local(1, 0) == Approx(4.0));   // R^T (0, 4) = (4, 0)
+  CHECK(local(1, 0) == Approx(4.0));  // R^T (0, 4) = (4, 0)
   CHECK(local(2, 0) == Approx(0.0).margin(1e-15));
 }

@@ -16,8 +16,7 @@
 
 using namespace gaussian_test;
 
-TEMPLATE_TEST_CASE("Gaussian construction rejects bad covariances with the reason", "[core][gaussian]", float,
-                   double) {
+TEMPLATE_TEST_CASE("Gaussian construction rejects bad covariances with the reason", "[core][gaussian]", float, double) {
   using Scalar = TestType;
   using G = rlfd::Gaussian<Scalar>;
   using V = typename G::Vector;
@@ -29,7 +28,8 @@ TEMPLATE_TEST_CASE("Gaussian construction rejects bad covariances with the reaso
   CHECK_THROWS_WITH(G(mu, not_symmetric), Catch::Contains("not symmetric"));
   M indefinite(2, 2);
   indefinite << 1, 2, 2, 1;  // eigenvalues 3 and -1
-  CHECK_THROWS_WITH(G(mu, indefinite), Catch::Contains("not positive definite") && Catch::Contains("smallest eigenvalue -"));
+  CHECK_THROWS_WITH(G(mu, indefinite),
+                    Catch::Contains("not positive definite") && Catch::Contains("smallest eigenvalue -"));
   M singular(2, 2);
   singular << 1, 1, 1, 1;
   CHECK_THROWS_WITH(G(mu, singular), Catch::Contains("not positive definite"));

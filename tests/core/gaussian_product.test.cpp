@@ -17,8 +17,8 @@
 
 #include "gaussian_test_support.hpp"
 #include "support/approx.hpp"
-#include "support/peer_data.hpp"
 #include "support/no_alloc.hpp"
+#include "support/peer_data.hpp"
 
 using namespace gaussian_test;
 
@@ -68,8 +68,8 @@ TEMPLATE_TEST_CASE("Product of Gaussians (Eq. 4) equals the direct formula with 
   }
 }
 
-TEMPLATE_TEST_CASE("The product's density is proportional to the product of the densities",
-                   "[core][gaussian][product]", float, double) {
+TEMPLATE_TEST_CASE("The product's density is proportional to the product of the densities", "[core][gaussian][product]",
+                   float, double) {
   using Scalar = TestType;
   const Scalar tol = rlfd::test::default_tolerance<Scalar>();
   std::mt19937 rng(23);

@@ -50,7 +50,7 @@ LongMatrix to_long(const Eigen::MatrixBase<Derived>& m) {
 
 // Direct Eq. (4) with explicit inverses, in long double: Σ = (Σ_p Σ_p⁻¹)⁻¹, μ = Σ Σ_p Σ_p⁻¹ μ_p.
 inline std::pair<LongVector, LongMatrix> direct_product(const std::vector<LongVector>& means,
-                                                 const std::vector<LongMatrix>& covs) {
+                                                        const std::vector<LongMatrix>& covs) {
   const Eigen::Index d = means[0].size();
   LongMatrix precision_sum = LongMatrix::Zero(d, d);
   LongVector eta = LongVector::Zero(d);

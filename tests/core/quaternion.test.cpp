@@ -84,8 +84,8 @@ TEMPLATE_TEST_CASE("Hamilton product matches Eigen::Quaternion and the basis rul
     const Q ab = rlfd::quat_multiply(a, b);
     RLFD_CHECK_APPROX(ab, from_eigen<Scalar>(to_eigen(a) * to_eigen(b)), tol, 0);
     // Composition of rotations: R(a ⊗ b) = R(a) R(b).
-    RLFD_CHECK_APPROX(rlfd::quat_to_rotation(ab), (rlfd::quat_to_rotation(a) * rlfd::quat_to_rotation(b)).eval(),
-                      tol, 0);
+    RLFD_CHECK_APPROX(rlfd::quat_to_rotation(ab), (rlfd::quat_to_rotation(a) * rlfd::quat_to_rotation(b)).eval(), tol,
+                      0);
     // Conjugate is the inverse of a unit quaternion.
     RLFD_CHECK_APPROX(rlfd::quat_multiply(a, rlfd::quat_conjugate(a)), one, tol, 0);
     // Works on blocks of a larger vector.
@@ -286,8 +286,8 @@ TEMPLATE_TEST_CASE("quat_normalized refuses zero and non-finite quaternions", "[
   const Scalar tiny = std::numeric_limits<Scalar>::denorm_min();
   RLFD_CHECK_APPROX(rlfd::quat_normalized(Q(0, tiny, 0, 0)), Q(0, 1, 0, 0), 0, 0);
   const Scalar huge = std::numeric_limits<Scalar>::max();
-  RLFD_CHECK_APPROX(rlfd::quat_normalized(Q(huge, huge, 0, 0)),
-                    Q(std::sqrt(Scalar(0.5)), std::sqrt(Scalar(0.5)), 0, 0), 2 * eps, 0);
+  RLFD_CHECK_APPROX(rlfd::quat_normalized(Q(huge, huge, 0, 0)), Q(std::sqrt(Scalar(0.5)), std::sqrt(Scalar(0.5)), 0, 0),
+                    2 * eps, 0);
 }
 
 TEMPLATE_TEST_CASE("Rotation matrix conversions round-trip, including half turns", "[core][quaternion]", float,

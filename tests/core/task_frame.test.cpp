@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "support/approx.hpp"
-#include "support/peer_data.hpp"
 #include "support/no_alloc.hpp"
+#include "support/peer_data.hpp"
 
 namespace {
 
@@ -195,12 +195,11 @@ TEMPLATE_TEST_CASE("from_pose_at handles other layouts", "[core][task_frame]", f
 
 TEST_CASE("Fixed-size to_local and to_world of a vector do not allocate", "[core][task_frame]") {
   std::mt19937 rng(35);
-  const auto f = rlfd::TaskFrame<double, 8>::from_pose(random_position<double>(rng), random_unit_quaternion<double>(rng));
+  const auto f =
+      rlfd::TaskFrame<double, 8>::from_pose(random_position<double>(rng), random_unit_quaternion<double>(rng));
   Eigen::Matrix<double, 8, 1> x = Eigen::Matrix<double, 8, 1>::Ones();
   Eigen::Matrix<double, 8, 1> y;
-  RLFD_REQUIRE_NO_ALLOC {
-    y = f.to_local(f.to_world(x));
-  }
+  RLFD_REQUIRE_NO_ALLOC { y = f.to_local(f.to_world(x)); }
   RLFD_CHECK_APPROX(y, x, 1e-13, 0);
 }
 

@@ -72,7 +72,8 @@ TEST_CASE("the YuMi's meshes lie inside rlfd's link capsules to the capsules' la
   events.pour_start = 5;
   const pp::TrialSetup trial = generalisation_trial(chain, scene, events, 8.0, 0);
   // Two configurations: the meshes are rigid in their links, so each must give the same verdict.
-  for (const pp::JointVector& q : {pp::home_configuration(chain, scene), pp::JointVector(pp::JointVector::Constant(0.3))}) {
+  for (const pp::JointVector& q :
+       {pp::home_configuration(chain, scene), pp::JointVector(pp::JointVector::Constant(0.3))}) {
     plant.reset(scene, trial, q, 0.0);
     const auto protrusions = plant.capsule_protrusions();
     REQUIRE(protrusions.size() == 10);  // links 1–7, the gripper's base and two fingers
@@ -118,8 +119,8 @@ TEST_CASE("one seeded trial grasps the can, carries it and pours the water into 
   long cycles = 0;
   int most_in_can = 0;
   const pp::MujocoTrialResult r =
-      pp::run_mujoco_trial(trial, policy, chain, scene, pp::home_configuration(chain, scene), timing, sim, pp::PhysicalTolerances{},
-                           plant, [&](const pp::MujocoCycleRecord& c) {
+      pp::run_mujoco_trial(trial, policy, chain, scene, pp::home_configuration(chain, scene), timing, sim,
+                           pp::PhysicalTolerances{}, plant, [&](const pp::MujocoCycleRecord& c) {
                              ++cycles;
                              most_in_can = std::max(most_in_can, c.physics.in_can);
                            });

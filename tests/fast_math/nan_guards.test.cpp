@@ -127,9 +127,11 @@ TEMPLATE_TEST_CASE("whole arm: a NaN or infinite input gives kInvalidInput and q
   using Avoidance = rlfd::WholeArmAvoidance<rlfd::YumiLeftArm, Scalar>;
   const typename Avoidance::Chain chain;
   Avoidance avoidance(rlfd::AvoidanceParams<Scalar>(), 4);
-  typename Avoidance::JointVector q = Avoidance::JointVector::Constant(Scalar(0.3)), qdot = Avoidance::JointVector::Zero();
+  typename Avoidance::JointVector q = Avoidance::JointVector::Constant(Scalar(0.3)),
+                                  qdot = Avoidance::JointVector::Zero();
   std::vector<rlfd::Obstacle<Scalar>> obstacles(3, obstacle<Scalar>());
-  for (std::size_t j = 0; j < obstacles.size(); ++j) obstacles[j].center = {Scalar(0.2), Scalar(0.1) * Scalar(j), Scalar(0.4)};
+  for (std::size_t j = 0; j < obstacles.size(); ++j)
+    obstacles[j].center = {Scalar(0.2), Scalar(0.1) * Scalar(j), Scalar(0.4)};
   CHECK(avoidance.evaluate(chain, q, qdot, obstacles) != rlfd::AvoidanceStatus::kInvalidInput);
   CHECK(rlfd::detail::is_finite_value(avoidance.esf_min()));
 

@@ -54,7 +54,8 @@ std::string load_error(const std::string& text) {
 TEST_CASE("model files round-trip bit for bit", "[io][model_io]") {
   const rlfd::test::TempDir dir;
   for (unsigned seed = 1; seed <= 20; ++seed) {
-    const int K = 1 + static_cast<int>(seed % 5), P = 1 + static_cast<int>(seed % 3), D = 1 + static_cast<int>(seed % 8);
+    const int K = 1 + static_cast<int>(seed % 5), P = 1 + static_cast<int>(seed % 3),
+              D = 1 + static_cast<int>(seed % 8);
     rlfd::ModelFile m = random_model(K, P, D, seed);
     if (seed % 2 == 0) {
       for (int d = 0; d < D; ++d) m.settings.columns.push_back("c" + std::to_string(d));
@@ -122,15 +123,19 @@ TEST_CASE("malformed model files give one clear error each", "[io][model_io]") {
   CHECK_THAT(load_error(replaced("dim 2", "dim 0")), Catch::Contains("dim must be a whole number in 1..4096, got 0"));
   CHECK_THAT(load_error(good.substr(0, good.size() / 2)), Catch::Contains("the file ends early"));
   CHECK_THAT(load_error(replaced("end", "end extra")), Catch::Contains("unexpected text after 'end'"));
-  CHECK_THAT(load_error(replaced("frame_layout affine", "frame_layout polar")), Catch::Contains("unknown frame_layout 'polar'"));
-  CHECK_THAT(load_error(replaced("mean ", "mean x")), Catch::Contains("expected a mean value (a finite number), got 'x"));
+  CHECK_THAT(load_error(replaced("frame_layout affine", "frame_layout polar")),
+             Catch::Contains("unknown frame_layout 'polar'"));
+  CHECK_THAT(load_error(replaced("mean ", "mean x")),
+             Catch::Contains("expected a mean value (a finite number), got 'x"));
   CHECK_THAT(load_error(replaced("mean ", "mean nan ")), Catch::Contains("got 'nan'"));
-  CHECK_THAT(load_error(replaced("component 2", "component 3")), Catch::Contains("the component number must be a whole number in 1..2"));
+  CHECK_THAT(load_error(replaced("component 2", "component 3")),
+             Catch::Contains("the component number must be a whole number in 1..2"));
   CHECK_THAT(load_error(replaced("input_dims 0", "input_dims 0\ninput_range 1 0")),
              Catch::Contains("input_range: min must be <= max"));
   CHECK_THAT(load_error(replaced("input_dims 0", "input_dims 0\ninput_range 1")),
              Catch::Contains("expected an input range maximum (a finite number), got 'frame_layout'"));
-  CHECK_THAT(load_error(replaced("input_dims 0", "input_dims 5")), Catch::Contains("an input dimension must be a whole number in 0..1"));
+  CHECK_THAT(load_error(replaced("input_dims 0", "input_dims 5")),
+             Catch::Contains("an input dimension must be a whole number in 0..1"));
 
   // Semantic checks: priors, symmetry, positive definiteness.
   rlfd::ModelFile m = random_model(2, 1, 2, 8);
@@ -149,10 +154,12 @@ TEST_CASE("malformed model files give one clear error each", "[io][model_io]") {
   {
     rlfd::ModelFile asym = m;
     asym.covariances[0][0](0, 1) += 1.0;
-    CHECK_THROWS_WITH(rlfd::format_model(asym), Catch::Contains("component 1, frame 1: the covariance is not symmetric"));
+    CHECK_THROWS_WITH(rlfd::format_model(asym),
+                      Catch::Contains("component 1, frame 1: the covariance is not symmetric"));
     rlfd::ModelFile indefinite = m;
     indefinite.covariances[1][0] = Eigen::Matrix2d(Eigen::Vector2d(1.0, -1.0).asDiagonal());
-    CHECK_THROWS_WITH(rlfd::format_model(indefinite), Catch::Contains("component 2, frame 1: the covariance is not positive definite"));
+    CHECK_THROWS_WITH(rlfd::format_model(indefinite),
+                      Catch::Contains("component 2, frame 1: the covariance is not positive definite"));
     // The same checks on load: write the numbers by hand into a valid file.
     const std::string cov_text = "covariance\n";
     std::string t = rlfd::format_model(m);

@@ -5,8 +5,8 @@
 #include "rlfd/core/quaternion.hpp"
 #include "rlfd/io/csv.hpp"
 #include "support/approx.hpp"
-#include "support/peer_data.hpp"
 #include "support/no_alloc.hpp"
+#include "support/peer_data.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -59,9 +59,22 @@ NaiveResult<S> naive_dtw(Index n, Index m, const std::function<S(Index, Index)>&
     const S diag = d(i - 1, j - 1), up = d(i - 1, j), left = d(i, j - 1);
     int choice = 0;
     S best = diag;
-    if (up < best) { best = up; choice = 1; }
-    if (left < best) { best = left; choice = 2; }
-    if (choice == 0) { --i; --j; } else if (choice == 1) { --i; } else { --j; }
+    if (up < best) {
+      best = up;
+      choice = 1;
+    }
+    if (left < best) {
+      best = left;
+      choice = 2;
+    }
+    if (choice == 0) {
+      --i;
+      --j;
+    } else if (choice == 1) {
+      --i;
+    } else {
+      --j;
+    }
     r.path.push_back({i - 1, j - 1});
   }
   std::reverse(r.path.begin(), r.path.end());
@@ -120,7 +133,8 @@ TEMPLATE_TEST_CASE("DTW with the Euclidean cost equals the naive recursion on ra
     opt.band = band(rng);
     if (opt.band >= 0) ++banded;
     const rlfd::EuclideanDtwCost<S> cost(a, b, w);
-    const auto oracle = naive_dtw<S>(n, m, [&](Index i, Index j) { return euclid<S>(a, b, w, i, j); }, opt.band);
+    const auto oracle = naive_dtw<S>(
+        n, m, [&](Index i, Index j) { return euclid<S>(a, b, w, i, j); }, opt.band);
     INFO("trial " << trial << ": N=" << n << " M=" << m << " D=" << d << " band=" << opt.band);
     const S c_only = rlfd::dtw_cost<S>(cost, opt, ws);
     const S c_path = rlfd::dtw_path<S>(cost, opt, ws, path);
@@ -183,7 +197,8 @@ TEMPLATE_TEST_CASE("DTW with the pose cost (Eq. 1) equals the naive recursion wi
       const Index i = static_cast<Index>(rng() % static_cast<unsigned>(n));
       const Index j = static_cast<Index>(rng() % static_cast<unsigned>(m));
       const double expected = local(i, j);
-      CHECK(std::abs(static_cast<double>(cost(i, j)) - expected) <= rel * expected + (std::is_same<S, double>::value ? 1e-15 : 1e-6));
+      CHECK(std::abs(static_cast<double>(cost(i, j)) - expected) <=
+            rel * expected + (std::is_same<S, double>::value ? 1e-15 : 1e-6));
     }
     if (std::is_same<S, double>::value) {
       CHECK(path == oracle.path);
@@ -271,7 +286,8 @@ TEST_CASE("bad input gives clear errors", "[learn][dtw]") {
                     Catch::Contains("dimension mismatch") && Catch::Contains("3 rows") && Catch::Contains("2"));
   Eigen::MatrixXd nan_b = b;
   nan_b(1, 7) = std::numeric_limits<double>::quiet_NaN();
-  CHECK_THROWS_WITH(rlfd::dtw_euclidean<double>(a, nan_b), Catch::Contains("sample 7, row 1") && Catch::Contains("nan"));
+  CHECK_THROWS_WITH(rlfd::dtw_euclidean<double>(a, nan_b),
+                    Catch::Contains("sample 7, row 1") && Catch::Contains("nan"));
   Eigen::VectorXd bad_w(3);
   bad_w << 1.0, -1.0, 1.0;
   CHECK_THROWS_WITH(rlfd::dtw_euclidean<double>(a, b, rlfd::DtwOptions{}, bad_w), Catch::Contains("weight 1"));
@@ -338,7 +354,8 @@ TEST_CASE("pose cost: identity, symmetry with constant weights, the angle at pi"
   const Eigen::VectorXd w40 = Eigen::VectorXd::Constant(40, 0.3), v40 = Eigen::VectorXd::Constant(40, 0.7);
   const Eigen::VectorXd w33 = Eigen::VectorXd::Constant(33, 0.3), v33 = Eigen::VectorXd::Constant(33, 0.7);
   CHECK(rlfd::dtw_pose<double>(a, a, w40, v40).cost == 0.0);
-  CHECK(rlfd::dtw_pose<double>(a, b, w40, v40).cost == Approx(rlfd::dtw_pose<double>(b, a, w33, v33).cost).epsilon(1e-13));
+  CHECK(rlfd::dtw_pose<double>(a, b, w40, v40).cost ==
+        Approx(rlfd::dtw_pose<double>(b, a, w33, v33).cost).epsilon(1e-13));
   // Rotation by pi about x: theta = pi exactly at the top of the asin range.
   Eigen::MatrixXd p = Eigen::MatrixXd::Zero(8, 1), q = Eigen::MatrixXd::Zero(8, 1);
   p(4, 0) = 1.0;

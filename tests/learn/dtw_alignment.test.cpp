@@ -21,7 +21,8 @@ using Index = Eigen::Index;
 std::vector<Eigen::MatrixXd> load_lasa(const std::string& shape) {
   std::vector<Eigen::MatrixXd> demos;
   for (int d = 1; d <= 7; ++d) {
-    const auto t = rlfd::read_csv(std::string(RLFD_TEST_DATA_DIR) + "/lasa/" + shape + "_demo" + std::to_string(d) + ".csv");
+    const auto t =
+        rlfd::read_csv(std::string(RLFD_TEST_DATA_DIR) + "/lasa/" + shape + "_demo" + std::to_string(d) + ".csv");
     Eigen::MatrixXd x(3, t.values.rows());
     x.row(0) = t.values.col(t.column("t")).transpose();
     x.row(1) = t.values.col(t.column("x")).transpose();

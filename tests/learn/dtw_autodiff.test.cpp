@@ -4,8 +4,8 @@
 #include "rlfd/learn/dtw.hpp"
 
 #include <Eigen/Core>
-#include <unsupported/Eigen/AutoDiff>
 #include <catch2/catch.hpp>
+#include <unsupported/Eigen/AutoDiff>
 
 #include <random>
 

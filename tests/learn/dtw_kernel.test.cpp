@@ -69,9 +69,21 @@ Naive naive_dtw(Index n, Index m, const Local& local) {
     const double diag = d(i - 1, j - 1), up = d(i - 1, j), left = d(i, j - 1);
     int choice = 0;
     double best = diag;
-    if (up < best) { best = up; choice = 1; }
-    if (left < best) { choice = 2; }
-    if (choice == 0) { --i; --j; } else if (choice == 1) { --i; } else { --j; }
+    if (up < best) {
+      best = up;
+      choice = 1;
+    }
+    if (left < best) {
+      choice = 2;
+    }
+    if (choice == 0) {
+      --i;
+      --j;
+    } else if (choice == 1) {
+      --i;
+    } else {
+      --j;
+    }
     r.path.push_back({i - 1, j - 1});
   }
   std::reverse(r.path.begin(), r.path.end());
@@ -236,7 +248,8 @@ TEMPLATE_TEST_CASE("the chord pass equals the sign-selected chord, small angles 
   std::mt19937_64 rng(17);
   std::normal_distribution<double> g(0.0, 1.0);
   const Index n = 3 * rlfd::detail::kDtwPoseChunk + 5;
-  std::vector<S> a(static_cast<std::size_t>(7 * n)), b(static_cast<std::size_t>(7 * n)), chord(static_cast<std::size_t>(n));
+  std::vector<S> a(static_cast<std::size_t>(7 * n)), b(static_cast<std::size_t>(7 * n)),
+      chord(static_cast<std::size_t>(n));
   for (Index t = 0; t < n; ++t) {
     const Eigen::Quaterniond qa = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized();
     const double th = (t % 3 == 0) ? std::pow(10.0, -6.0 * static_cast<double>(t) / static_cast<double>(n))

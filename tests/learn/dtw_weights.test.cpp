@@ -1,8 +1,8 @@
 // Tests of the learned-weights loop (learn/dtw.hpp, learn_dtw_weights): the paper's Fig. 5 effect on
 // synthetic pose demonstrations, the loop's bookkeeping, a result whose reference, similarity, weights,
 // alignment and paths belong together, invariance to quaternion signs, errors.
-#include "rlfd/learn/dtw.hpp"
 #include "rlfd/learn/dtw_weights.hpp"
+#include "rlfd/learn/dtw.hpp"
 
 #include "rlfd/core/quaternion.hpp"
 #include "support/approx.hpp"
@@ -151,9 +151,10 @@ TEST_CASE("learned weights favour orientation where orientation is constrained (
   for (const auto& h : r.history) CHECK(h.gmr_fallbacks == 0);
 }
 
-TEST_CASE("learned weights: reference, similarity, weights, alignment and paths belong together when the loop "
-          "stops on max_iterations",
-          "[learn][dtw][weights]") {
+TEST_CASE(
+    "learned weights: reference, similarity, weights, alignment and paths belong together when the loop "
+    "stops on max_iterations",
+    "[learn][dtw][weights]") {
   const auto demos = synthetic_demos(17);
   rlfd::DtwLearnedWeightsOptions<double> options;
   options.num_components = 4;
@@ -220,8 +221,8 @@ TEST_CASE("learned weights: bad input is refused with a clear message", "[learn]
   CHECK_THROWS_WITH(rlfd::learn_dtw_weights<double>(demos, options), Catch::Contains("max_iterations"));
   auto backwards = demos;
   backwards[2](0, 10) = backwards[2](0, 9);
-  CHECK_THROWS_WITH(rlfd::learn_dtw_weights<double>(backwards), Catch::Contains("demonstration 2, sample 10") &&
-                                                                    Catch::Contains("time does not increase"));
+  CHECK_THROWS_WITH(rlfd::learn_dtw_weights<double>(backwards),
+                    Catch::Contains("demonstration 2, sample 10") && Catch::Contains("time does not increase"));
   auto nan = demos;
   nan[1](6, 3) = std::numeric_limits<double>::quiet_NaN();
   CHECK_THROWS_WITH(rlfd::learn_dtw_weights<double>(nan), Catch::Contains("demonstration 1, sample 3, row 6"));

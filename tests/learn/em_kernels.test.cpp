@@ -147,12 +147,14 @@ TEST_CASE("em_exp_nonpositive is within a few ulp of std::exp on [-708, 0]", "[l
   CHECK(std::isnan(rlfd::detail::em_exp_nonpositive(std::numeric_limits<double>::quiet_NaN())));
 }
 
-TEST_CASE("em_exp_rows: exp of the shifted rows and their column sums, negligible packets exactly zero", "[learn][em][exp]") {
+TEST_CASE("em_exp_rows: exp of the shifted rows and their column sums, negligible packets exactly zero",
+          "[learn][em][exp]") {
   constexpr Eigen::Index k = 5, c = 64;
   rlfd::detail::Rng rng(8);
   Eigen::Matrix<double, k, c, Eigen::RowMajor> l;
   for (Eigen::Index i = 0; i < k; ++i)
-    for (Eigen::Index j = 0; j < c; ++j) l(i, j) = (i == 1 && j >= 16 && j < 32) ? -100.0 - 600.0 * rng.uniform() : -30.0 * rng.uniform();
+    for (Eigen::Index j = 0; j < c; ++j)
+      l(i, j) = (i == 1 && j >= 16 && j < 32) ? -100.0 - 600.0 * rng.uniform() : -30.0 * rng.uniform();
   for (Eigen::Index j = 0; j < c; ++j) l(0, j) = 0.0;  // the column maximum
   l(3, 40) = std::numeric_limits<double>::quiet_NaN();
   Eigen::Matrix<double, k, c, Eigen::RowMajor> out = l;

@@ -1,8 +1,8 @@
 // EM for Gaussian mixtures: recovery of a known seeded 8-D mixture (error scaling with 1/√N),
 // invariance to the order of the samples, the stopping rule, and bad input.
 
-#include "learn_test_mixtures.hpp"
 #include "rlfd/learn/gmm.hpp"
+#include "learn_test_mixtures.hpp"
 #include "support/approx.hpp"
 
 #include <Eigen/Cholesky>
@@ -22,7 +22,8 @@ double scaled_mean_error(const rlfd::GaussianMixture<double>& truth, const rlfd:
   for (int i = 0; i < truth.num_components(); ++i) {
     const auto& mu = truth.means[static_cast<std::size_t>(i)];
     double best = std::numeric_limits<double>::infinity();
-    for (int j = 0; j < fit.num_components(); ++j) best = std::min(best, (fit.means[static_cast<std::size_t>(j)] - mu).norm());
+    for (int j = 0; j < fit.num_components(); ++j)
+      best = std::min(best, (fit.means[static_cast<std::size_t>(j)] - mu).norm());
     int arg = 0;
     for (int j = 0; j < fit.num_components(); ++j)
       if ((fit.means[static_cast<std::size_t>(j)] - mu).norm() == best) arg = j;
@@ -50,7 +51,8 @@ TEMPLATE_TEST_CASE("fit_gmm recovers a well-separated 8-D mixture, error ~ 1/sqr
     fd.priors = fit.model.priors.template cast<double>();
     for (int i = 0; i < 4; ++i) {
       fd.means[static_cast<std::size_t>(i)] = fit.model.means[static_cast<std::size_t>(i)].template cast<double>();
-      fd.covariances[static_cast<std::size_t>(i)] = fit.model.covariances[static_cast<std::size_t>(i)].template cast<double>();
+      fd.covariances[static_cast<std::size_t>(i)] =
+          fit.model.covariances[static_cast<std::size_t>(i)].template cast<double>();
     }
     // The ML mean of a component has covariance Σ/N_k: a 8-D Mahalanobis error * sqrt(N_k) is ~ chi_8 (mean 2.7).
     CHECK(scaled_mean_error(truth, fd, n) < 6.0);
@@ -94,7 +96,8 @@ TEMPLATE_TEST_CASE("fit_gmm: permuting the samples does not change the converged
     CHECK(static_cast<double>(a.result.average_log_likelihood) ==
           Approx(static_cast<double>(b.result.average_log_likelihood)).epsilon(tol));
     for (int i = 0; i < 3; ++i)
-      RLFD_CHECK_APPROX(a.model.means[static_cast<std::size_t>(i)], b.model.means[static_cast<std::size_t>(i)], 1e4 * tol, 1e4 * tol);
+      RLFD_CHECK_APPROX(a.model.means[static_cast<std::size_t>(i)], b.model.means[static_cast<std::size_t>(i)],
+                        1e4 * tol, 1e4 * tol);
   }
 }
 
@@ -133,7 +136,8 @@ TEST_CASE("fit_gmm: stopping rule, iteration cap and the result struct", "[learn
     for (int i = 0; i < 2; ++i) {
       const Eigen::MatrixXd& s = conv.model.covariances[static_cast<std::size_t>(i)];
       const Eigen::VectorXd d = x.col(j) - conv.model.means[static_cast<std::size_t>(i)];
-      p += conv.model.priors(i) * std::exp(-0.5 * d.dot(s.inverse() * d)) / std::sqrt(std::pow(2 * M_PI, 3) * s.determinant());
+      p += conv.model.priors(i) * std::exp(-0.5 * d.dot(s.inverse() * d)) /
+           std::sqrt(std::pow(2 * M_PI, 3) * s.determinant());
     }
     naive += std::log(p);
   }

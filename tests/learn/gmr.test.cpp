@@ -2,8 +2,8 @@
 // central finite differences, quaternion re-normalisation, safe outputs for bad input, and the
 // allocation-free online call.
 
-#include "learn_test_mixtures.hpp"
 #include "rlfd/learn/gmr.hpp"
+#include "learn_test_mixtures.hpp"
 #include "support/approx.hpp"
 #include "support/finite_difference.hpp"
 #include "support/no_alloc.hpp"
@@ -216,7 +216,8 @@ TEMPLATE_TEST_CASE("GMR with one component is Gaussian conditioning", "[learn][g
   RLFD_CHECK_APPROX(c, expected_cov, tol, tol);
 }
 
-TEST_CASE("GMR component updates: time-first layout against the indexed gather, and non-finite entries", "[learn][gmr]") {
+TEST_CASE("GMR component updates: time-first layout against the indexed gather, and non-finite entries",
+          "[learn][gmr]") {
   // The regression state of TpGmr, GmrRegression<double, 1, 7>, with input {0} and outputs {1..7} copies
   // blocks; the dynamic-size one gathers the same entries index by index. Both must predict the same (the
   // arithmetic after the gather is the same), and as a Gmr built from the new mixture directly.

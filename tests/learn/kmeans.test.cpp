@@ -2,8 +2,8 @@
 // (brute-force oracle, also in 1..13 dimensions for the vectorised kernels), restarts keeping the best
 // inertia, empty-cluster repair, bad input.
 
-#include "learn_test_mixtures.hpp"
 #include "rlfd/learn/kmeans.hpp"
+#include "learn_test_mixtures.hpp"
 #include "support/approx.hpp"
 
 #include <catch2/catch.hpp>
@@ -12,11 +12,13 @@
 #include <set>
 #include <vector>
 
-TEMPLATE_TEST_CASE("kmeans recovers well-separated clusters and is a Lloyd fixed point", "[learn][kmeans]", float, double) {
+TEMPLATE_TEST_CASE("kmeans recovers well-separated clusters and is a Lloyd fixed point", "[learn][kmeans]", float,
+                   double) {
   using Scalar = TestType;
   const auto truth = rlfd::test::random_mixture(5, 8, 14.0, 3);
   std::vector<int> labels;
-  const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> x = rlfd::test::sample_mixture(truth, 1000, 4, &labels).cast<Scalar>();
+  const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> x =
+      rlfd::test::sample_mixture(truth, 1000, 4, &labels).cast<Scalar>();
   rlfd::KmeansOptions<Scalar> o;
   o.seed = 42;
   const auto r = rlfd::kmeans<Scalar>(x, 5, o);
@@ -106,13 +108,15 @@ TEST_CASE("kmeans rejects bad input with a clear message", "[learn][kmeans]") {
   CHECK_THROWS_WITH(rlfd::kmeans(x, 2), Catch::Contains("sample 4") && Catch::Contains("dimension 1"));
 }
 
-TEMPLATE_TEST_CASE("kmeans in 1..13 dimensions, N not a multiple of the vector block: a Lloyd fixed point (brute force)",
-                   "[learn][kmeans]", float, double) {
+TEMPLATE_TEST_CASE(
+    "kmeans in 1..13 dimensions, N not a multiple of the vector block: a Lloyd fixed point (brute force)",
+    "[learn][kmeans]", float, double) {
   using Scalar = TestType;
   for (int dim : {1, 2, 3, 5, 7, 8, 13}) {
     INFO("dim = " << dim);
     const auto truth = rlfd::test::random_mixture(6, dim, 2.0, 40 + static_cast<std::uint64_t>(dim));  // overlapping
-    const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> x = rlfd::test::sample_mixture(truth, 997, 3).cast<Scalar>();
+    const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> x =
+        rlfd::test::sample_mixture(truth, 997, 3).cast<Scalar>();
     rlfd::KmeansOptions<Scalar> o;
     o.seed = 5;
     o.restarts = 2;
@@ -127,7 +131,8 @@ TEMPLATE_TEST_CASE("kmeans in 1..13 dimensions, N not a multiple of the vector b
       Scalar best = std::numeric_limits<Scalar>::max();
       for (int k = 0; k < 6; ++k) best = std::min(best, (x.col(j) - r.centers.col(k)).squaredNorm());
       // the assigned centre is the nearest (up to the rounding of the distance expansion)
-      CHECK((x.col(j) - r.centers.col(l)).squaredNorm() <= best + Scalar(200) * eps * (x.col(j).squaredNorm() + Scalar(1)));
+      CHECK((x.col(j) - r.centers.col(l)).squaredNorm() <=
+            best + Scalar(200) * eps * (x.col(j).squaredNorm() + Scalar(1)));
     }
     CHECK(counts == r.counts);
     for (int k = 0; k < 6; ++k) {

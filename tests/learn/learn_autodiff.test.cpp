@@ -8,8 +8,8 @@
 #include "support/approx.hpp"
 
 #include <Eigen/Core>
-#include <unsupported/Eigen/AutoDiff>
 #include <catch2/catch.hpp>
+#include <unsupported/Eigen/AutoDiff>
 
 #include <cmath>
 
@@ -47,7 +47,8 @@ TEST_CASE("TpgmmProduct and Gmr with an autodiff scalar", "[learn][autodiff]") {
     for (int r = 0; r < 3; ++r) {
       CHECK(pa.product().means[i](r).value() == Approx(pd.product().means[i](r)).epsilon(1e-12));
       for (int c = 0; c < 3; ++c) {
-        CHECK(pa.product().covariances[i](r, c).value() == Approx(pd.product().covariances[i](r, c)).epsilon(1e-12).margin(1e-12));
+        CHECK(pa.product().covariances[i](r, c).value() ==
+              Approx(pd.product().covariances[i](r, c)).epsilon(1e-12).margin(1e-12));
         CHECK(pa.product().means[i](r).derivatives()(c) == Approx(r == c ? 1.0 : 0.0).margin(1e-12));
       }
     }

@@ -90,7 +90,8 @@ Eigen::MatrixXd columns_as_matrix(const Csv& csv, int first, int count, Keep kee
     if (keep(r)) rows.push_back(&r);
   Eigen::MatrixXd m(count, static_cast<Eigen::Index>(rows.size()));
   for (std::size_t j = 0; j < rows.size(); ++j)
-    for (int d = 0; d < count; ++d) m(d, static_cast<Eigen::Index>(j)) = (*rows[j])[static_cast<std::size_t>(first + d)];
+    for (int d = 0; d < count; ++d)
+      m(d, static_cast<Eigen::Index>(j)) = (*rows[j])[static_cast<std::size_t>(first + d)];
   return m;
 }
 

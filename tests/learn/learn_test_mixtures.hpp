@@ -6,8 +6,8 @@
 #include "rlfd/learn/gmm.hpp"
 
 #include <Eigen/Cholesky>
-#include <Eigen/QR>
 #include <Eigen/Core>
+#include <Eigen/QR>
 
 #include <vector>
 
@@ -49,7 +49,8 @@ inline GaussianMixture<double> random_mixture(int k, int dim, double separation,
 }
 
 /// N samples from a mixture (D×N) and the true component of each.
-inline Eigen::MatrixXd sample_mixture(const GaussianMixture<double>& g, int n, std::uint64_t seed, std::vector<int>* labels = nullptr) {
+inline Eigen::MatrixXd sample_mixture(const GaussianMixture<double>& g, int n, std::uint64_t seed,
+                                      std::vector<int>* labels = nullptr) {
   detail::Rng rng(seed);
   const int dim = g.dim();
   std::vector<Eigen::MatrixXd> chol;

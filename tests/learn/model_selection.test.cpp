@@ -2,8 +2,8 @@
 // the sweep picking the true K of a seeded well-separated 8-D mixture, and the whole sweep curve
 // against a plain EM (loops, std::exp) from the same k-means initialisation.
 
-#include "learn_test_mixtures.hpp"
 #include "rlfd/learn/model_selection.hpp"
+#include "learn_test_mixtures.hpp"
 
 #include <Eigen/Cholesky>
 #include <catch2/catch.hpp>
@@ -30,10 +30,12 @@ TEST_CASE("the BIC sweep picks the true K of a well-separated 8-D mixture and re
   REQUIRE(sel.curve.bic.size() == 7);
   for (std::size_t i = 0; i < 7; ++i) {
     CHECK(sel.curve.num_components[i] == static_cast<int>(i) + 1);
-    CHECK(sel.curve.bic[i] == Approx(-2 * sel.curve.log_likelihood[i] + static_cast<double>(sel.curve.num_parameters[i]) * std::log(3000.0)));
+    CHECK(sel.curve.bic[i] == Approx(-2 * sel.curve.log_likelihood[i] +
+                                     static_cast<double>(sel.curve.num_parameters[i]) * std::log(3000.0)));
   }
   CHECK(sel.best.model.num_components() == 4);
-  CHECK(sel.curve.log_likelihood[sel.curve.best_index] == Approx(rlfd::log_likelihood(sel.best.model, x)).epsilon(1e-10));
+  CHECK(sel.curve.log_likelihood[sel.curve.best_index] ==
+        Approx(rlfd::log_likelihood(sel.best.model, x)).epsilon(1e-10));
   CHECK_THROWS_WITH(rlfd::select_gmm_components(x, 0, 3), Catch::Contains("k_min"));
   CHECK_THROWS_WITH(rlfd::select_gmm_components(x.leftCols(5).eval(), 1, 6), Catch::Contains("exceeds"));
 }
@@ -49,12 +51,14 @@ TEST_CASE("the TP-GMM BIC sweep counts every frame's parameters", "[learn][bic]"
     for (int p = 0; p < 2; ++p) {
       const auto& g = p == 0 ? f0 : f1;
       const Eigen::Matrix2d l = Eigen::LLT<Eigen::Matrix2d>(g.covariances[static_cast<std::size_t>(i)]).matrixL();
-      fd[static_cast<std::size_t>(p)].col(j) = g.means[static_cast<std::size_t>(i)] + l * Eigen::Vector2d(rng.normal(), rng.normal());
+      fd[static_cast<std::size_t>(p)].col(j) =
+          g.means[static_cast<std::size_t>(i)] + l * Eigen::Vector2d(rng.normal(), rng.normal());
     }
   }
   const auto sel = rlfd::select_tpgmm_components(fd, 1, 4);
   CHECK(sel.curve.best_num_components == 2);
-  for (std::size_t i = 0; i < 4; ++i) CHECK(sel.curve.num_parameters[i] == rlfd::mixture_num_parameters(static_cast<int>(i) + 1, 2, 2));
+  for (std::size_t i = 0; i < 4; ++i)
+    CHECK(sel.curve.num_parameters[i] == rlfd::mixture_num_parameters(static_cast<int>(i) + 1, 2, 2));
 }
 
 namespace {
@@ -66,8 +70,9 @@ struct PlainFit {
   int iterations = 0;
 };
 
-double plain_estep(const Eigen::MatrixXd& x, const std::vector<double>& priors, const std::vector<Eigen::VectorXd>& means,
-                   const std::vector<Eigen::MatrixXd>& covs, Eigen::MatrixXd& resp) {
+double plain_estep(const Eigen::MatrixXd& x, const std::vector<double>& priors,
+                   const std::vector<Eigen::VectorXd>& means, const std::vector<Eigen::MatrixXd>& covs,
+                   Eigen::MatrixXd& resp) {
   const int k = static_cast<int>(priors.size());
   const Eigen::Index d = x.rows();
   std::vector<Eigen::LLT<Eigen::MatrixXd>> llt;
@@ -77,14 +82,16 @@ double plain_estep(const Eigen::MatrixXd& x, const std::vector<double>& priors, 
     double logdet = 0.0;
     for (Eigen::Index a = 0; a < d; ++a) logdet += 2.0 * std::log(llt.back().matrixL()(a, a));
     c[static_cast<std::size_t>(i)] = std::log(priors[static_cast<std::size_t>(i)]) -
-                                     0.5 * static_cast<double>(d) * std::log(2.0 * 3.14159265358979323846) - 0.5 * logdet;
+                                     0.5 * static_cast<double>(d) * std::log(2.0 * 3.14159265358979323846) -
+                                     0.5 * logdet;
   }
   resp.resize(k, x.cols());
   double total = 0.0;
   for (Eigen::Index j = 0; j < x.cols(); ++j) {
     double mx = -std::numeric_limits<double>::infinity();
     for (int i = 0; i < k; ++i) {
-      const Eigen::VectorXd z = llt[static_cast<std::size_t>(i)].matrixL().solve(x.col(j) - means[static_cast<std::size_t>(i)]);
+      const Eigen::VectorXd z =
+          llt[static_cast<std::size_t>(i)].matrixL().solve(x.col(j) - means[static_cast<std::size_t>(i)]);
       resp(i, j) = c[static_cast<std::size_t>(i)] - 0.5 * z.squaredNorm();
       mx = std::max(mx, resp(i, j));
     }
@@ -145,7 +152,8 @@ PlainFit plain_em(const Eigen::MatrixXd& x, int k, const rlfd::EmOptions<double>
       priors[static_cast<std::size_t>(i)] = nk / static_cast<double>(n);
     }
     fit.iterations = it;
-    if (it >= o.min_iterations && it >= 2 && history[history.size() - 1] - history[history.size() - 2] < o.tolerance) break;
+    if (it >= o.min_iterations && it >= 2 && history[history.size() - 1] - history[history.size() - 2] < o.tolerance)
+      break;
   }
   fit.log_likelihood = plain_estep(x, priors, means, covs, r);
   return fit;
@@ -169,7 +177,8 @@ TEST_CASE("the BIC sweep equals plain EM from the same k-means initialisation, K
     const std::size_t idx = static_cast<std::size_t>(k - 1);
     CHECK(sel.curve.iterations[idx] == ref.iterations);
     CHECK(sel.curve.log_likelihood[idx] == Approx(ref.log_likelihood).epsilon(1e-9));
-    plain_bic.push_back(-2.0 * ref.log_likelihood + static_cast<double>(rlfd::mixture_num_parameters(k, 5)) * std::log(450.0));
+    plain_bic.push_back(-2.0 * ref.log_likelihood +
+                        static_cast<double>(rlfd::mixture_num_parameters(k, 5)) * std::log(450.0));
     CHECK(sel.curve.bic[idx] == Approx(plain_bic.back()).epsilon(1e-9));
     if (plain_bic.back() < plain_bic[best]) best = idx;
   }

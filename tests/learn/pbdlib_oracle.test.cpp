@@ -102,8 +102,8 @@ TEST_CASE("pbdlib gmr01: GMR mean, covariance and activations match gmr.csv", "[
 
 // ------------------------------------------------------------------------------------------ TP-GMM
 #include "rlfd/learn/model_selection.hpp"
-#include "rlfd/learn/tpgmm.hpp"
 #include "rlfd/learn/tp_gmr.hpp"
+#include "rlfd/learn/tpgmm.hpp"
 
 namespace {
 
@@ -115,14 +115,16 @@ rlfd::TaskParameterizedGmm<double> tpgmm_from_csv(const Csv& csv, int dim, int f
   m.priors = per_frame[0].priors;
   for (int i = 0; i < k; ++i)
     for (int p = 0; p < frames; ++p) {
-      m.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)] = per_frame[static_cast<std::size_t>(p)].means[static_cast<std::size_t>(i)];
+      m.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)] =
+          per_frame[static_cast<std::size_t>(p)].means[static_cast<std::size_t>(i)];
       m.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)] =
           per_frame[static_cast<std::size_t>(p)].covariances[static_cast<std::size_t>(i)];
     }
   return m;
 }
 
-void check_tpgmm_close(const rlfd::TaskParameterizedGmm<double>& a, const rlfd::TaskParameterizedGmm<double>& b, double rel) {
+void check_tpgmm_close(const rlfd::TaskParameterizedGmm<double>& a, const rlfd::TaskParameterizedGmm<double>& b,
+                       double rel) {
   REQUIRE(a.num_frames() == b.num_frames());
   for (int p = 0; p < a.num_frames(); ++p) {
     INFO("frame " << p);
@@ -147,7 +149,8 @@ std::vector<std::vector<rlfd::TaskFrame<double>>> frames_from_csv(const Csv& csv
   return out;
 }
 
-std::vector<rlfd::Demonstration<double>> demos_from_csv(const Csv& demos, const Csv& frames, int dim, rlfd::SampleLayout layout) {
+std::vector<rlfd::Demonstration<double>> demos_from_csv(const Csv& demos, const Csv& frames, int dim,
+                                                        rlfd::SampleLayout layout) {
   const auto f = frames_from_csv(frames, dim);
   std::vector<rlfd::Demonstration<double>> out;
   for (std::size_t m = 0; m < f.size(); ++m) {
@@ -170,8 +173,8 @@ TEST_CASE("pbdlib tpgmr01: frame data, time-based init and EM match", "[learn][p
   REQUIRE(fd.size() == 2);
   const Csv dif = read_csv(dir + "/tpgmr01/data_in_frames.csv");
   for (int p = 0; p < 2; ++p) {
-    const Eigen::MatrixXd expected =
-        rlfd::test::columns_as_matrix(dif, 3, 3, [p](const std::vector<double>& r) { return static_cast<int>(r[2]) == p + 1; });
+    const Eigen::MatrixXd expected = rlfd::test::columns_as_matrix(
+        dif, 3, 3, [p](const std::vector<double>& r) { return static_cast<int>(r[2]) == p + 1; });
     RLFD_CHECK_APPROX(fd[static_cast<std::size_t>(p)], expected, 1e-13, 1e-12);
   }
   const auto init = tpgmm_from_csv(read_csv(dir + "/tpgmr01/model_init.csv"), 3, 2);
@@ -243,7 +246,8 @@ TEST_CASE("pbdlib tpgmr01: per-frame GMR and both reproduction methods match", "
     char name[64];
     std::snprintf(name, sizeof name, "/tpgmr01/repro%02d_product_gmm.csv", static_cast<int>(n + 1));
     const auto expected_product = rlfd::test::mixture_from_csv(read_csv(dir + name), 3);
-    rlfd::test::check_mixtures_close(rlfd::GaussianMixture<double>(product.product().product()), expected_product, 1e-9);
+    rlfd::test::check_mixtures_close(rlfd::GaussianMixture<double>(product.product().product()), expected_product,
+                                     1e-9);
     for (const Csv* csv : {&gtp, &ptg}) {
       for (const auto& row : csv->rows) {
         if (static_cast<std::size_t>(row[0]) != n + 1) continue;
@@ -265,8 +269,8 @@ TEST_CASE("pbdlib tpgmr01: per-frame GMR and both reproduction methods match", "
 TEST_CASE("pbdlib tpgmm01: EM from the k-means init and the per-demo products match", "[learn][pbdlib][tpgmm]") {
   const std::string dir = rlfd::test::pbdlib_oracle_dir();
   if (dir.empty()) return;
-  const auto demos =
-      demos_from_csv(read_csv(dir + "/tpgmm01/demos.csv"), read_csv(dir + "/tpgmm01/frames.csv"), 2, rlfd::SampleLayout::plain());
+  const auto demos = demos_from_csv(read_csv(dir + "/tpgmm01/demos.csv"), read_csv(dir + "/tpgmm01/frames.csv"), 2,
+                                    rlfd::SampleLayout::plain());
   const auto fd = rlfd::frame_data(demos);
   const auto init = tpgmm_from_csv(read_csv(dir + "/tpgmm01/model_init.csv"), 2, 2);
   const auto expected = tpgmm_from_csv(read_csv(dir + "/tpgmm01/model_em.csv"), 2, 2);

@@ -2,10 +2,10 @@
 // (Eq. 4) against a dense-inverse oracle, rigid-transform consistency of the reproduction, the cached
 // online path without allocation, and bad input.
 
+#include "rlfd/learn/tpgmm.hpp"
 #include "learn_test_mixtures.hpp"
 #include "rlfd/core/demonstration.hpp"
 #include "rlfd/core/task_frame.hpp"
-#include "rlfd/learn/tpgmm.hpp"
 #include "rlfd/learn/tp_gmr.hpp"
 #include "support/approx.hpp"
 #include "support/no_alloc.hpp"
@@ -28,7 +28,8 @@ rlfd::TaskFrame<double> pose_frame(const Eigen::Quaterniond& q, const Eigen::Vec
   a(0, 0) = 1.0;
   a.block<3, 3>(1, 1) = q.toRotationMatrix();
   Eigen::Matrix4d l;
-  l << q.w(), -q.x(), -q.y(), -q.z(), q.x(), q.w(), -q.z(), q.y(), q.y(), q.z(), q.w(), -q.x(), q.z(), -q.y(), q.x(), q.w();
+  l << q.w(), -q.x(), -q.y(), -q.z(), q.x(), q.w(), -q.z(), q.y(), q.y(), q.z(), q.w(), -q.x(), q.z(), -q.y(), q.x(),
+      q.w();
   a.block<4, 4>(4, 4) = l;
   Eigen::VectorXd b = Eigen::VectorXd::Zero(8);
   b.segment<3>(1) = p;
@@ -43,7 +44,8 @@ Eigen::Quaterniond random_rotation(rlfd::detail::Rng& rng) {
 
 // Demonstrations: a local trajectory (time, position, orientation) in frame 0, mapped into the world
 // by a random frame 0 per demonstration; frame 1 is another random frame (a second object).
-std::vector<rlfd::Demonstration<double>> make_demos(std::uint64_t seed, const rlfd::TaskFrame<double>* global = nullptr) {
+std::vector<rlfd::Demonstration<double>> make_demos(std::uint64_t seed,
+                                                    const rlfd::TaskFrame<double>* global = nullptr) {
   rlfd::detail::Rng rng(seed);
   std::vector<rlfd::Demonstration<double>> demos;
   for (int m = 0; m < 5; ++m) {
@@ -74,14 +76,15 @@ std::vector<rlfd::Demonstration<double>> make_demos(std::uint64_t seed, const rl
 }
 
 // Independent oracle of Eq. (4): dense inverses of the world-frame covariances.
-void naive_product(const rlfd::TaskParameterizedGmm<double>& model, const std::vector<rlfd::TaskFrame<double>>& frames, int i,
-                   Eigen::VectorXd& mu, Eigen::MatrixXd& sigma) {
+void naive_product(const rlfd::TaskParameterizedGmm<double>& model, const std::vector<rlfd::TaskFrame<double>>& frames,
+                   int i, Eigen::VectorXd& mu, Eigen::MatrixXd& sigma) {
   const int d = model.dim();
   Eigen::MatrixXd lam = Eigen::MatrixXd::Zero(d, d);
   Eigen::VectorXd eta = Eigen::VectorXd::Zero(d);
   for (int p = 0; p < model.num_frames(); ++p) {
     const auto& f = frames[static_cast<std::size_t>(p)];
-    const Eigen::MatrixXd s = f.A * model.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)] * f.A.transpose();
+    const Eigen::MatrixXd s =
+        f.A * model.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)] * f.A.transpose();
     const Eigen::VectorXd m = f.A * model.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)] + f.b;
     lam += s.inverse();
     eta += s.inverse() * m;
@@ -108,7 +111,8 @@ TEST_CASE("frame_data sees every sample from every frame, constant and moving fr
     for (int p = 0; p < 2; ++p) {
       const auto& f = demos[m].frame(static_cast<std::size_t>(p));
       const Eigen::MatrixXd expected = f.A.inverse() * (demos[m].samples().colwise() - f.b);
-      RLFD_CHECK_APPROX(fd[static_cast<std::size_t>(p)].middleCols(static_cast<Eigen::Index>(m) * 60, 60), expected, 1e-12, 1e-12);
+      RLFD_CHECK_APPROX(fd[static_cast<std::size_t>(p)].middleCols(static_cast<Eigen::Index>(m) * 60, 60), expected,
+                        1e-12, 1e-12);
     }
   // moving frames: one pose per time step
   rlfd::detail::Rng rng(4);
@@ -121,18 +125,21 @@ TEST_CASE("frame_data sees every sample from every frame, constant and moving fr
   md.emplace_back(x, moving, layout, "moving");
   const auto mfd = rlfd::frame_data(md);
   for (int k = 0; k < 60; ++k) {
-    const Eigen::VectorXd e = moving[0][static_cast<std::size_t>(k)].A.inverse() * (x.col(k) - moving[0][static_cast<std::size_t>(k)].b);
+    const Eigen::VectorXd e =
+        moving[0][static_cast<std::size_t>(k)].A.inverse() * (x.col(k) - moving[0][static_cast<std::size_t>(k)].b);
     RLFD_CHECK_APPROX(mfd[0].col(k), e, 1e-12, 1e-12);
   }
 }
 
-TEST_CASE("the product of Gaussians (Eq. 4) matches a dense-inverse oracle; orthogonal shortcut agrees", "[learn][tpgmm]") {
+TEST_CASE("the product of Gaussians (Eq. 4) matches a dense-inverse oracle; orthogonal shortcut agrees",
+          "[learn][tpgmm]") {
   const auto fit = rlfd::fit_tpgmm(rlfd::frame_data(make_demos(2)), 4, time_options());
   REQUIRE(fit.result.status != rlfd::EmStatus::kDegenerate);
   rlfd::detail::Rng rng(6);
   for (int trial = 0; trial < 5; ++trial) {
     std::vector<rlfd::TaskFrame<double>> frames;
-    for (int p = 0; p < 2; ++p) frames.push_back(pose_frame(random_rotation(rng), Eigen::Vector3d(rng.normal(), rng.normal(), 0.5)));
+    for (int p = 0; p < 2; ++p)
+      frames.push_back(pose_frame(random_rotation(rng), Eigen::Vector3d(rng.normal(), rng.normal(), 0.5)));
     // a general (scaled, sheared) frame too
     std::vector<rlfd::TaskFrame<double>> general = frames;
     Eigen::MatrixXd shear = Eigen::MatrixXd::Identity(8, 8);
@@ -155,7 +162,8 @@ TEST_CASE("the product of Gaussians (Eq. 4) matches a dense-inverse oracle; orth
       RLFD_CHECK_APPROX(ortho.product().covariances[static_cast<std::size_t>(i)], sigma, 1e-9 * s, 1e-8);
       naive_product(fit.model, general, i, mu, sigma);
       RLFD_CHECK_APPROX(prod_general.means[static_cast<std::size_t>(i)], mu, 1e-9, 1e-9);
-      RLFD_CHECK_APPROX(prod_general.covariances[static_cast<std::size_t>(i)], sigma, 1e-9 * sigma.cwiseAbs().maxCoeff(), 1e-8);
+      RLFD_CHECK_APPROX(prod_general.covariances[static_cast<std::size_t>(i)], sigma,
+                        1e-9 * sigma.cwiseAbs().maxCoeff(), 1e-8);
     }
   }
 }
@@ -178,7 +186,8 @@ TEST_CASE("a rigid transform of data and frames leaves the model and the reprodu
   rlfd::TpReproductionOptions<double> ro;
   ro.gmr.quaternion_output = 3;
   rlfd::TpGmr<double, 8, 1, 7> r1(a.model, {0}, {1, 2, 3, 4, 5, 6, 7}, ro), r2(a.model, {0}, {1, 2, 3, 4, 5, 6, 7}, ro);
-  rlfd::TpGmrPerFrame<double, 1, 7> q1(a.model, {0}, {1, 2, 3, 4, 5, 6, 7}, ro), q2(a.model, {0}, {1, 2, 3, 4, 5, 6, 7}, ro);
+  rlfd::TpGmrPerFrame<double, 1, 7> q1(a.model, {0}, {1, 2, 3, 4, 5, 6, 7}, ro),
+      q2(a.model, {0}, {1, 2, 3, 4, 5, 6, 7}, ro);
   for (int p = 0; p < 2; ++p) {
     REQUIRE(r1.set_frame(p, frames[static_cast<std::size_t>(p)]));
     REQUIRE(r2.set_frame(p, moved[static_cast<std::size_t>(p)]));
@@ -213,7 +222,8 @@ TEST_CASE("online TP-GMR: cached product, agreement with the offline path, no al
   const auto fit = rlfd::fit_tpgmm(rlfd::frame_data(make_demos(5)), 4, time_options());
   rlfd::detail::Rng rng(8);
   std::vector<rlfd::TaskFrame<double>> frames;
-  for (int p = 0; p < 2; ++p) frames.push_back(pose_frame(random_rotation(rng), Eigen::Vector3d(rng.normal(), 1.0, 0.0)));
+  for (int p = 0; p < 2; ++p)
+    frames.push_back(pose_frame(random_rotation(rng), Eigen::Vector3d(rng.normal(), 1.0, 0.0)));
   rlfd::TpReproductionOptions<double> ro;
   ro.orthogonal_frames = true;
   rlfd::TpGmr<double, 8, 1, 7> online(fit.model, {0}, {1, 2, 3, 4, 5, 6, 7}, ro);
@@ -289,7 +299,8 @@ TEST_CASE("TP-GMM bad input: mismatched frames, NaN, K > N, bad frames online", 
     auto demos = make_demos(7);
     rlfd::SampleLayout layout = rlfd::SampleLayout::pose8();
     layout.make_continuous = false;
-    demos.emplace_back(demos[0].samples(), std::vector<rlfd::TaskFrame<double>>{demos[0].frame(0)}, layout, "one frame");
+    demos.emplace_back(demos[0].samples(), std::vector<rlfd::TaskFrame<double>>{demos[0].frame(0)}, layout,
+                       "one frame");
     CHECK_THROWS_WITH(rlfd::frame_data(demos), Catch::Contains("demonstration 5"));
   }
   SECTION("an initial model with the wrong frame count") {

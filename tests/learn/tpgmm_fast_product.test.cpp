@@ -6,8 +6,8 @@
 
 #include "rlfd/learn/detail/linalg.hpp"
 #include "rlfd/learn/detail/random.hpp"
-#include "rlfd/learn/tpgmm.hpp"
 #include "rlfd/learn/tp_gmr.hpp"
+#include "rlfd/learn/tpgmm.hpp"
 #include "support/approx.hpp"
 #include "support/no_alloc.hpp"
 
@@ -35,7 +35,8 @@ rlfd::TaskParameterizedGmm<double> random_model(rlfd::detail::Rng& rng, int k, i
   for (int i = 0; i < k; ++i) {
     g.priors(i) = 0.5 + rng.uniform();
     for (int f = 0; f < p; ++f) {
-      g.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(f)] = VecX::NullaryExpr(d, [&] { return rng.normal(); });
+      g.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(f)] =
+          VecX::NullaryExpr(d, [&] { return rng.normal(); });
       g.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(f)] = random_spd(rng, d);
     }
   }
@@ -51,7 +52,8 @@ MatX rigid_a(rlfd::detail::Rng& rng) {
   a(0, 0) = 1.0;
   a.block<3, 3>(1, 1) = q.toRotationMatrix();
   Eigen::Matrix4d l;
-  l << q.w(), -q.x(), -q.y(), -q.z(), q.x(), q.w(), -q.z(), q.y(), q.y(), q.z(), q.w(), -q.x(), q.z(), -q.y(), q.x(), q.w();
+  l << q.w(), -q.x(), -q.y(), -q.z(), q.x(), q.w(), -q.z(), q.y(), q.y(), q.z(), q.w(), -q.x(), q.z(), -q.y(), q.x(),
+      q.w();
   a.block<4, 4>(4, 4) = l;
   return a;
 }
@@ -70,8 +72,8 @@ MatX frame_a(rlfd::detail::Rng& rng, int kind) {
 }
 
 // Dense oracle for component i: world covariance and mean of the product.
-void oracle(const rlfd::TaskParameterizedGmm<double>& g, int i, const std::vector<MatX>& a, const std::vector<VecX>& b, MatX& cov,
-            VecX& mean) {
+void oracle(const rlfd::TaskParameterizedGmm<double>& g, int i, const std::vector<MatX>& a, const std::vector<VecX>& b,
+            MatX& cov, VecX& mean) {
   const int d = g.dim();
   MatX lam = MatX::Zero(d, d);
   VecX eta = VecX::Zero(d);
@@ -86,8 +88,8 @@ void oracle(const rlfd::TaskParameterizedGmm<double>& g, int i, const std::vecto
 }
 
 template <typename Scalar, int Dim>
-void check_product(const rlfd::TaskParameterizedGmm<double>& model, const std::vector<MatX>& a, const std::vector<VecX>& b,
-                   bool orthogonal) {
+void check_product(const rlfd::TaskParameterizedGmm<double>& model, const std::vector<MatX>& a,
+                   const std::vector<VecX>& b, bool orthogonal) {
   using M = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
   rlfd::TaskParameterizedGmm<Scalar> ms(model.num_components(), model.num_frames(), model.dim());
   ms.priors = model.priors.cast<Scalar>();
@@ -97,7 +99,8 @@ void check_product(const rlfd::TaskParameterizedGmm<double>& model, const std::v
       ms.covariances[i][p] = model.covariances[i][p].cast<Scalar>();
     }
   rlfd::TpgmmProduct<Scalar, Dim> prod(ms, orthogonal);
-  for (std::size_t p = 0; p < a.size(); ++p) REQUIRE(prod.set_frame(static_cast<int>(p), M(a[p].cast<Scalar>()), b[p].cast<Scalar>()));
+  for (std::size_t p = 0; p < a.size(); ++p)
+    REQUIRE(prod.set_frame(static_cast<int>(p), M(a[p].cast<Scalar>()), b[p].cast<Scalar>()));
   REQUIRE(prod.update() == rlfd::ProductStatus::kOk);
   // float: the product amplifies the input rounding by the conditioning of the precisions
   const double tol = std::is_same<Scalar, float>::value ? 2e-3 : 1e-9;
@@ -158,16 +161,19 @@ TEMPLATE_TEST_CASE("Cholesky, SPD inverse and triangular inverse agree with Eige
     const MatX s = random_spd(rng, n);
     const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> a = s.cast<Scalar>();
     Eigen::Matrix<Scalar, 8, 8> fixed_a = Eigen::Matrix<Scalar, 8, 8>::Identity();
-    const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> l_ref = Eigen::LLT<MatX>(s).matrixL().toDenseMatrix().cast<Scalar>();
+    const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> l_ref =
+        Eigen::LLT<MatX>(s).matrixL().toDenseMatrix().cast<Scalar>();
     const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> inv_ref = s.inverse().cast<Scalar>();
     Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> l = a, w(n, n), inv(n, n), linv(n, n);
-    l.template triangularView<Eigen::StrictlyUpper>().setConstant(std::numeric_limits<Scalar>::quiet_NaN());  // never read
+    l.template triangularView<Eigen::StrictlyUpper>().setConstant(
+        std::numeric_limits<Scalar>::quiet_NaN());  // never read
     REQUIRE(rlfd::detail::cholesky_in_place(l));
     RLFD_CHECK_APPROX(l, l_ref, tol, tol);
     rlfd::detail::spd_inverse_from_cholesky(l, w, inv);
     RLFD_CHECK_APPROX(inv, inv_ref, tol * inv_ref.norm(), tol);
     rlfd::detail::lower_triangular_inverse(l, linv);
-    RLFD_CHECK_APPROX((linv * l).eval(), (Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>::Identity(n, n)), tol * Scalar(10), tol);
+    RLFD_CHECK_APPROX((linv * l).eval(), (Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>::Identity(n, n)),
+                      tol * Scalar(10), tol);
     if (n <= 8) {  // the fixed-size (register) path, embedded in an identity
       fixed_a.topLeftCorner(n, n) = a;
       Eigen::Matrix<Scalar, 8, 8> fl = fixed_a, fw, finv;
@@ -182,8 +188,8 @@ TEMPLATE_TEST_CASE("Cholesky, SPD inverse and triangular inverse agree with Eige
   }
 }
 
-TEMPLATE_TEST_CASE("Fast product of frames equals the dense oracle: fixed Dim 8 and dynamic, all frame kinds", "[learn][tpgmm][product]",
-                   float, double) {
+TEMPLATE_TEST_CASE("Fast product of frames equals the dense oracle: fixed Dim 8 and dynamic, all frame kinds",
+                   "[learn][tpgmm][product]", float, double) {
   using Scalar = TestType;
   rlfd::detail::Rng rng(std::is_same<Scalar, float>::value ? 21 : 22);
   for (int trial = 0; trial < 12; ++trial) {
@@ -205,7 +211,8 @@ TEMPLATE_TEST_CASE("Fast product of frames equals the dense oracle: fixed Dim 8 
   }
 }
 
-TEST_CASE("Fast product: changing block structure between updates, TpGmr<double, 8, 1, 7>, no allocation", "[learn][tpgmm][product]") {
+TEST_CASE("Fast product: changing block structure between updates, TpGmr<double, 8, 1, 7>, no allocation",
+          "[learn][tpgmm][product]") {
   rlfd::detail::Rng rng(5);
   const auto model = random_model(rng, 10, 3, 8);
   rlfd::TpgmmProduct<double, 8> fixed(model);
@@ -259,7 +266,8 @@ TEST_CASE("Fast product: changing block structure between updates, TpGmr<double,
       MatX c;
       VecX m;
       oracle(model, i, av, bv, c, m);
-      RLFD_CHECK_APPROX(MatX(fixed.product().covariances[static_cast<std::size_t>(i)]), c, 1e-9 * (1.0 + c.norm()), 1e-9);
+      RLFD_CHECK_APPROX(MatX(fixed.product().covariances[static_cast<std::size_t>(i)]), c, 1e-9 * (1.0 + c.norm()),
+                        1e-9);
       RLFD_CHECK_APPROX(VecX(fixed.product().means[static_cast<std::size_t>(i)]), m, 1e-9 * (1.0 + m.norm()), 1e-9);
       RLFD_CHECK_APPROX(dynamic.product().covariances[static_cast<std::size_t>(i)], c, 1e-9 * (1.0 + c.norm()), 1e-9);
       RLFD_CHECK_APPROX(dynamic.product().means[static_cast<std::size_t>(i)], m, 1e-9 * (1.0 + m.norm()), 1e-9);

@@ -3,8 +3,8 @@
 // formed; frames that mix time with other coordinates fall back to the full product.
 #include "rlfd/core/quaternion.hpp"
 #include "rlfd/core/task_frame.hpp"
-#include "rlfd/learn/tpgmm.hpp"
 #include "rlfd/learn/tp_gmr.hpp"
+#include "rlfd/learn/tpgmm.hpp"
 
 #include "support/no_alloc.hpp"
 
@@ -51,7 +51,8 @@ rlfd::TaskParameterizedGmm<double> random_model(int K, int P, double time_sd, st
 
 rlfd::TaskFrame<double, 8> moving_frame(int p, double s) {
   // Frames at their recorded poses for s = 0, moving by a few centimetres and degrees as s runs.
-  const Eigen::Vector3d pos(0.1 * p + 0.05 * std::sin(3 * s), -0.1 * p + 0.04 * std::sin(2 * s), 0.02 * std::sin(5 * s));
+  const Eigen::Vector3d pos(0.1 * p + 0.05 * std::sin(3 * s), -0.1 * p + 0.04 * std::sin(2 * s),
+                            0.02 * std::sin(5 * s));
   const Eigen::Vector3d turn(0.1 * std::sin(s) + 0.3 * p, 0.2 * p, -0.1 * std::sin(2 * s));
   return rlfd::TaskFrame<double, 8>::from_pose(pos, rlfd::quat_exp(turn));
 }
@@ -97,7 +98,8 @@ Diff compare_run(const rlfd::TaskParameterizedGmm<double>& model, bool mix_time,
 
 }  // namespace
 
-TEST_CASE("TpGmr skipping negligible components equals the full product over whole trajectories", "[learn][tpgmm][skip]") {
+TEST_CASE("TpGmr skipping negligible components equals the full product over whole trajectories",
+          "[learn][tpgmm][skip]") {
   std::mt19937 rng(31);
   for (int trial = 0; trial < 6; ++trial) {
     const int K = 4 + 3 * trial, P = 1 + trial % 3;

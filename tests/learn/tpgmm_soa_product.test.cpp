@@ -8,8 +8,8 @@
 
 #include "rlfd/learn/detail/random.hpp"
 #include "rlfd/learn/gmr.hpp"
-#include "rlfd/learn/tpgmm.hpp"
 #include "rlfd/learn/tp_gmr.hpp"
+#include "rlfd/learn/tpgmm.hpp"
 #include "support/approx.hpp"
 #include "support/no_alloc.hpp"
 
@@ -46,8 +46,10 @@ rlfd::TaskParameterizedGmm<double> random_model(rlfd::detail::Rng& rng, int k, i
   for (int i = 0; i < k; ++i) {
     g.priors(i) = 0.5 + rng.uniform();
     for (int f = 0; f < p; ++f) {
-      g.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(f)] = VecX::NullaryExpr(8, [&] { return rng.normal(); });
-      g.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(f)] = random_spd(rng, 8, cond, 0.2 + rng.uniform());
+      g.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(f)] =
+          VecX::NullaryExpr(8, [&] { return rng.normal(); });
+      g.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(f)] =
+          random_spd(rng, 8, cond, 0.2 + rng.uniform());
     }
   }
   g.priors /= g.priors.sum();
@@ -65,7 +67,8 @@ MatX frame_a(rlfd::detail::Rng& rng, int kind) {
     a(0, 0) = rng.uniform() < 0.5 ? 1.0 : -1.0;
     a.block<3, 3>(1, 1) = q.toRotationMatrix();
     Eigen::Matrix4d l;
-    l << q.w(), -q.x(), -q.y(), -q.z(), q.x(), q.w(), -q.z(), q.y(), q.y(), q.z(), q.w(), -q.x(), q.z(), -q.y(), q.x(), q.w();
+    l << q.w(), -q.x(), -q.y(), -q.z(), q.x(), q.w(), -q.z(), q.y(), q.y(), q.z(), q.w(), -q.x(), q.z(), -q.y(), q.x(),
+        q.w();
     a.block<4, 4>(4, 4) = l;
   } else if (kind == 1) {
     a(0, 0) = 0.5 + rng.uniform();
@@ -95,8 +98,8 @@ VecX frame_b(rlfd::detail::Rng& rng, bool rigid_offset) {
 }
 
 // Long-double dense oracle for component i (from the double model, so both scalars share one truth).
-void oracle(const rlfd::TaskParameterizedGmm<double>& g, int i, const std::vector<MatX>& a, const std::vector<VecX>& b, MatL& cov,
-            VecL& mean) {
+void oracle(const rlfd::TaskParameterizedGmm<double>& g, int i, const std::vector<MatX>& a, const std::vector<VecX>& b,
+            MatL& cov, VecL& mean) {
   MatL lam = MatL::Zero(8, 8);
   VecL eta = VecL::Zero(8);
   for (std::size_t p = 0; p < a.size(); ++p) {
@@ -131,12 +134,13 @@ double product_tolerance(double cond) {
 }
 
 template <typename Scalar, int Dim>
-void check_against_oracle(const rlfd::TaskParameterizedGmm<double>& model, const std::vector<MatX>& a, const std::vector<VecX>& b,
-                          bool orthogonal, bool expect_fast, double tol) {
+void check_against_oracle(const rlfd::TaskParameterizedGmm<double>& model, const std::vector<MatX>& a,
+                          const std::vector<VecX>& b, bool orthogonal, bool expect_fast, double tol) {
   using M = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
   const auto ms = cast_model<Scalar>(model);
   rlfd::TpgmmProduct<Scalar, Dim> prod(ms, orthogonal);
-  for (std::size_t p = 0; p < a.size(); ++p) REQUIRE(prod.set_frame(static_cast<int>(p), M(a[p].cast<Scalar>()), b[p].cast<Scalar>()));
+  for (std::size_t p = 0; p < a.size(); ++p)
+    REQUIRE(prod.set_frame(static_cast<int>(p), M(a[p].cast<Scalar>()), b[p].cast<Scalar>()));
   REQUIRE(prod.update() == rlfd::ProductStatus::kOk);
   CHECK(prod.fast_path_used() == expect_fast);
   for (int i = 0; i < model.num_components(); ++i) {
@@ -157,8 +161,8 @@ void check_against_oracle(const rlfd::TaskParameterizedGmm<double>& model, const
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("SoA product equals the dense long-double oracle on random rigid frames", "[learn][tpgmm][product][soa]", float,
-                   double) {
+TEMPLATE_TEST_CASE("SoA product equals the dense long-double oracle on random rigid frames",
+                   "[learn][tpgmm][product][soa]", float, double) {
   using Scalar = TestType;
   const int ks[] = {1, 3, 4, 5, 8, 9, 10, 13};
   for (int seed = 0; seed < 24; ++seed) {
@@ -186,8 +190,8 @@ TEMPLATE_TEST_CASE("SoA product equals the dense long-double oracle on random ri
   }
 }
 
-TEMPLATE_TEST_CASE("SoA product on ill-conditioned models stays within the conditioning bound", "[learn][tpgmm][product][soa]", float,
-                   double) {
+TEMPLATE_TEST_CASE("SoA product on ill-conditioned models stays within the conditioning bound",
+                   "[learn][tpgmm][product][soa]", float, double) {
   using Scalar = TestType;
   // condition numbers of the frame covariances: 1e4 (double and float) and 1e7 (double only)
   const double cond = std::is_same<Scalar, float>::value ? 1e3 : 1e7;
@@ -236,7 +240,9 @@ TEMPLATE_TEST_CASE("SoA product: overflowing components are invalid with finite 
     REQUIRE(prod.update() == rlfd::ProductStatus::kOk);
     const V8 previous_mean = prod.product().means[0];
     if (variant == 1) prod.set_fast_path_enabled(false);  // the generic kernel must agree on the statuses
-    for (int f = 0; f < 3; ++f) REQUIRE(prod.set_frame(f, M8(a[static_cast<std::size_t>(f)].cast<Scalar>()), V8(b[static_cast<std::size_t>(f)].cast<Scalar>())));
+    for (int f = 0; f < 3; ++f)
+      REQUIRE(prod.set_frame(f, M8(a[static_cast<std::size_t>(f)].cast<Scalar>()),
+                             V8(b[static_cast<std::size_t>(f)].cast<Scalar>())));
     CHECK(prod.update() == rlfd::ProductStatus::kDegenerate);
     CHECK(prod.fast_path_used() == (variant == 0));
     for (int i = 0; i < 10; ++i) {
@@ -263,8 +269,8 @@ TEMPLATE_TEST_CASE("SoA product: overflowing components are invalid with finite 
   }
 }
 
-TEMPLATE_TEST_CASE("Frames outside the rigid layout fall back to the generic kernel, and back", "[learn][tpgmm][product][soa]", float,
-                   double) {
+TEMPLATE_TEST_CASE("Frames outside the rigid layout fall back to the generic kernel, and back",
+                   "[learn][tpgmm][product][soa]", float, double) {
   using Scalar = TestType;
   using M = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
   rlfd::detail::Rng rng(std::is_same<Scalar, float>::value ? 31 : 32);
@@ -285,8 +291,10 @@ TEMPLATE_TEST_CASE("Frames outside the rigid layout fall back to the generic ker
       rigid = rigid && kinds[round][f] <= 2;
     }
     for (int f = 0; f < 3; ++f) {
-      REQUIRE(fixed.set_frame(f, M(a[static_cast<std::size_t>(f)].cast<Scalar>()), b[static_cast<std::size_t>(f)].cast<Scalar>()));
-      REQUIRE(dynamic.set_frame(f, M(a[static_cast<std::size_t>(f)].cast<Scalar>()), b[static_cast<std::size_t>(f)].cast<Scalar>()));
+      REQUIRE(fixed.set_frame(f, M(a[static_cast<std::size_t>(f)].cast<Scalar>()),
+                              b[static_cast<std::size_t>(f)].cast<Scalar>()));
+      REQUIRE(dynamic.set_frame(f, M(a[static_cast<std::size_t>(f)].cast<Scalar>()),
+                                b[static_cast<std::size_t>(f)].cast<Scalar>()));
     }
     REQUIRE(fixed.update() == rlfd::ProductStatus::kOk);
     REQUIRE(dynamic.update() == rlfd::ProductStatus::kOk);
@@ -299,15 +307,20 @@ TEMPLATE_TEST_CASE("Frames outside the rigid layout fall back to the generic ker
       oracle(model, i, a, b, cov, mean);
       const MatX wc = cov.cast<double>();
       const VecX wm = mean.cast<double>();
-      RLFD_CHECK_APPROX(MatX(fixed.product().covariances[static_cast<std::size_t>(i)].template cast<double>()), wc, tol * wc.norm(), tol);
-      RLFD_CHECK_APPROX(VecX(fixed.product().means[static_cast<std::size_t>(i)].template cast<double>()), wm, tol * (1.0 + wm.norm()), tol);
-      RLFD_CHECK_APPROX(MatX(dynamic.product().covariances[static_cast<std::size_t>(i)].template cast<double>()), wc, tol * wc.norm(), tol);
-      RLFD_CHECK_APPROX(VecX(dynamic.product().means[static_cast<std::size_t>(i)].template cast<double>()), wm, tol * (1.0 + wm.norm()), tol);
+      RLFD_CHECK_APPROX(MatX(fixed.product().covariances[static_cast<std::size_t>(i)].template cast<double>()), wc,
+                        tol * wc.norm(), tol);
+      RLFD_CHECK_APPROX(VecX(fixed.product().means[static_cast<std::size_t>(i)].template cast<double>()), wm,
+                        tol * (1.0 + wm.norm()), tol);
+      RLFD_CHECK_APPROX(MatX(dynamic.product().covariances[static_cast<std::size_t>(i)].template cast<double>()), wc,
+                        tol * wc.norm(), tol);
+      RLFD_CHECK_APPROX(VecX(dynamic.product().means[static_cast<std::size_t>(i)].template cast<double>()), wm,
+                        tol * (1.0 + wm.norm()), tol);
     }
   }
 }
 
-TEMPLATE_TEST_CASE("SoA product updates and TpGmr steps do not allocate", "[learn][tpgmm][product][soa]", float, double) {
+TEMPLATE_TEST_CASE("SoA product updates and TpGmr steps do not allocate", "[learn][tpgmm][product][soa]", float,
+                   double) {
   using Scalar = TestType;
   using M8 = Eigen::Matrix<Scalar, 8, 8>;
   using V8 = Eigen::Matrix<Scalar, 8, 1>;
@@ -351,8 +364,8 @@ TEMPLATE_TEST_CASE("SoA product updates and TpGmr steps do not allocate", "[lear
   CHECK(tpgmr.product().fast_path_used());
 }
 
-TEMPLATE_TEST_CASE("Fixed-size GMR (conditional and covariance accumulation) equals the dense conditional oracle", "[learn][gmr][soa]",
-                   float, double) {
+TEMPLATE_TEST_CASE("Fixed-size GMR (conditional and covariance accumulation) equals the dense conditional oracle",
+                   "[learn][gmr][soa]", float, double) {
   using Scalar = TestType;
   rlfd::detail::Rng rng(51);
   const double tol = std::is_same<Scalar, float>::value ? 2e-4 : 1e-10;
@@ -400,7 +413,8 @@ TEMPLATE_TEST_CASE("Fixed-size GMR (conditional and covariance accumulation) equ
         }
         const MatL sinv = sii.inverse();
         const VecL d = x.cast<long double>() - mi;
-        logw(i) = std::log(static_cast<long double>(g.priors(i))) - 0.5L * d.dot(sinv * d) - 0.5L * std::log(sii.determinant());
+        logw(i) = std::log(static_cast<long double>(g.priors(i))) - 0.5L * d.dot(sinv * d) -
+                  0.5L * std::log(sii.determinant());
         mu_i.push_back(mo + soi * sinv * d);
         cond_i.push_back(soo - soi * sinv * soi.transpose());
       }

@@ -55,8 +55,8 @@ pp::TrialOutcome replay(const pp::Chain& chain, const pp::Scene& scene, const pp
   pp::ReplayPolicy policy(joints, 0.04);
   pp::SimSettings sim;
   sim.dt = 0.004;
-  const pp::TrialResult r = pp::run_trial(trial, policy, chain, scene, joints.front(), pp::TaskTiming{demo.events.grasp}, sim,
-                                          [](const pp::CycleRecord&) {});
+  const pp::TrialResult r = pp::run_trial(trial, policy, chain, scene, joints.front(),
+                                          pp::TaskTiming{demo.events.grasp}, sim, [](const pp::CycleRecord&) {});
   return r.outcome;
 }
 
@@ -264,8 +264,8 @@ TEST_CASE("short trials built to pass or to fail one criterion are judged so", "
     pp::SimSettings sim;
     sim.dt = 0.004;
     PausedReplay paused(demo.joints, 0.04, e.grasp - 0.8, 1.0);
-    const pp::TrialResult r = pp::run_trial(trial, paused, chain, scene, demo.joints.front(), pp::TaskTiming{e.grasp}, sim,
-                                            [](const pp::CycleRecord&) {});
+    const pp::TrialResult r = pp::run_trial(trial, paused, chain, scene, demo.joints.front(), pp::TaskTiming{e.grasp},
+                                            sim, [](const pp::CycleRecord&) {});
     CHECK(r.outcome.grasp_ok);
     CHECK(r.outcome.grasp.position_error < 1e-3);
     CHECK(r.outcome.success());
@@ -293,7 +293,8 @@ TEST_CASE("short trials built to pass or to fail one criterion are judged so", "
   }
   SECTION("the wrist rolled 40 degrees during the carry: a spill, everything else holds") {
     const auto joints = changed(demo, [&](double t, pp::JointVector q) {
-      q(6) += 40 * pp::kDeg * smooth_window(t, e.carry_start, e.pour_start - 0.3, 0.3);  // the last joint turns about the tool's z
+      q(6) += 40 * pp::kDeg *
+              smooth_window(t, e.carry_start, e.pour_start - 0.3, 0.3);  // the last joint turns about the tool's z
       return q;
     });
     const pp::TrialOutcome o = replay(chain, scene, demo, joints, trial);

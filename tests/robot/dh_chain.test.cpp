@@ -32,8 +32,8 @@ struct PlanarArm {
   static constexpr std::array<double, 3> qd_max{0.5, 1.0, 1.5};
   // Link k spans from joint k to joint k+1: from (-L_k, 0, 0) to (0, 0, 0) in DH frame k.
   static constexpr std::array<rlfd::CapsuleSpec, 3> capsules{{{1, {-kL1, 0.0, 0.0}, {0.0, 0.0, 0.0}, 0.05},
-                                                             {2, {-kL2, 0.0, 0.0}, {0.0, 0.0, 0.0}, 0.04},
-                                                             {3, {-kL3, 0.0, 0.0}, {0.1, 0.0, 0.0}, 0.03}}};
+                                                              {2, {-kL2, 0.0, 0.0}, {0.0, 0.0, 0.0}, 0.04},
+                                                              {3, {-kL3, 0.0, 0.0}, {0.1, 0.0, 0.0}, 0.03}}};
 };
 
 template <typename Scalar>
@@ -371,10 +371,16 @@ Eigen::Matrix4d dh_matrix(const rlfd::DhRow& r, double q) {
   const double th = q + r.theta_offset;
   Eigen::Matrix4d Rz = Eigen::Matrix4d::Identity(), Tz = Eigen::Matrix4d::Identity(), Tx = Eigen::Matrix4d::Identity(),
                   Rx = Eigen::Matrix4d::Identity();
-  Rz(0, 0) = std::cos(th); Rz(0, 1) = -std::sin(th); Rz(1, 0) = std::sin(th); Rz(1, 1) = std::cos(th);
+  Rz(0, 0) = std::cos(th);
+  Rz(0, 1) = -std::sin(th);
+  Rz(1, 0) = std::sin(th);
+  Rz(1, 1) = std::cos(th);
   Tz(2, 3) = r.d;
   Tx(0, 3) = r.a;
-  Rx(1, 1) = std::cos(r.alpha); Rx(1, 2) = -std::sin(r.alpha); Rx(2, 1) = std::sin(r.alpha); Rx(2, 2) = std::cos(r.alpha);
+  Rx(1, 1) = std::cos(r.alpha);
+  Rx(1, 2) = -std::sin(r.alpha);
+  Rx(2, 1) = std::sin(r.alpha);
+  Rx(2, 2) = std::cos(r.alpha);
   return Rz * Tz * Tx * Rx;
 }
 
@@ -389,8 +395,7 @@ Eigen::Matrix4d homogeneous(const rlfd::FixedTransform& t) {
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("general DH chain matches the naive 4x4 product, FD Jacobians", "[robot][dh_chain]", double,
-                   float) {
+TEMPLATE_TEST_CASE("general DH chain matches the naive 4x4 product, FD Jacobians", "[robot][dh_chain]", double, float) {
   using Scalar = TestType;
   using Chain = rlfd::SerialChain<SkewArm, Scalar>;
   const Chain chain;
@@ -454,7 +459,13 @@ TEST_CASE("batched sin/cos agrees with std::sin/std::cos", "[robot][dh_chain][si
   CHECK(worst <= 4 * std::numeric_limits<double>::epsilon());
   // Edge cases: exact multiples of pi/2 (quadrant boundaries), signed zero, huge, non-finite.
   const double pi = 3.141592653589793;
-  std::array<double, 8> x{0.0, -0.0, pi / 2, -pi / 2, pi, 1e6, std::numeric_limits<double>::infinity(),
+  std::array<double, 8> x{0.0,
+                          -0.0,
+                          pi / 2,
+                          -pi / 2,
+                          pi,
+                          1e6,
+                          std::numeric_limits<double>::infinity(),
                           std::numeric_limits<double>::quiet_NaN()};
   std::array<double, 8> s, c;
   rlfd::detail::sin_cos_batch<8>(x, s, c);

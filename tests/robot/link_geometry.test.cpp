@@ -60,7 +60,8 @@ TEST_CASE("capsule_from_cylinder places the segment along the signed axis", "[ro
   CHECK(x.p1[0] == -2.0);
 }
 
-TEST_CASE("YuMi: 8 capsules, links 1..7 on their own DH frames, the gripper last on frame 7", "[robot][yumi][link_geometry]") {
+TEST_CASE("YuMi: 8 capsules, links 1..7 on their own DH frames, the gripper last on frame 7",
+          "[robot][yumi][link_geometry]") {
   using Chain = rlfd::SerialChain<rlfd::YumiLeftArm>;
   STATIC_REQUIRE(Chain::num_capsules == 8);
   const Chain chain;
@@ -93,11 +94,17 @@ TEST_CASE("YuMi gripper capsule contains both fitted gripper cylinders", "[robot
 
 TEST_CASE("YuMi link capsules contain their fitted cylinders", "[robot][yumi][link_geometry]") {
   // Each link capsule keeps its cylinder's axis, span and radius (cylinders_left.txt, r_min lines).
-  struct Cyl { Eigen::Vector3d c, u; double s0, s1, r; };
+  struct Cyl {
+    Eigen::Vector3d c, u;
+    double s0, s1, r;
+  };
   const Eigen::Vector3d my(0, -1, 0), pz(0, 0, 1);
-  const Cyl cyl[7] = {{{0.0161, 0, 0.0158}, my, -0.1000, 0.0489, 0.0825},  {{-0.0154, -0.0190, 0}, pz, -0.0483, 0.1728, 0.0793},
-                      {{-0.0228, 0, 0.0210}, my, -0.0787, 0.0482, 0.0759}, {{0.0195, -0.0201, 0}, pz, -0.0482, 0.1646, 0.0747},
-                      {{-0.0139, 0, 0.0172}, my, -0.1004, 0.0320, 0.0631}, {{0.0124, -0.0170, 0}, pz, -0.0663, 0.0328, 0.0584},
+  const Cyl cyl[7] = {{{0.0161, 0, 0.0158}, my, -0.1000, 0.0489, 0.0825},
+                      {{-0.0154, -0.0190, 0}, pz, -0.0483, 0.1728, 0.0793},
+                      {{-0.0228, 0, 0.0210}, my, -0.0787, 0.0482, 0.0759},
+                      {{0.0195, -0.0201, 0}, pz, -0.0482, 0.1646, 0.0747},
+                      {{-0.0139, 0, 0.0172}, my, -0.1004, 0.0320, 0.0631},
+                      {{0.0124, -0.0170, 0}, pz, -0.0663, 0.0328, 0.0584},
                       {{0, 0, 0}, pz, -0.0180, 0.0055, 0.0315}};
   for (std::size_t k = 0; k < 7; ++k) {
     INFO("link " << k + 1);
@@ -133,7 +140,8 @@ TEST_CASE("capsule segments move rigidly with their frames", "[robot][yumi][link
       chain.capsule_segment(data, c, a0, b0);
       chain.capsule_segment(data, c + 1, a1, b1);
       double closest = 1e9;
-      for (int i = 0; i <= 100; ++i) closest = std::min(closest, segment_distance(a0 + (b0 - a0) * (i / 100.0), a1, b1));
+      for (int i = 0; i <= 100; ++i)
+        closest = std::min(closest, segment_distance(a0 + (b0 - a0) * (i / 100.0), a1, b1));
       INFO("trial " << trial << ", capsules " << c << " and " << c + 1);
       CHECK(closest <= chain.capsule_radius(c) + chain.capsule_radius(c + 1));
     }

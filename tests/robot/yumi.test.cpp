@@ -1,12 +1,12 @@
 // YuMi models against independent oracles: Orocos KDL on the public URDF (80 reference rows, both
 // arms, both geometries) and central finite differences of the forward kinematics.
-#include "rlfd/io/csv.hpp"
 #include "rlfd/robot/yumi.hpp"
+#include "rlfd/io/csv.hpp"
 
 #include "support/approx.hpp"
-#include "support/peer_data.hpp"
 #include "support/finite_difference.hpp"
 #include "support/no_alloc.hpp"
+#include "support/peer_data.hpp"
 
 #include <Eigen/Dense>
 
@@ -35,7 +35,8 @@ std::vector<std::vector<double>> read_numeric_rows(const std::string& path) {
   const rlfd::CsvTable table = rlfd::read_csv(path);
   std::vector<std::vector<double>> rows(static_cast<std::size_t>(table.values.rows()));
   for (Eigen::Index i = 0; i < table.values.rows(); ++i)
-    for (Eigen::Index j = 0; j < table.values.cols(); ++j) rows[static_cast<std::size_t>(i)].push_back(table.values(i, j));
+    for (Eigen::Index j = 0; j < table.values.cols(); ++j)
+      rows[static_cast<std::size_t>(i)].push_back(table.values(i, j));
   return rows;
 }
 
@@ -119,8 +120,8 @@ void check_against_kdl(const std::string& file) {
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("YuMi FK and tool Jacobian match Orocos KDL on the URDF (80 rows)", "[robot][yumi][kdl]",
-                   double, float) {
+TEMPLATE_TEST_CASE("YuMi FK and tool Jacobian match Orocos KDL on the URDF (80 rows)", "[robot][yumi][kdl]", double,
+                   float) {
   using namespace rlfd;
   SECTION("left, urdf") { check_against_kdl<YumiLeftArm, TestType>("reference_configs_urdf_left.csv"); }
   SECTION("right, urdf") { check_against_kdl<YumiRightArm, TestType>("reference_configs_urdf_right.csv"); }
@@ -173,8 +174,7 @@ Chain::JointVector random_q(const Chain& chain, std::mt19937& rng) {
 
 }  // namespace
 
-TEST_CASE("YuMi point Jacobians match finite differences on every link (1000 configurations)",
-          "[robot][yumi][fd]") {
+TEST_CASE("YuMi point Jacobians match finite differences on every link (1000 configurations)", "[robot][yumi][fd]") {
   const Chain chain;
   std::mt19937 rng(20260613u);
   std::uniform_real_distribution<double> box(-0.15, 0.15);
@@ -204,8 +204,7 @@ TEST_CASE("YuMi point Jacobians match finite differences on every link (1000 con
   CHECK(worst < 1e-8);
 }
 
-TEST_CASE("YuMi capsule points: the Jacobian of a capsule end point matches finite differences",
-          "[robot][yumi][fd]") {
+TEST_CASE("YuMi capsule points: the Jacobian of a capsule end point matches finite differences", "[robot][yumi][fd]") {
   const Chain chain;
   std::mt19937 rng(7u);
   Chain::Data data;
@@ -218,8 +217,7 @@ TEST_CASE("YuMi capsule points: the Jacobian of a capsule end point matches fini
       Eigen::Vector3d a, b;
       chain.capsule_segment(data, c, a, b);
       const int k = chain.capsule_frame(c);
-      const Eigen::Vector3d local =
-          Eigen::Vector3d(rlfd::YumiLeftArm::capsules[static_cast<std::size_t>(c)].p1.data());
+      const Eigen::Vector3d local = Eigen::Vector3d(rlfd::YumiLeftArm::capsules[static_cast<std::size_t>(c)].p1.data());
       chain.point_jacobian(data, k, b, J);
       const Eigen::MatrixXd J_fd = rlfd::test::central_jacobian<double>(
           [&](const VectorX& qq) { return attached_point(chain, qq, k, local); }, VectorX(q));
@@ -334,8 +332,8 @@ TEST_CASE("YuMi ABB-nominal geometry reproduces RobotStudio flange poses", "[rob
   double mm = 0.0, degs = 0.0;
   robotstudio_errors<rlfd::YumiLeftArmAbb>(rows, mm, degs);
   INFO("abb: worst position error " << mm << " mm, orientation " << degs << " deg");
-  CHECK(mm < 0.01);     // readings are given to 0.01 mm
-  CHECK(degs < 0.01);   // and to 0.01 deg
+  CHECK(mm < 0.01);    // readings are given to 0.01 mm
+  CHECK(degs < 0.01);  // and to 0.01 deg
   robotstudio_errors<rlfd::YumiLeftArm>(rows, mm, degs);
   INFO("urdf: worst position error " << mm << " mm");
   CHECK(mm > 1.0);  // the URDF's elbow misses RobotStudio by about 1.4 mm: the oracle discriminates

@@ -46,8 +46,7 @@ Joints<Scalar> random_q(const Chain<Scalar>& chain, std::mt19937_64& rng) {
 /// surface (gap drawn from [gap_lo, gap_hi]), moving at up to `speed`.
 template <typename Scalar>
 std::vector<rlfd::Obstacle<Scalar>> obstacles_near(const Chain<Scalar>& chain, const Joints<Scalar>& q, int count,
-                                                   double gap_lo, double gap_hi, double speed,
-                                                   std::mt19937_64& rng) {
+                                                   double gap_lo, double gap_hi, double speed, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::normal_distribution<double> normal(0.0, 1.0);
   typename Chain<Scalar>::Data data;
@@ -129,8 +128,7 @@ Scalar pair_esf_at(const Chain<Scalar>& chain, const Joints<Scalar>& q, int caps
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("whole arm: ESF_min and q̇0 equal the brute-force oracle", "[safety][avoidance]", float,
-                   double) {
+TEMPLATE_TEST_CASE("whole arm: ESF_min and q̇0 equal the brute-force oracle", "[safety][avoidance]", float, double) {
   using Scalar = TestType;
   const Chain<Scalar> chain;
   std::mt19937_64 rng(31337);
@@ -181,8 +179,8 @@ TEMPLATE_TEST_CASE("whole arm: ESF_min and q̇0 equal the brute-force oracle", "
       for (int c = 0; c < Chain<Scalar>::num_capsules; ++c)
         for (int j = 0; j < count; ++j)
           if (avoidance.pair_evaluated(c, j)) {
-            const auto direct = rlfd::link_esf(avoidance.capsule(c), obstacles[static_cast<std::size_t>(j)],
-                                               params.alpha);
+            const auto direct =
+                rlfd::link_esf(avoidance.capsule(c), obstacles[static_cast<std::size_t>(j)], params.alpha);
             CHECK(std::abs(avoidance.pair(c, j).esf - direct.esf) <= rlfd::test::default_tolerance<Scalar>());
             CHECK(avoidance.pair(c, j).status == direct.status);
           }
@@ -197,7 +195,8 @@ template <typename Scalar>
 Scalar obstacle_min_esf(const Chain<Scalar>& chain, const Joints<Scalar>& q, const rlfd::Obstacle<Scalar>& obstacle,
                         Scalar alpha) {
   Scalar best = Eigen::NumTraits<Scalar>::highest();
-  for (int c = 0; c < Chain<Scalar>::num_capsules; ++c) best = std::min(best, pair_esf_at(chain, q, c, obstacle, alpha));
+  for (int c = 0; c < Chain<Scalar>::num_capsules; ++c)
+    best = std::min(best, pair_esf_at(chain, q, c, obstacle, alpha));
   return best;
 }
 
@@ -287,8 +286,10 @@ TEMPLATE_TEST_CASE("whole arm: q̇0 moves the closest link away", "[safety][avoi
         chain.point_jacobian(data, chain.capsule_frame(c), e.point, J);
         const Scalar gap = params.rho0 - e.esf;
         const Scalar push = (J.transpose() * (params.eta * gap * gap * e.gradient)).norm();
-        if (c == r.closest_capsule && j == r.closest_obstacle) own = push;
-        else others += push;
+        if (c == r.closest_capsule && j == r.closest_obstacle)
+          own = push;
+        else
+          others += push;
       }
     const bool dominated = own > others;
     {  // statistics over all scenes
@@ -413,8 +414,7 @@ TEMPLATE_TEST_CASE("whole arm: bad input gives a safe output and a status", "[sa
     obstacles.push_back(obstacles[0]);
     expect_safe(rlfd::AvoidanceStatus::kCapacityExceeded, avoidance.evaluate(chain, q, qdot, obstacles));
     expect_safe(rlfd::AvoidanceStatus::kCapacityExceeded, avoidance.evaluate(chain, q, qdot, nullptr, 2));
-    expect_safe(rlfd::AvoidanceStatus::kCapacityExceeded,
-                avoidance.evaluate(chain, q, qdot, obstacles.data(), -1));
+    expect_safe(rlfd::AvoidanceStatus::kCapacityExceeded, avoidance.evaluate(chain, q, qdot, obstacles.data(), -1));
     // A good call afterwards works again.
     obstacles.pop_back();
     CHECK(avoidance.evaluate(chain, q, qdot, obstacles) != rlfd::AvoidanceStatus::kInvalidInput);

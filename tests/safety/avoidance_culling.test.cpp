@@ -127,8 +127,8 @@ TEMPLATE_TEST_CASE("whole arm: culled evaluation equals every-pair-exact evaluat
 // The SIMD passes compute the culling bound in single precision with a slack proportional to the
 // scene's coordinates: far from the origin it must stay certified (and still cull). The whole scene
 // (every frame and every obstacle) is translated; velocities are translation invariant.
-TEMPLATE_TEST_CASE("whole arm: the culling stays certified far from the origin", "[safety][avoidance][culling]",
-                   float, double) {
+TEMPLATE_TEST_CASE("whole arm: the culling stays certified far from the origin", "[safety][avoidance][culling]", float,
+                   double) {
   using Scalar = TestType;
   const Chain<Scalar> chain;
   std::mt19937_64 rng(31415);
@@ -138,8 +138,8 @@ TEMPLATE_TEST_CASE("whole arm: the culling stays certified far from the origin",
   exact_params.exact_all_pairs = true;
   rlfd::WholeArmAvoidance<rlfd::YumiLeftArm, Scalar> culled(params, 16), exact(exact_params, 16);
   // Float resolves 2 mm at 30 km but the ESF of a link then carries that rounding: 30 m is its test.
-  const std::vector<double> offsets = std::is_same<Scalar, float>::value ? std::vector<double>{30.0}
-                                                                         : std::vector<double>{30.0, 1000.0, 30000.0};
+  const std::vector<double> offsets =
+      std::is_same<Scalar, float>::value ? std::vector<double>{30.0} : std::vector<double>{30.0, 1000.0, 30000.0};
   for (const double offset : offsets) {
     const Eigen::Matrix<Scalar, 3, 1> shift = (Eigen::Vector3d(1.0, -0.6, 0.3) * offset).cast<Scalar>();
     int culled_pairs = 0;
@@ -176,8 +176,8 @@ TEMPLATE_TEST_CASE("whole arm: the culling stays certified far from the origin",
 // Clear scenes (every pair's lower bound beyond rho0: q̇0 = 0) take one batch pass for ESF_min:
 // the pairs whose lower bound is below the smallest certified upper bound. Oracle: every pair exact,
 // also far from the origin, where the single-precision slack of both bounds is coarse.
-TEMPLATE_TEST_CASE("whole arm: clear scenes find the exact ESF_min in one pass", "[safety][avoidance][culling]",
-                   float, double) {
+TEMPLATE_TEST_CASE("whole arm: clear scenes find the exact ESF_min in one pass", "[safety][avoidance][culling]", float,
+                   double) {
   using Scalar = TestType;
   const Chain<Scalar> chain;
   std::mt19937_64 rng(1618);
@@ -187,8 +187,8 @@ TEMPLATE_TEST_CASE("whole arm: clear scenes find the exact ESF_min in one pass",
   rlfd::AvoidanceParams<Scalar> exact_params = params;
   exact_params.exact_all_pairs = true;
   rlfd::WholeArmAvoidance<rlfd::YumiLeftArm, Scalar> culled(params, 16), exact(exact_params, 16);
-  const std::vector<double> offsets = std::is_same<Scalar, float>::value ? std::vector<double>{0.0, 30.0}
-                                                                         : std::vector<double>{0.0, 30.0, 1000.0};
+  const std::vector<double> offsets =
+      std::is_same<Scalar, float>::value ? std::vector<double>{0.0, 30.0} : std::vector<double>{0.0, 30.0, 1000.0};
   for (const double offset : offsets) {
     const Eigen::Matrix<Scalar, 3, 1> shift = (Eigen::Vector3d(-0.4, 1.0, 0.7) * offset).cast<Scalar>();
     int clear_scenes = 0, evaluated = 0, all_pairs = 0;
@@ -291,10 +291,13 @@ TEMPLATE_TEST_CASE("whole arm: ESF_min beyond the horizon is a certified lower b
     const Scalar reported = rh.esf_min;
     horizon.evaluate(chain, q, qdot, obstacles);
     CHECK(horizon.result().esf_min_previous == reported);
-    if (rh.evaluated_pairs > 0) ++bound_after_pairs; else ++bound_clear;
+    if (rh.evaluated_pairs > 0)
+      ++bound_after_pairs;
+    else
+      ++bound_clear;
   }
   INFO("within rho0 " << within << ", bound after pairs " << bound_after_pairs << ", clear " << bound_clear);
-  CHECK(within > 60);  // (each outcome seen often: the counts vary with the compiler's order of
+  CHECK(within > 60);             // (each outcome seen often: the counts vary with the compiler's order of
   CHECK(bound_after_pairs > 10);  // evaluating the scene generator's random arguments)
   CHECK(bound_clear > 60);
 }

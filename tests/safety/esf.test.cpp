@@ -163,10 +163,9 @@ double fd_tolerance() {
 
 }  // namespace
 
-TEST_CASE("link ESF: exact minimum equals dense sampling on random scenes (double)",
-          "[safety][esf][sampling]") {
+TEST_CASE("link ESF: exact minimum equals dense sampling on random scenes (double)", "[safety][esf][sampling]") {
   std::mt19937_64 rng(20260613);
-  double worst_gap = 0.0;   // sampled minimum - exact minimum (>= 0 up to rounding)
+  double worst_gap = 0.0;    // sampled minimum - exact minimum (>= 0 up to rounding)
   double worst_above = 0.0;  // exact - sampled when positive
   int two_minima = 0, per_case[3] = {0, 0, 0}, interior = 0, at_ends = 0;
   for (int i = 0; i < kSampledGeometries; ++i) {
@@ -186,7 +185,10 @@ TEST_CASE("link ESF: exact minimum equals dense sampling on random scenes (doubl
     ++per_case[sc.link_case];
     if (sampled.interior_minima >= 2) ++two_minima;
     const double length = (sc.b - sc.a).norm();
-    if (exact.s > 1e-9 && exact.s < length - 1e-9) ++interior; else ++at_ends;
+    if (exact.s > 1e-9 && exact.s < length - 1e-9)
+      ++interior;
+    else
+      ++at_ends;
   }
   INFO("worst sampled - exact " << worst_gap << ", worst exact above sampled " << worst_above);
   CHECK(worst_gap <= 1e-9);
@@ -286,8 +288,7 @@ TEST_CASE("link ESF: two local minima on the segment (fast receding obstacle)", 
   CHECK(two >= 20);
 }
 
-TEMPLATE_TEST_CASE("point ESF: Eq. (7) against its definition with the angle", "[safety][esf][point]",
-                   float, double) {
+TEMPLATE_TEST_CASE("point ESF: Eq. (7) against its definition with the angle", "[safety][esf][point]", float, double) {
   using Scalar = TestType;
   using V = Eigen::Matrix<Scalar, 3, 1>;
   std::mt19937_64 rng(11);
@@ -321,8 +322,8 @@ TEMPLATE_TEST_CASE("point ESF: Eq. (7) against its definition with the angle", "
   }
 }
 
-TEMPLATE_TEST_CASE("point and link ESF gradients agree with central differences", "[safety][esf][gradient]",
-                   float, double) {
+TEMPLATE_TEST_CASE("point and link ESF gradients agree with central differences", "[safety][esf][gradient]", float,
+                   double) {
   using Scalar = TestType;
   std::mt19937_64 rng(99);
   const double tol = fd_tolerance<Scalar>();
@@ -372,8 +373,10 @@ TEMPLATE_TEST_CASE("point and link ESF gradients agree with central differences"
     const Scalar step = static_cast<Scalar>(1e-3);
     auto up = cap, down = cap;
     const Eigen::Matrix<Scalar, 3, 1> g = e.gradient.normalized() * step;
-    up.a += g; up.b += g;
-    down.a -= g; down.b -= g;
+    up.a += g;
+    up.b += g;
+    down.a -= g;
+    down.b -= g;
     CHECK(rlfd::link_esf(up, obs, alpha).esf > e.esf);
     CHECK(rlfd::link_esf(down, obs, alpha).esf < e.esf);
     ++checked;
@@ -476,8 +479,7 @@ TEMPLATE_TEST_CASE("link ESF: physical sanity", "[safety][esf][physics]", float,
     bad_obs.radius = Scalar(-0.1);
     CHECK(rlfd::link_esf(cap, bad_obs, alpha).status == rlfd::EsfStatus::kInvalidInput);
     CHECK(rlfd::link_esf(cap, obs, Scalar(-1)).status == rlfd::EsfStatus::kInvalidInput);
-    const auto pe = rlfd::point_esf<Scalar>(V::Zero(), V::Zero(), Scalar(0),
-                                            bad_obs, alpha);
+    const auto pe = rlfd::point_esf<Scalar>(V::Zero(), V::Zero(), Scalar(0), bad_obs, alpha);
     CHECK(pe.status == rlfd::EsfStatus::kInvalidInput);
     CHECK(pe.esf == Scalar(0));
     // Point field: coincident centres and an overlapping point sphere.
@@ -507,8 +509,8 @@ TEMPLATE_TEST_CASE("link ESF: physical sanity", "[safety][esf][physics]", float,
   }
 }
 
-TEMPLATE_TEST_CASE("link ESF is invariant to a rigid motion of the whole scene", "[safety][esf][invariance]",
-                   float, double) {
+TEMPLATE_TEST_CASE("link ESF is invariant to a rigid motion of the whole scene", "[safety][esf][invariance]", float,
+                   double) {
   using Scalar = TestType;
   std::mt19937_64 rng(4242);
   const Scalar tol = 200 * rlfd::test::default_tolerance<Scalar>();

@@ -49,7 +49,7 @@ void random_pair(std::mt19937_64& rng, int kind, rlfd::MovingCapsule<Scalar>& ca
   const double length = 0.05 + 0.35 * (0.5 + 0.5 * u(rng));
   V3<double> b = a + length * dir;
   V3<double> omega = vec(3.0);
-  if (kind % 8 == 0) omega = (2.0 * u(rng)) * dir;                // case 1: omega parallel to u
+  if (kind % 8 == 0) omega = (2.0 * u(rng)) * dir;                   // case 1: omega parallel to u
   if (kind % 8 == 1) omega = (2.0 * u(rng)) * dir.unitOrthogonal();  // case 2: omega perpendicular to u
   V3<double> va = vec(0.8), vo = vec(0.8);
   V3<double> o = 0.5 * (a + b) + vec(0.3);
@@ -75,8 +75,7 @@ void random_pair(std::mt19937_64& rng, int kind, rlfd::MovingCapsule<Scalar>& ca
       o = a + (0.5 + 0.5 * u(rng)) * (b - a) + (lr + ro + 0.002) * dir.unitOrthogonal();
       vo = -3.0 * dir.unitOrthogonal();
       break;
-    default:
-      break;
+    default: break;
   }
   cap.a = a.cast<Scalar>();
   cap.b = b.cast<Scalar>();
@@ -86,7 +85,7 @@ void random_pair(std::mt19937_64& rng, int kind, rlfd::MovingCapsule<Scalar>& ca
   obs.center = o.cast<Scalar>();
   obs.radius = static_cast<Scalar>(ro);
   obs.velocity = vo.cast<Scalar>();
-  if (kind % 61 == 9) obs.radius = Scalar(-0.1);                                  // invalid: negative radius
+  if (kind % 61 == 9) obs.radius = Scalar(-0.1);                                   // invalid: negative radius
   if (kind % 67 == 10) obs.center.x() = std::numeric_limits<Scalar>::quiet_NaN();  // invalid: NaN
 }
 
@@ -199,8 +198,12 @@ template <typename Scalar>
 void to_lanes(const Scene<Scalar>& scene, int base, rlfd::detail::EsfBatchCapsules<Scalar>& c,
               rlfd::detail::EsfBatchObstacles<Scalar>& o) {
   using L = rlfd::detail::EsfLanes<Scalar>;
-  const auto cap = [&](int l) -> const rlfd::CapsuleAxis<Scalar>& { return scene.axes[static_cast<std::size_t>(base + l)]; };
-  const auto obs = [&](int l) -> const rlfd::Obstacle<Scalar>& { return scene.obstacles[static_cast<std::size_t>(base + l)]; };
+  const auto cap = [&](int l) -> const rlfd::CapsuleAxis<Scalar>& {
+    return scene.axes[static_cast<std::size_t>(base + l)];
+  };
+  const auto obs = [&](int l) -> const rlfd::Obstacle<Scalar>& {
+    return scene.obstacles[static_cast<std::size_t>(base + l)];
+  };
   const auto lanes3 = [](const auto& field) {
     return rlfd::detail::LaneVector3<Scalar>{L::gather([&](int l) { return field(l).x(); }),
                                              L::gather([&](int l) { return field(l).y(); }),
@@ -222,9 +225,18 @@ void to_lanes(const Scene<Scalar>& scene, int base, rlfd::detail::EsfBatchCapsul
 template <typename Scalar>
 bool same_bits(const rlfd::LinkEsf<Scalar>& x, const rlfd::LinkEsf<Scalar>& y) {
   const auto fields = [](const rlfd::LinkEsf<Scalar>& e) {
-    return std::array<Scalar, 12>{e.esf, e.s, e.point.x(), e.point.y(), e.point.z(), e.point_velocity.x(),
-                                  e.point_velocity.y(), e.point_velocity.z(), e.gradient.x(), e.gradient.y(),
-                                  e.gradient.z(), e.distance};
+    return std::array<Scalar, 12>{e.esf,
+                                  e.s,
+                                  e.point.x(),
+                                  e.point.y(),
+                                  e.point.z(),
+                                  e.point_velocity.x(),
+                                  e.point_velocity.y(),
+                                  e.point_velocity.z(),
+                                  e.gradient.x(),
+                                  e.gradient.y(),
+                                  e.gradient.z(),
+                                  e.distance};
   };
   const auto fx = fields(x), fy = fields(y);
   return x.status == y.status && std::memcmp(fx.data(), fy.data(), sizeof(Scalar) * fx.size()) == 0;
@@ -358,7 +370,8 @@ TEST_CASE("batched link ESF against dense sampling (double)", "[safety][esf][bat
       const double f = field(length * m / kSamples);
       if (f < best) best = f, m_best = m;
     }
-    const double lo = length * std::max(m_best - 1, 0) / kSamples, hi = length * std::min(m_best + 1, kSamples) / kSamples;
+    const double lo = length * std::max(m_best - 1, 0) / kSamples,
+                 hi = length * std::min(m_best + 1, kSamples) / kSamples;
     for (int m = 0; m <= kSamples; ++m) best = std::min(best, field(lo + (hi - lo) * m / kSamples));
     // A true minimum: never above the samples, attained at s, and within 1e-9 of the sampled minimum.
     CHECK(e.esf <= best + 1e-12);
@@ -369,8 +382,8 @@ TEST_CASE("batched link ESF against dense sampling (double)", "[safety][esf][bat
   CHECK(checked > kCount / 2);
 }
 
-TEMPLATE_TEST_CASE("the lane interface: link_esf_batch_lanes and esf_batch_store",
-                   "[safety][esf][batch][lanes]", float, double) {
+TEMPLATE_TEST_CASE("the lane interface: link_esf_batch_lanes and esf_batch_store", "[safety][esf][batch][lanes]", float,
+                   double) {
   using Scalar = TestType;
   using L = rlfd::detail::EsfLanes<Scalar>;
   constexpr int kBatches = 300;

@@ -27,8 +27,8 @@ struct ApproxReport {
 };
 
 template <typename DerivedA, typename DerivedB>
-ApproxReport compare_approx(const Eigen::MatrixBase<DerivedA>& a, const Eigen::MatrixBase<DerivedB>& b,
-                            double abs_tol, double rel_tol) {
+ApproxReport compare_approx(const Eigen::MatrixBase<DerivedA>& a, const Eigen::MatrixBase<DerivedB>& b, double abs_tol,
+                            double rel_tol) {
   ApproxReport report;
   if (a.rows() != b.rows() || a.cols() != b.cols()) {
     std::ostringstream os;
@@ -78,18 +78,18 @@ ApproxReport compare_approx(const Eigen::MatrixBase<DerivedA>& a, const Eigen::M
 }  // namespace rlfd
 
 /// CHECK that two Eigen expressions agree element-wise within abs + rel * max(|a|,|b|).
-#define RLFD_CHECK_APPROX(a, b, abs_tol, rel_tol)                                                 \
-  do {                                                                                            \
-    const auto rlfd_report_ = ::rlfd::test::compare_approx((a), (b), static_cast<double>(abs_tol), \
-                                                           static_cast<double>(rel_tol));         \
-    INFO(#a " ~ " #b ": " << rlfd_report_.message);                                               \
-    CHECK(rlfd_report_.ok);                                                                       \
+#define RLFD_CHECK_APPROX(a, b, abs_tol, rel_tol)                                                           \
+  do {                                                                                                      \
+    const auto rlfd_report_ =                                                                               \
+        ::rlfd::test::compare_approx((a), (b), static_cast<double>(abs_tol), static_cast<double>(rel_tol)); \
+    INFO(#a " ~ " #b ": " << rlfd_report_.message);                                                         \
+    CHECK(rlfd_report_.ok);                                                                                 \
   } while (false)
 
-#define RLFD_REQUIRE_APPROX(a, b, abs_tol, rel_tol)                                                 \
-  do {                                                                                              \
-    const auto rlfd_report_ = ::rlfd::test::compare_approx((a), (b), static_cast<double>(abs_tol),   \
-                                                           static_cast<double>(rel_tol));           \
-    INFO(#a " ~ " #b ": " << rlfd_report_.message);                                                 \
-    REQUIRE(rlfd_report_.ok);                                                                       \
+#define RLFD_REQUIRE_APPROX(a, b, abs_tol, rel_tol)                                                         \
+  do {                                                                                                      \
+    const auto rlfd_report_ =                                                                               \
+        ::rlfd::test::compare_approx((a), (b), static_cast<double>(abs_tol), static_cast<double>(rel_tol)); \
+    INFO(#a " ~ " #b ": " << rlfd_report_.message);                                                         \
+    REQUIRE(rlfd_report_.ok);                                                                               \
   } while (false)

@@ -12,9 +12,9 @@ void eigen_assert_failed(const char* expression, const char* file, int line);
 }  // namespace test
 }  // namespace rlfd
 
-#define eigen_assert(x)                                                 \
-  do {                                                                  \
-    if (!static_cast<bool>(x)) {                                        \
-      ::rlfd::test::eigen_assert_failed(#x, __FILE__, __LINE__);        \
-    }                                                                   \
+#define eigen_assert(x)                                          \
+  do {                                                           \
+    if (!static_cast<bool>(x)) {                                 \
+      ::rlfd::test::eigen_assert_failed(#x, __FILE__, __LINE__); \
+    }                                                            \
   } while (false)

@@ -21,8 +21,7 @@ Scalar central_difference_step() {
 /// `f` takes an Eigen vector and returns an Eigen vector (any expression convertible to VectorX).
 template <typename Scalar, typename Function>
 Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> central_jacobian(
-    Function&& f, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& x,
-    Scalar h = central_difference_step<Scalar>()) {
+    Function&& f, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& x, Scalar h = central_difference_step<Scalar>()) {
   using VectorX = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
   const VectorX f0 = f(x);
   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> jac(f0.size(), x.size());

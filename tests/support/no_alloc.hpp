@@ -60,6 +60,6 @@ class NoAllocScope {
 }  // namespace test
 }  // namespace rlfd
 
-#define RLFD_REQUIRE_NO_ALLOC                                                       \
+#define RLFD_REQUIRE_NO_ALLOC                                                              \
   for (::rlfd::test::NoAllocScope rlfd_no_alloc_scope_; rlfd_no_alloc_scope_.first_pass(); \
        rlfd_no_alloc_scope_.finish())

@@ -25,11 +25,9 @@ inline void peer_data_missing(const std::string& what) {
   const std::string test = Catch::getResultCapture().getCurrentTestName();
   const std::string where = peer_data_dir().empty() ? std::string("RLFD_PEER_DATA_DIR (empty)") : peer_data_dir();
 #if RLFD_REQUIRE_PEER_DATA
-  FAIL(test << ": peer data required (RLFD_REQUIRE_PEER_DATA=ON): " << what << " not found under '" << where
-             << "'");
+  FAIL(test << ": peer data required (RLFD_REQUIRE_PEER_DATA=ON): " << what << " not found under '" << where << "'");
 #else
-  std::cout << "RLFD_PEER_DATA_SKIPPED: " << test << ": " << what << " not found under '" << where << "'"
-            << std::endl;
+  std::cout << "RLFD_PEER_DATA_SKIPPED: " << test << ": " << what << " not found under '" << where << "'" << std::endl;
   WARN("SKIPPED: " << what << " not found under '" << where << "'");
 #endif
 }

@@ -82,6 +82,5 @@ TEST_CASE("central finite differences recover a known Jacobian", "[support][fini
   expected << std::cos(0.3) * -0.7, std::sin(0.3), 0.6, std::exp(-0.7);
   const Eigen::MatrixXd jac = rlfd::test::central_jacobian<double>(f, x);
   RLFD_CHECK_APPROX(jac, expected, 1e-9, 0);
-  CHECK(rlfd::test::central_derivative<double>([](double t) { return t * t * t; }, 2.0) ==
-        Approx(12.0).epsilon(1e-9));
+  CHECK(rlfd::test::central_derivative<double>([](double t) { return t * t * t; }, 2.0) == Approx(12.0).epsilon(1e-9));
 }

@@ -65,9 +65,9 @@ enum class ContactPolicy : std::uint8_t {
 /// The thresholds of the k table (metres of ESF, seconds). Paper: ρ0 = 0.3, ρ1 = 0.2, λ = 1.
 template <typename Scalar>
 struct KAdaptationParams {
-  Scalar rho0 = Scalar(0.3);   ///< ρ0: above it the task runs alone
-  Scalar rho1 = Scalar(0.2);   ///< ρ1: at or below it the variant CLIK with Eq. (17)
-  Scalar lambda = Scalar(1);   ///< λ of Eq. (16): the tube is x_n ± λ σ_n
+  Scalar rho0 = Scalar(0.3);           ///< ρ0: above it the task runs alone
+  Scalar rho1 = Scalar(0.2);           ///< ρ1: at or below it the variant CLIK with Eq. (17)
+  Scalar lambda = Scalar(1);           ///< λ of Eq. (16): the tube is x_n ± λ σ_n
   Scalar recovery_time = Scalar(0.5);  ///< k rises from 0 to 1 in this time at most (0: snaps)
   ContactPolicy on_contact = ContactPolicy::kProtectiveStop;
 
@@ -75,10 +75,10 @@ struct KAdaptationParams {
   void validate(const char* where = "KAdaptationParams") const {
     check_argument(detail::is_finite_value(rho1) && rho1 > Scalar(0), where, ": rho1 must be finite and > 0 (got ",
                    rho1, ")");
-    check_argument(detail::is_finite_value(rho0) && rho0 >= rho1, where, ": rho0 must be finite and >= rho1 (got rho0 = ",
-                   rho0, ", rho1 = ", rho1, ")");
-    check_argument(detail::is_finite_value(lambda) && lambda > Scalar(0), where, ": lambda must be finite and > 0 (got ",
-                   lambda, ")");
+    check_argument(detail::is_finite_value(rho0) && rho0 >= rho1, where,
+                   ": rho0 must be finite and >= rho1 (got rho0 = ", rho0, ", rho1 = ", rho1, ")");
+    check_argument(detail::is_finite_value(lambda) && lambda > Scalar(0), where,
+                   ": lambda must be finite and > 0 (got ", lambda, ")");
     check_argument(detail::is_finite_value(recovery_time) && recovery_time >= Scalar(0), where,
                    ": recovery_time must be finite and >= 0 (got ", recovery_time, ")");
   }

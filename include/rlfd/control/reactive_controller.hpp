@@ -65,8 +65,9 @@ inline const char* to_string(ControlPolicy p) noexcept {
 /// What one step() or update_frames() found. Statuses from kInvalidTime on give q̇ = 0.
 enum class ControlStatus : std::uint8_t {
   kOk = 0,
-  kDegenerateProduct = 1,     ///< a component's product of Gaussians was not positive definite (it is left out)
-  kInvalidFrame = 2,          ///< update_frames: a frame was not finite, singular, not rigid (rigid_frames) or the count is wrong (kept)
+  kDegenerateProduct = 1,  ///< a component's product of Gaussians was not positive definite (it is left out)
+  kInvalidFrame =
+      2,  ///< update_frames: a frame was not finite, singular, not rigid (rigid_frames) or the count is wrong (kept)
   kInvalidTime = 3,           ///< step: t is not finite
   kInvalidTimeStep = 4,       ///< step: dt is not finite or not > 0
   kInvalidJointPosition = 5,  ///< step: q has a NaN or an infinity
@@ -96,7 +97,9 @@ inline const char* to_string(ControlStatus s) noexcept {
 }
 
 /// True for the statuses after which q̇ = 0 was commanded because of bad input or a failure.
-inline bool is_failure(ControlStatus s) noexcept { return static_cast<int>(s) >= static_cast<int>(ControlStatus::kInvalidTime); }
+inline bool is_failure(ControlStatus s) noexcept {
+  return static_cast<int>(s) >= static_cast<int>(ControlStatus::kInvalidTime);
+}
 
 /// Settings of the reactive controller (seconds, metres, radians).
 template <typename Scalar>
@@ -107,8 +110,8 @@ struct ReactiveControllerSettings {
   /// its esf_min_horizon by ρ0 (ESF_min is exact up to ρ0, a certified bound above).
   AvoidanceParams<Scalar> avoidance;
   ControlPolicy policy = ControlPolicy::kPaper;
-  int obstacle_capacity = 16;           ///< most obstacles one step() accepts
-  int attached_capsule_capacity = 4;    ///< most capsules attach_capsule() accepts
+  int obstacle_capacity = 16;               ///< most obstacles one step() accepts
+  int attached_capsule_capacity = 4;        ///< most capsules attach_capsule() accepts
   Scalar velocity_limit_scale = Scalar(1);  ///< fraction (0, 1] of the chain's joint speed limits
   /// Model time units per second: the GMR input advances this much per second of control time
   /// (1 when the model's time is in seconds). Scales the feed-forward ∂μ/∂t to per second.
@@ -162,34 +165,35 @@ class ReactiveController {
     JointVector qdot = JointVector::Zero();  ///< the joint velocity command (0 on a stop or a failure)
     ControlMode mode = ControlMode::kStop;   ///< the row of the k table (kStop on a failure)
     ControlStatus status = ControlStatus::kOk;
-    Scalar k = Scalar(0);                    ///< k of Eq. (15) this cycle
-    bool tube_reset = false;                 ///< outside the tube while ESF_min ≤ ρ1: k's target was 1
+    Scalar k = Scalar(0);     ///< k of Eq. (15) this cycle
+    bool tube_reset = false;  ///< outside the tube while ESF_min ≤ ρ1: k's target was 1
     /// Smallest ESF over every capsule (arm and attached) and obstacle: exact when esf_min_exact, else a
     /// certified lower bound above ρ0. NumTraits::highest() without obstacles.
     Scalar esf_min = Eigen::NumTraits<Scalar>::highest();
     bool esf_min_exact = true;
-    int closest_capsule = -1;   ///< capsule of ESF_min: 0..num_arm_capsules-1 the arm's, then the attached ones; -1 none
-    int closest_obstacle = -1;  ///< obstacle of ESF_min; -1 none
+    int closest_capsule = -1;  ///< capsule of ESF_min: 0..num_arm_capsules-1 the arm's, then the attached ones; -1 none
+    int closest_obstacle = -1;                                      ///< obstacle of ESF_min; -1 none
     Scalar closest_distance = Eigen::NumTraits<Scalar>::highest();  ///< geometric distance of that pair [m]
-    Vector3 target_position = Vector3::Zero();     ///< x_n (GMR mean), base frame
-    Vector4 target_orientation = Vector4(Scalar(1), Scalar(0), Scalar(0), Scalar(0));  ///< q_n (w, x, y, z)
+    Vector3 target_position = Vector3::Zero();                      ///< x_n (GMR mean), base frame
+    Vector4 target_orientation = Vector4(Scalar(1), Scalar(0), Scalar(0), Scalar(0));         ///< q_n (w, x, y, z)
     Eigen::Matrix<Scalar, 7, 7> target_covariance = Eigen::Matrix<Scalar, 7, 7>::Identity();  ///< Σ_n
     /// |e_i| / (λ σ_i) for x, y, z and the orientation angle (Eq. 16); > 1 is outside the tube.
     Vector4 tube_violation = Vector4::Zero();
     bool outside_tube = false;
-    Vector3 tool_position = Vector3::Zero();       ///< FK of q: the tool point
+    Vector3 tool_position = Vector3::Zero();  ///< FK of q: the tool point
     Vector4 tool_orientation = Vector4(Scalar(1), Scalar(0), Scalar(0), Scalar(0));
-    Vector6 pose_error = Vector6::Zero();          ///< [x_n − x; log(q_n ⊗ q*)]
-    Scalar damping = Scalar(0);                    ///< λ of the DLS pseudo-inverse
-    Scalar sigma_min = Scalar(0);                  ///< estimate of J's smallest singular value
-    Scalar velocity_scale = Scalar(1);             ///< uniform scale applied for the speed limits (1: none)
-    int position_limited_joints = 0;               ///< joints whose velocity the position limits cut
+    Vector6 pose_error = Vector6::Zero();  ///< [x_n − x; log(q_n ⊗ q*)]
+    Scalar damping = Scalar(0);            ///< λ of the DLS pseudo-inverse
+    Scalar sigma_min = Scalar(0);          ///< estimate of J's smallest singular value
+    Scalar velocity_scale = Scalar(1);     ///< uniform scale applied for the speed limits (1: none)
+    int position_limited_joints = 0;       ///< joints whose velocity the position limits cut
   };
 
   /// Setup from a learned TP-GMM of dimension 8 (any scalar; converted). Throws std::invalid_argument
   /// naming the bad setting or the model's problem.
   template <typename ModelScalar>
-  ReactiveController(const TaskParameterizedGmm<ModelScalar>& model, const ReactiveControllerSettings<Scalar>& settings = {})
+  ReactiveController(const TaskParameterizedGmm<ModelScalar>& model,
+                     const ReactiveControllerSettings<Scalar>& settings = {})
       : settings_(checked(settings)),
         tp_gmr_(converted(model), {0}, {1, 2, 3, 4, 5, 6, 7}, reproduction_options(settings)),
         adaptation_(settings.adaptation),
@@ -197,8 +201,7 @@ class ReactiveController {
     ws_ = tp_gmr_.make_workspace();
     frames_ = model.num_frames();
     attached_.assign(static_cast<std::size_t>(settings.attached_capsule_capacity), AttachedCapsule<Scalar>{});
-    for (int i = 0; i < dof; ++i)
-      velocity_limit_(i) = settings_.velocity_limit_scale * chain_.velocity_limit()(i);
+    for (int i = 0; i < dof; ++i) velocity_limit_(i) = settings_.velocity_limit_scale * chain_.velocity_limit()(i);
     reset();
   }
 
@@ -216,8 +219,8 @@ class ReactiveController {
   /// not finite / the radius negative. noexcept, allocation-free.
   int attach_capsule(const Vector3& p0_tool, const Vector3& p1_tool, const Scalar& radius) noexcept {
     if (num_attached_ >= static_cast<int>(attached_.size())) return -1;
-    if (!detail::all_finite_values(p0_tool) || !detail::all_finite_values(p1_tool) || !detail::is_finite_value(radius) ||
-        radius < Scalar(0))
+    if (!detail::all_finite_values(p0_tool) || !detail::all_finite_values(p1_tool) ||
+        !detail::is_finite_value(radius) || radius < Scalar(0))
       return -1;
     AttachedCapsule<Scalar>& c = attached_[static_cast<std::size_t>(num_attached_)];
     c.p0_tool = p0_tool;
@@ -336,12 +339,18 @@ class ReactiveController {
     for (int c = 0; c < 8; ++c)
       for (int r = 0; r < 8; ++r)
         if (block_of(r) != block_of(c) && !(a(r, c) == Scalar(0))) block_diagonal = false;
-    if (!block_diagonal) return (a.transpose().lazyProduct(a) - Eigen::Matrix<Scalar, 8, 8>::Identity()).cwiseAbs().template maxCoeff<Eigen::PropagateNaN>();
+    if (!block_diagonal)
+      return (a.transpose().lazyProduct(a) - Eigen::Matrix<Scalar, 8, 8>::Identity())
+          .cwiseAbs()
+          .template maxCoeff<Eigen::PropagateNaN>();
     Scalar err = abs(a(0, 0) * a(0, 0) - Scalar(1));
     const Matrix3 r = a.template block<3, 3>(1, 1);
     const Eigen::Matrix<Scalar, 4, 4> l = a.template block<4, 4>(4, 4);
-    const Scalar er = (r.transpose().lazyProduct(r) - Matrix3::Identity()).cwiseAbs().template maxCoeff<Eigen::PropagateNaN>();
-    const Scalar el = (l.transpose().lazyProduct(l) - Eigen::Matrix<Scalar, 4, 4>::Identity()).cwiseAbs().template maxCoeff<Eigen::PropagateNaN>();
+    const Scalar er =
+        (r.transpose().lazyProduct(r) - Matrix3::Identity()).cwiseAbs().template maxCoeff<Eigen::PropagateNaN>();
+    const Scalar el = (l.transpose().lazyProduct(l) - Eigen::Matrix<Scalar, 4, 4>::Identity())
+                          .cwiseAbs()
+                          .template maxCoeff<Eigen::PropagateNaN>();
     if (!(er <= err)) err = er;  // NaN propagates
     if (!(el <= err)) err = el;
     return err;
@@ -362,8 +371,9 @@ class ReactiveController {
   }
   template <typename ModelScalar>
   static TaskParameterizedGmm<Scalar> converted(const TaskParameterizedGmm<ModelScalar>& m) {
-    check_argument(m.dim() == 8, "ReactiveController: the model must have dimension 8 [t, x, y, z, qw, qx, qy, qz] (got ",
-                   m.dim(), ")");
+    check_argument(m.dim() == 8,
+                   "ReactiveController: the model must have dimension 8 [t, x, y, z, qw, qx, qy, qz] (got ", m.dim(),
+                   ")");
     m.validate("ReactiveController: model");
     TaskParameterizedGmm<Scalar> out(m.num_components(), m.num_frames(), 8);
     out.priors = m.priors.template cast<Scalar>();
@@ -518,8 +528,7 @@ class ReactiveController {
     int limited = 0;
     const JointVector& lo = chain_.position_lower();
     const JointVector& hi = chain_.position_upper();
-    if (settings_.saturate_joint_limits && kd.mode != ControlMode::kStop)
-      limited = saturate(q, dt, v, kd, qdot);
+    if (settings_.saturate_joint_limits && kd.mode != ControlMode::kStop) limited = saturate(q, dt, v, kd, qdot);
     for (int i = 0; i < dof; ++i) {
       const Scalar room_up = (hi(i) - q(i)) / dt, room_down = (lo(i) - q(i)) / dt;  // allowed rates
       Scalar allowed = qdot(i);
@@ -619,7 +628,7 @@ class ReactiveController {
           Js_.col(i).setZero();
           q0_free(i) = Scalar(0);
         }
-      if (!dls_saturated_.factor(Js_, settings_.clik)) break;  // the clamps of step 8 still hold
+      if (!dls_saturated_.factor(Js_, settings_.clik)) break;        // the clamps of step 8 still hold
       qdot = eq15(dls_saturated_, v - J_ * held_rate, q0_free, kd);  // held joints: 0 (zero columns)
     }
     for (int i = 0; i < dof; ++i)

@@ -30,14 +30,14 @@ namespace rlfd {
 /// Parameters of TaskClock (seconds).
 template <typename Scalar>
 struct TaskClockParams {
-  Scalar k_stop = Scalar(0);          ///< at or below this k the clock stops
-  Scalar k_full = Scalar(1);          ///< at or above this k it runs at full rate; linear in between
-  Scalar resume_time = Scalar(0.3);   ///< [s] the rate rises from 0 to 1 in this time at the earliest (0: at once)
+  Scalar k_stop = Scalar(0);         ///< at or below this k the clock stops
+  Scalar k_full = Scalar(1);         ///< at or above this k it runs at full rate; linear in between
+  Scalar resume_time = Scalar(0.3);  ///< [s] the rate rises from 0 to 1 in this time at the earliest (0: at once)
 
   /// Throws std::invalid_argument naming the first bad parameter.
   void validate(const char* where = "TaskClockParams") const {
-    check_argument(detail::is_finite_value(k_stop) && k_stop >= Scalar(0), where, ": k_stop must be finite and >= 0 (got ",
-                   k_stop, ")");
+    check_argument(detail::is_finite_value(k_stop) && k_stop >= Scalar(0), where,
+                   ": k_stop must be finite and >= 0 (got ", k_stop, ")");
     check_argument(detail::is_finite_value(k_full) && k_full > k_stop && k_full <= Scalar(1), where,
                    ": k_full must be in (k_stop, 1] (got k_full = ", k_full, ", k_stop = ", k_stop, ")");
     check_argument(detail::is_finite_value(resume_time) && resume_time >= Scalar(0), where,

@@ -65,7 +65,8 @@ class Demonstration {
   /// A demonstration whose P task frames are constant. `label` (e.g. "demonstration 3") prefixes every
   /// error message. Throws std::invalid_argument on N = 0, a wrong D, NaN/inf, time not strictly
   /// increasing, a quaternion off unit norm beyond the tolerance, or a malformed frame.
-  Demonstration(Samples samples, std::vector<Frame> frames, SampleLayout layout = {}, std::string label = "demonstration")
+  Demonstration(Samples samples, std::vector<Frame> frames, SampleLayout layout = {},
+                std::string label = "demonstration")
       : samples_(std::move(samples)), frames_(std::move(frames)), layout_(layout), label_(std::move(label)) {
     num_frames_ = frames_.size();
     moving_ = false;
@@ -174,9 +175,9 @@ class Demonstration {
     for (std::size_t i = 0; i < frames_.size(); ++i) {
       const std::size_t p = moving_ ? i / static_cast<std::size_t>(n_samples) : i;
       const Frame& f = frames_[i];
-      const std::string what = moving_ ? make_message(label_, ": task frame ", p, " at sample ",
-                                                      i % static_cast<std::size_t>(n_samples))
-                                       : make_message(label_, ": task frame ", p);
+      const std::string what =
+          moving_ ? make_message(label_, ": task frame ", p, " at sample ", i % static_cast<std::size_t>(n_samples))
+                  : make_message(label_, ": task frame ", p);
       check_argument(f.dim() == d, what, " has dimension ", f.dim(), " but the samples have D = ", d);
       f.validate(what);
     }

@@ -138,14 +138,14 @@ class Gaussian {
   /// then symmetrised) or not positive definite (the message gives its smallest eigenvalue).
   Gaussian(const Vector& mean, const Matrix& covariance) : mean_(mean), covariance_(covariance) {
     check_argument(mean_.size() > 0, "Gaussian: empty mean (dimension 0)");
-    check_argument(covariance_.rows() == mean_.size() && covariance_.cols() == mean_.size(),
-                   "Gaussian: covariance is ", covariance_.rows(), "x", covariance_.cols(), " but the mean has ",
-                   mean_.size(), " entries");
+    check_argument(covariance_.rows() == mean_.size() && covariance_.cols() == mean_.size(), "Gaussian: covariance is ",
+                   covariance_.rows(), "x", covariance_.cols(), " but the mean has ", mean_.size(), " entries");
     check_argument(detail::all_finite_values(mean_), "Gaussian: mean contains NaN or inf");
     check_argument(detail::all_finite_values(covariance_), "Gaussian: covariance contains NaN or inf");
     const Scalar asym = detail::relative_asymmetry(covariance_);
-    check_argument(!(asym > detail::symmetry_tolerance<Scalar>()), "Gaussian: covariance is not symmetric (max |S_ij - S_ji| / max |S_ij| = ",
-                   asym, ", tolerance ", detail::symmetry_tolerance<Scalar>(), ")");
+    check_argument(!(asym > detail::symmetry_tolerance<Scalar>()),
+                   "Gaussian: covariance is not symmetric (max |S_ij - S_ji| / max |S_ij| = ", asym, ", tolerance ",
+                   detail::symmetry_tolerance<Scalar>(), ")");
     detail::symmetrize_in_place(covariance_);
     cholesky_.compute(covariance_);
     if (cholesky_.info() != Eigen::Success || !detail::all_finite_values(cholesky_.matrixLLT())) {
@@ -186,7 +186,8 @@ class Gaussian {
   /// Log-density log N(x | μ, Σ) = −½ (D log 2π + log det Σ + (x − μ)ᵀ Σ⁻¹ (x − μ)).
   template <typename Derived>
   Scalar log_density(const Eigen::MatrixBase<Derived>& x) const noexcept {
-    return Scalar(-0.5) * (Scalar(static_cast<double>(dim())) * detail::log_two_pi<Scalar>() + log_det_ + mahalanobis_squared(x));
+    return Scalar(-0.5) *
+           (Scalar(static_cast<double>(dim())) * detail::log_two_pi<Scalar>() + log_det_ + mahalanobis_squared(x));
   }
 
   /// Density N(x | μ, Σ) (may underflow to 0 far from the mean; prefer log_density).
@@ -202,9 +203,9 @@ class Gaussian {
   Gaussian<Scalar, DerivedA::RowsAtCompileTime> transformed(const Eigen::MatrixBase<DerivedA>& A,
                                                             const Eigen::MatrixBase<DerivedB>& b) const {
     constexpr int OutDim = DerivedA::RowsAtCompileTime;
-    static_assert(DerivedA::ColsAtCompileTime == Dim || DerivedA::ColsAtCompileTime == Eigen::Dynamic ||
-                      Dim == Eigen::Dynamic,
-                  "Gaussian::transformed: A has the wrong number of columns");
+    static_assert(
+        DerivedA::ColsAtCompileTime == Dim || DerivedA::ColsAtCompileTime == Eigen::Dynamic || Dim == Eigen::Dynamic,
+        "Gaussian::transformed: A has the wrong number of columns");
     check_argument(A.cols() == dim(), "Gaussian::transformed: A has ", A.cols(), " columns, expected ", dim());
     check_argument(A.rows() == b.size(), "Gaussian::transformed: A has ", A.rows(), " rows but b has ", b.size(),
                    " entries");
@@ -258,7 +259,8 @@ inline const char* to_string(GaussianProductStatus status) noexcept {
     case GaussianProductStatus::kEmpty: return "no Gaussians to multiply";
     case GaussianProductStatus::kDimensionMismatch: return "a factor has the wrong dimension";
     case GaussianProductStatus::kNonFinite: return "a factor or the result contains NaN or inf";
-    case GaussianProductStatus::kNotPositiveDefinite: return "a covariance or the sum of precisions is not positive definite";
+    case GaussianProductStatus::kNotPositiveDefinite:
+      return "a covariance or the sum of precisions is not positive definite";
   }
   return "unknown";
 }
@@ -360,7 +362,8 @@ class GaussianProductWorkspace {
   GaussianProductStatus finish() noexcept {
     if (pending_ != GaussianProductStatus::kOk) return fail(pending_);
     if (count_ == 0) return fail(GaussianProductStatus::kEmpty);
-    if (!detail::all_finite_values(precision_sum_) || !detail::all_finite_values(eta_)) return fail(GaussianProductStatus::kNonFinite);
+    if (!detail::all_finite_values(precision_sum_) || !detail::all_finite_values(eta_))
+      return fail(GaussianProductStatus::kNonFinite);
     detail::symmetrize_in_place(precision_sum_);
     llt_.compute(precision_sum_);
     if (llt_.info() != Eigen::Success) return fail(GaussianProductStatus::kNotPositiveDefinite);
@@ -369,7 +372,8 @@ class GaussianProductWorkspace {
     detail::symmetrize_in_place(covariance_);
     mean_ = eta_;
     llt_.solveInPlace(mean_);
-    if (!detail::all_finite_values(mean_) || !detail::all_finite_values(covariance_)) return fail(GaussianProductStatus::kNonFinite);
+    if (!detail::all_finite_values(mean_) || !detail::all_finite_values(covariance_))
+      return fail(GaussianProductStatus::kNonFinite);
     status_ = GaussianProductStatus::kOk;
     return status_;
   }
@@ -397,8 +401,8 @@ class GaussianProductWorkspace {
 
   /// The product as a Gaussian (allocates for Dynamic; throws std::runtime_error if status() is not kOk).
   Gaussian<Scalar, Dim> result() const {
-    check_runtime(status_ == GaussianProductStatus::kOk, "GaussianProductWorkspace::result: product failed: ",
-                  to_string(status_));
+    check_runtime(status_ == GaussianProductStatus::kOk,
+                  "GaussianProductWorkspace::result: product failed: ", to_string(status_));
     return Gaussian<Scalar, Dim>(mean_, covariance_);
   }
 

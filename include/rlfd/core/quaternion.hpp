@@ -89,10 +89,9 @@ Quaternion<typename DerivedA::Scalar> quat_multiply(const Eigen::MatrixBase<Deri
   using Scalar = typename DerivedA::Scalar;
   const Quaternion<Scalar> a = detail::to_quaternion(a_in);
   const Quaternion<Scalar> b = detail::to_quaternion(b_in);
-  return Quaternion<Scalar>(a(0) * b(0) - a(1) * b(1) - a(2) * b(2) - a(3) * b(3),
-                            a(0) * b(1) + a(1) * b(0) + a(2) * b(3) - a(3) * b(2),
-                            a(0) * b(2) - a(1) * b(3) + a(2) * b(0) + a(3) * b(1),
-                            a(0) * b(3) + a(1) * b(2) - a(2) * b(1) + a(3) * b(0));
+  return Quaternion<Scalar>(
+      a(0) * b(0) - a(1) * b(1) - a(2) * b(2) - a(3) * b(3), a(0) * b(1) + a(1) * b(0) + a(2) * b(3) - a(3) * b(2),
+      a(0) * b(2) - a(1) * b(3) + a(2) * b(0) + a(3) * b(1), a(0) * b(3) + a(1) * b(2) - a(2) * b(1) + a(3) * b(0));
 }
 
 /// Conjugate (w, −x, −y, −z); the inverse rotation of a unit quaternion.
@@ -108,10 +107,7 @@ template <typename Derived>
 Eigen::Matrix<typename Derived::Scalar, 4, 4> quat_left_matrix(const Eigen::MatrixBase<Derived>& q_in) noexcept {
   const auto q = detail::to_quaternion(q_in);
   Eigen::Matrix<typename Derived::Scalar, 4, 4> m;
-  m << q(0), -q(1), -q(2), -q(3),
-       q(1),  q(0), -q(3),  q(2),
-       q(2),  q(3),  q(0), -q(1),
-       q(3), -q(2),  q(1),  q(0);
+  m << q(0), -q(1), -q(2), -q(3), q(1), q(0), -q(3), q(2), q(2), q(3), q(0), -q(1), q(3), -q(2), q(1), q(0);
   return m;
 }
 
@@ -120,10 +116,7 @@ template <typename Derived>
 Eigen::Matrix<typename Derived::Scalar, 4, 4> quat_right_matrix(const Eigen::MatrixBase<Derived>& q_in) noexcept {
   const auto q = detail::to_quaternion(q_in);
   Eigen::Matrix<typename Derived::Scalar, 4, 4> m;
-  m << q(0), -q(1), -q(2), -q(3),
-       q(1),  q(0),  q(3), -q(2),
-       q(2), -q(3),  q(0),  q(1),
-       q(3),  q(2), -q(1),  q(0);
+  m << q(0), -q(1), -q(2), -q(3), q(1), q(0), q(3), -q(2), q(2), -q(3), q(0), q(1), q(3), q(2), -q(1), q(0);
   return m;
 }
 
@@ -181,9 +174,9 @@ Eigen::Matrix<typename Derived::Scalar, 3, 1> quat_log(const Eigen::MatrixBase<D
 template <typename Derived>
 Quaternion<typename Derived::Scalar> quat_exp(const Eigen::MatrixBase<Derived>& v_in) noexcept {
   using Scalar = typename Derived::Scalar;
+  using std::abs;
   using std::cos;
   using std::sin;
-  using std::abs;
   const Eigen::Matrix<Scalar, 3, 1> v = detail::to_vector3(v_in);
   Scalar largest = abs(v(0));
   if (abs(v(1)) > largest) largest = abs(v(1));
@@ -212,8 +205,8 @@ template <typename Derived>
 Quaternion<typename Derived::Scalar> quat_normalized(const Eigen::MatrixBase<Derived>& q_in) {
   using Scalar = typename Derived::Scalar;
   const Quaternion<Scalar> q = detail::balanced(detail::to_quaternion(q_in));
-  check_argument(detail::all_finite_values(q), "quat_normalized: quaternion (", q(0), ", ", q(1), ", ", q(2), ", ", q(3),
-                 ") is not finite");
+  check_argument(detail::all_finite_values(q), "quat_normalized: quaternion (", q(0), ", ", q(1), ", ", q(2), ", ",
+                 q(3), ") is not finite");
   const Scalar n = q.norm();
   check_argument(n > Scalar(0), "quat_normalized: cannot normalise the zero quaternion");
   return q / n;
@@ -322,14 +315,16 @@ void make_hemisphere_continuous(Eigen::MatrixBase<Derived>&& qs) noexcept {
 /// As above, but the first column is first put in the hemisphere of `reference` (q·reference ≥ 0), so
 /// several sequences (e.g. all demonstrations of a task) end up mutually consistent.
 template <typename Derived, typename DerivedRef>
-void make_hemisphere_continuous(Eigen::MatrixBase<Derived>& qs, const Eigen::MatrixBase<DerivedRef>& reference) noexcept {
+void make_hemisphere_continuous(Eigen::MatrixBase<Derived>& qs,
+                                const Eigen::MatrixBase<DerivedRef>& reference) noexcept {
   const auto ref = detail::to_quaternion(reference);
   detail::make_hemisphere_continuous_impl(qs, &ref);
 }
 
 /// Overload for temporaries.
 template <typename Derived, typename DerivedRef>
-void make_hemisphere_continuous(Eigen::MatrixBase<Derived>&& qs, const Eigen::MatrixBase<DerivedRef>& reference) noexcept {
+void make_hemisphere_continuous(Eigen::MatrixBase<Derived>&& qs,
+                                const Eigen::MatrixBase<DerivedRef>& reference) noexcept {
   const auto ref = detail::to_quaternion(reference);
   detail::make_hemisphere_continuous_impl(qs, &ref);
 }

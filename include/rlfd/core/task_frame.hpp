@@ -53,7 +53,8 @@ struct TaskFrame {
   /// A = blockdiag(1, R(q), L(q)), b = [0, p, 0]. The quaternion (w, x, y, z) is normalised; a zero or
   /// non-finite quaternion or a non-finite position throws std::invalid_argument.
   template <typename DerivedP, typename DerivedQ>
-  static TaskFrame from_pose(const Eigen::MatrixBase<DerivedP>& position, const Eigen::MatrixBase<DerivedQ>& quaternion) {
+  static TaskFrame from_pose(const Eigen::MatrixBase<DerivedP>& position,
+                             const Eigen::MatrixBase<DerivedQ>& quaternion) {
     static_assert(Dim == 8 || Dim == Eigen::Dynamic, "TaskFrame::from_pose: the pose layout is 8-D");
     return from_pose_at(8, 1, 4, position, quaternion);
   }
@@ -68,8 +69,8 @@ struct TaskFrame {
     const Eigen::Matrix<Scalar, 3, 1> p = detail::to_vector3(position);
     check_argument(detail::all_finite_values(p), "TaskFrame::from_pose: position contains NaN or inf");
     const Quaternion<Scalar> q = quat_normalized(quaternion);
-    check_argument(position_row < 0 || position_row + 3 <= dim, "TaskFrame::from_pose: position rows [",
-                   position_row, ", ", position_row + 3, ") do not fit in dimension ", dim);
+    check_argument(position_row < 0 || position_row + 3 <= dim, "TaskFrame::from_pose: position rows [", position_row,
+                   ", ", position_row + 3, ") do not fit in dimension ", dim);
     check_argument(quaternion_row < 0 || quaternion_row + 4 <= dim, "TaskFrame::from_pose: quaternion rows [",
                    quaternion_row, ", ", quaternion_row + 4, ") do not fit in dimension ", dim);
     check_argument(position_row < 0 || quaternion_row < 0 || position_row + 3 <= quaternion_row ||
@@ -99,8 +100,7 @@ struct TaskFrame {
   /// Throws std::invalid_argument, prefixed by `what`, if the frame is malformed (see the constructor).
   void validate(const std::string& what) const {
     check_argument(A.rows() == A.cols(), what, ": A is ", A.rows(), "x", A.cols(), ", not square");
-    check_argument(A.rows() == b.size(), what, ": A is ", A.rows(), "x", A.cols(), " but b has ", b.size(),
-                   " entries");
+    check_argument(A.rows() == b.size(), what, ": A is ", A.rows(), "x", A.cols(), " but b has ", b.size(), " entries");
     check_argument(detail::all_finite_values(A) && detail::all_finite_values(b), what, ": A or b contains NaN or inf");
     if (b.size() > 0) {
       const Eigen::FullPivLU<Matrix> lu(A);
@@ -129,15 +129,15 @@ struct TaskFrame {
   /// A frame-local Gaussian expressed in the world: N(A μ + b, A Σ Aᵀ).
   /// Throws std::invalid_argument if the dimensions differ.
   GaussianType to_world(const GaussianType& local) const {
-    check_argument(local.dim() == dim(), "TaskFrame::to_world: Gaussian has dimension ", local.dim(),
-                   ", frame has ", dim());
+    check_argument(local.dim() == dim(), "TaskFrame::to_world: Gaussian has dimension ", local.dim(), ", frame has ",
+                   dim());
     return local.transformed(A, b);
   }
 
   /// A world Gaussian expressed in the frame: N(A⁻¹(μ − b), A⁻¹ Σ A⁻ᵀ).
   GaussianType to_local(const GaussianType& world) const {
-    check_argument(world.dim() == dim(), "TaskFrame::to_local: Gaussian has dimension ", world.dim(),
-                   ", frame has ", dim());
+    check_argument(world.dim() == dim(), "TaskFrame::to_local: Gaussian has dimension ", world.dim(), ", frame has ",
+                   dim());
     const TaskFrame inv = inverse();
     return world.transformed(inv.A, inv.b);
   }

@@ -29,10 +29,10 @@ namespace rlfd {
 
 /// A CSV table: named columns and a rows × columns matrix of values.
 struct CsvTable {
-  std::string source;                 ///< file name (or the name given to parse_csv), for messages
-  std::vector<std::string> columns;   ///< header names, in file order
-  Eigen::MatrixXd values;             ///< one row per data row of the file
-  std::vector<int> line_numbers;      ///< the file line (1-based) of each data row
+  std::string source;                ///< file name (or the name given to parse_csv), for messages
+  std::vector<std::string> columns;  ///< header names, in file order
+  Eigen::MatrixXd values;            ///< one row per data row of the file
+  std::vector<int> line_numbers;     ///< the file line (1-based) of each data row
 
   /// Index of the column called `name`; throws std::invalid_argument naming the file and the columns.
   inline Eigen::Index column(std::string_view name) const;
@@ -57,7 +57,7 @@ inline std::string format_csv(const std::vector<std::string>& columns, const Eig
 
 /// Writes CSV text to `path` atomically (temporary file + rename); throws std::runtime_error on failure.
 inline void write_csv(const std::string& path, const std::vector<std::string>& columns,
-               const Eigen::Ref<const Eigen::MatrixXd>& values);
+                      const Eigen::Ref<const Eigen::MatrixXd>& values);
 
 /// Writes any text to `path` atomically (temporary file + rename); throws std::runtime_error on failure.
 inline void write_file_atomically(const std::string& path, std::string_view text);
@@ -205,8 +205,8 @@ inline CsvTable parse_csv(std::string_view text, const std::string& source, cons
     throw std::runtime_error(os.str());
   }
   const auto cols = static_cast<Eigen::Index>(table.columns.size());
-  table.values = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-      flat.data(), rows, cols);
+  table.values =
+      Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(flat.data(), rows, cols);
   return table;
 }
 
@@ -241,7 +241,8 @@ inline std::string format_number(double value) {
   return std::string(buffer, result.ptr);
 }
 
-inline std::string format_csv(const std::vector<std::string>& columns, const Eigen::Ref<const Eigen::MatrixXd>& values) {
+inline std::string format_csv(const std::vector<std::string>& columns,
+                              const Eigen::Ref<const Eigen::MatrixXd>& values) {
   if (static_cast<Eigen::Index>(columns.size()) != values.cols()) {
     std::ostringstream os;
     os << "format_csv: " << columns.size() << " column names for a matrix with " << values.cols() << " columns";

@@ -57,16 +57,16 @@ struct ModelSettings {
   std::vector<double> input_min;     ///< per input dimension, the training data's minimum (optional)
   std::vector<double> input_max;     ///< per input dimension, the training data's maximum (optional)
   FrameLayout frame_layout = FrameLayout::kNone;
-  double regularization = 0.0;       ///< the diagonal regularisation used by EM
+  double regularization = 0.0;  ///< the diagonal regularisation used by EM
 };
 
 /// The content of a model file: K components, each with a prior and P frame Gaussians of dimension D.
 struct ModelFile {
-  std::string type;                                  ///< "gmm" or "tpgmm"
-  int dim = 0;                                       ///< D
-  int frames = 1;                                    ///< P
-  Eigen::VectorXd priors;                            ///< K
-  std::vector<std::vector<Eigen::VectorXd>> means;   ///< [component][frame], D
+  std::string type;                                       ///< "gmm" or "tpgmm"
+  int dim = 0;                                            ///< D
+  int frames = 1;                                         ///< P
+  Eigen::VectorXd priors;                                 ///< K
+  std::vector<std::vector<Eigen::VectorXd>> means;        ///< [component][frame], D
   std::vector<std::vector<Eigen::MatrixXd>> covariances;  ///< [component][frame], D×D
   ModelSettings settings;
 
@@ -78,7 +78,9 @@ inline std::string format_model(const ModelFile& model);
 /// Parses model text; `source` names it in errors (std::runtime_error with `source:line:`).
 inline ModelFile parse_model(std::string_view text, const std::string& source);
 /// Writes a model file atomically (nothing is left behind on failure).
-inline void save_model(const std::string& path, const ModelFile& model) { write_file_atomically(path, format_model(model)); }
+inline void save_model(const std::string& path, const ModelFile& model) {
+  write_file_atomically(path, format_model(model));
+}
 /// Reads and validates a model file.
 inline ModelFile load_model(const std::string& path);
 
@@ -122,7 +124,8 @@ void validate_model(const ModelFile& m, Fail&& fail) {
     fail("columns names " + std::to_string(m.settings.columns.size()) + " dimensions, dim is " + std::to_string(m.dim));
   }
   for (int d : m.settings.input_dims) {
-    if (d < 0 || d >= m.dim) fail("input_dims holds " + std::to_string(d) + ", outside 0.." + std::to_string(m.dim - 1));
+    if (d < 0 || d >= m.dim)
+      fail("input_dims holds " + std::to_string(d) + ", outside 0.." + std::to_string(m.dim - 1));
   }
   if (m.settings.input_min.size() != m.settings.input_max.size() ||
       (!m.settings.input_min.empty() && m.settings.input_min.size() != m.settings.input_dims.size())) {
@@ -142,7 +145,8 @@ void validate_model(const ModelFile& m, Fail&& fail) {
   for (int i = 0; i < K; ++i) {
     const std::string c = "component " + std::to_string(i + 1);
     const double prior = m.priors(i);
-    if (!detail::is_finite_value(prior) || prior < 0.0) fail(c + ": prior must be finite and >= 0, got " + format_number(prior));
+    if (!detail::is_finite_value(prior) || prior < 0.0)
+      fail(c + ": prior must be finite and >= 0, got " + format_number(prior));
     sum += prior;
     if (static_cast<int>(m.means[static_cast<std::size_t>(i)].size()) != m.frames ||
         static_cast<int>(m.covariances[static_cast<std::size_t>(i)].size()) != m.frames) {
@@ -152,8 +156,10 @@ void validate_model(const ModelFile& m, Fail&& fail) {
       const std::string cf = c + ", frame " + std::to_string(p + 1);
       const Eigen::VectorXd& mu = m.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)];
       const Eigen::MatrixXd& S = m.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)];
-      if (mu.size() != m.dim) fail(cf + ": the mean has " + std::to_string(mu.size()) + " values, expected " + std::to_string(m.dim));
-      if (S.rows() != m.dim || S.cols() != m.dim) fail(cf + ": the covariance is not " + std::to_string(m.dim) + "x" + std::to_string(m.dim));
+      if (mu.size() != m.dim)
+        fail(cf + ": the mean has " + std::to_string(mu.size()) + " values, expected " + std::to_string(m.dim));
+      if (S.rows() != m.dim || S.cols() != m.dim)
+        fail(cf + ": the covariance is not " + std::to_string(m.dim) + "x" + std::to_string(m.dim));
       if (!mu.allFinite() || !S.allFinite()) fail(cf + ": non-finite values");
       const double scale = S.cwiseAbs().maxCoeff();
       if ((S - S.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) fail(cf + ": the covariance is not symmetric");
@@ -207,7 +213,8 @@ class ModelTokens {
   void keyword(const char* key) {
     if (done()) fail_at(last_line(), std::string("the file ends early: expected '") + key + "'");
     const auto& t = tokens_[next_];
-    if (t.text != key) fail_at(t.line, std::string("expected '") + key + "', got '" + std::string(t.text.substr(0, 40)) + "'");
+    if (t.text != key)
+      fail_at(t.line, std::string("expected '") + key + "', got '" + std::string(t.text.substr(0, 40)) + "'");
     ++next_;
   }
   bool peek_is(const char* key) const { return !done() && tokens_[next_].text == key; }
@@ -224,7 +231,8 @@ class ModelTokens {
     double v = 0.0;
     const auto r = std::from_chars(t.text.data(), t.text.data() + t.text.size(), v);
     if (r.ec != std::errc() || r.ptr != t.text.data() + t.text.size() || !detail::is_finite_value(v)) {
-      fail_at(t.line, std::string("expected ") + what + " (a finite number), got '" + std::string(t.text.substr(0, 40)) + "'");
+      fail_at(t.line,
+              std::string("expected ") + what + " (a finite number), got '" + std::string(t.text.substr(0, 40)) + "'");
     }
     ++next_;
     return v;
@@ -339,10 +347,14 @@ inline ModelFile parse_model(std::string_view text, const std::string& source) {
   t.keyword("frame_layout");
   {
     const std::string layout(t.word("the frame layout"));
-    if (layout == "none") m.settings.frame_layout = FrameLayout::kNone;
-    else if (layout == "affine") m.settings.frame_layout = FrameLayout::kAffine;
-    else if (layout == "pose") m.settings.frame_layout = FrameLayout::kPose;
-    else t.fail("unknown frame_layout '" + layout + "' (expected none, affine or pose)");
+    if (layout == "none")
+      m.settings.frame_layout = FrameLayout::kNone;
+    else if (layout == "affine")
+      m.settings.frame_layout = FrameLayout::kAffine;
+    else if (layout == "pose")
+      m.settings.frame_layout = FrameLayout::kPose;
+    else
+      t.fail("unknown frame_layout '" + layout + "' (expected none, affine or pose)");
   }
   t.keyword("regularization");
   m.settings.regularization = t.number("the regularization");
@@ -351,12 +363,14 @@ inline ModelFile parse_model(std::string_view text, const std::string& source) {
   m.covariances.assign(static_cast<std::size_t>(K), {});
   for (int i = 0; i < K; ++i) {
     t.keyword("component");
-    if (t.integer("the component number", 1, K) != i + 1) t.fail("components must be numbered 1.." + std::to_string(K) + " in order");
+    if (t.integer("the component number", 1, K) != i + 1)
+      t.fail("components must be numbered 1.." + std::to_string(K) + " in order");
     t.keyword("prior");
     m.priors(i) = t.number("the prior");
     for (int p = 0; p < m.frames; ++p) {
       t.keyword("frame");
-      if (t.integer("the frame number", 1, m.frames) != p + 1) t.fail("frames must be numbered 1.." + std::to_string(m.frames) + " in order");
+      if (t.integer("the frame number", 1, m.frames) != p + 1)
+        t.fail("frames must be numbered 1.." + std::to_string(m.frames) + " in order");
       t.keyword("mean");
       Eigen::VectorXd mu(m.dim);
       for (int d = 0; d < m.dim; ++d) mu(d) = t.number("a mean value");
@@ -421,7 +435,8 @@ ModelFile to_model_file(const TaskParameterizedGmm<Scalar, Dim>& tpgmm, const Mo
     m.means.emplace_back();
     m.covariances.emplace_back();
     for (int p = 0; p < m.frames; ++p) {
-      m.means.back().push_back(tpgmm.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)].template cast<double>());
+      m.means.back().push_back(
+          tpgmm.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)].template cast<double>());
       m.covariances.back().push_back(
           tpgmm.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)].template cast<double>());
     }

@@ -168,8 +168,8 @@ class EuclideanDtwCost {
     detail::check_finite_sequence<Scalar>(query, "EuclideanDtwCost", "the query");
     if (reference.rows() != query.rows()) {
       std::ostringstream os;
-      os << "EuclideanDtwCost: dimension mismatch: the reference has " << reference.rows()
-         << " rows, the query " << query.rows();
+      os << "EuclideanDtwCost: dimension mismatch: the reference has " << reference.rows() << " rows, the query "
+         << query.rows();
       throw std::invalid_argument(os.str());
     }
     if (weights.size() != 0 && weights.size() != reference.rows()) {
@@ -271,10 +271,11 @@ class PoseDtwCost {
       throw std::invalid_argument(os.str());
     }
     for (Eigen::Index s = 0; s < n_; ++s) {
-      if (!(alpha(s) >= Scalar(0)) || !detail::is_finite_value(alpha(s)) || !(beta(s) >= Scalar(0)) || !detail::is_finite_value(beta(s))) {
+      if (!(alpha(s) >= Scalar(0)) || !detail::is_finite_value(alpha(s)) || !(beta(s) >= Scalar(0)) ||
+          !detail::is_finite_value(beta(s))) {
         std::ostringstream os;
-        os << "PoseDtwCost: weights at reference sample " << s << " are alpha = " << alpha(s)
-           << ", beta = " << beta(s) << " (must be finite and >= 0)";
+        os << "PoseDtwCost: weights at reference sample " << s << " are alpha = " << alpha(s) << ", beta = " << beta(s)
+           << " (must be finite and >= 0)";
         throw std::invalid_argument(os.str());
       }
     }
@@ -351,11 +352,10 @@ class PoseDtwCost {
 
 /// DTW of two sequences with the weighted Euclidean cost (weights per dimension, empty = 1): cost and path.
 template <typename Scalar>
-DtwResult<Scalar> dtw_euclidean(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& reference,
-                                const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& query,
-                                const DtwOptions& options = {},
-                                const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& weights =
-                                    Eigen::Matrix<Scalar, Eigen::Dynamic, 1>()) {
+DtwResult<Scalar> dtw_euclidean(
+    const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& reference,
+    const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& query, const DtwOptions& options = {},
+    const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& weights = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>()) {
   const EuclideanDtwCost<Scalar> cost(reference, query, weights);
   DtwWorkspace<Scalar> ws;
   DtwResult<Scalar> result;
@@ -393,10 +393,10 @@ struct DtwBatchOptions {
 /// Result of the reference choice, Eq. (3).
 template <typename Scalar>
 struct DtwReferenceChoice {
-  Eigen::Index reference = 0;                                 ///< argmin of similarity (lowest index on ties)
-  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> similarity;         ///< similarity(i) = sum_j DTW(i, j)
+  Eigen::Index reference = 0;                                      ///< argmin of similarity (lowest index on ties)
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> similarity;             ///< similarity(i) = sum_j DTW(i, j)
   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> pairwise;  ///< DTW(i as reference, j)
-  bool used_symmetry = false;  ///< true when each unordered pair was computed once
+  bool used_symmetry = false;                                      ///< true when each unordered pair was computed once
 };
 
 /// Alignment of every demonstration onto the reference's time base.
@@ -566,7 +566,8 @@ Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> warp_to_reference(
   if (path.empty() || path.front() != DtwPair{0, 0} || path.back() != DtwPair{n - 1, demo.cols() - 1}) {
     throw std::invalid_argument("warp_to_reference: the path must run from (0, 0) to (N-1, M-1) of these sequences");
   }
-  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> out = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>::Zero(dim, n);
+  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> out =
+      Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>::Zero(dim, n);
   std::vector<Index> counts(static_cast<std::size_t>(n), 0);
   const int qr = layout.quaternion_row;
   Eigen::Matrix<Scalar, 4, 1> anchor = Eigen::Matrix<Scalar, 4, 1>::Zero();
@@ -636,11 +637,10 @@ DtwAlignment<Scalar> align_impl(const std::vector<DtwMatrixX<Scalar>>& demos, Ei
 /// Aligns every demonstration onto demonstration `reference` with the weighted Euclidean cost:
 /// DTW path per demonstration, then warp_to_reference (layout: which rows are time / a quaternion).
 template <typename Scalar>
-DtwAlignment<Scalar> align_euclidean(const std::vector<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>& demos,
-                                     Eigen::Index reference,
-                                     const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& weights =
-                                         Eigen::Matrix<Scalar, Eigen::Dynamic, 1>(),
-                                     const DtwBatchOptions& options = {}, const DtwSampleLayout& layout = {}) {
+DtwAlignment<Scalar> align_euclidean(
+    const std::vector<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>& demos, Eigen::Index reference,
+    const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& weights = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>(),
+    const DtwBatchOptions& options = {}, const DtwSampleLayout& layout = {}) {
   detail::check_demo_set<Scalar>(demos, "align_euclidean", 0);
   { const EuclideanDtwCost<Scalar> probe(demos[0].leftCols(1), demos[0].leftCols(1), weights); }
   return detail::align_impl<Scalar, EuclideanDtwCost<Scalar>>(
@@ -669,4 +669,3 @@ DtwAlignment<Scalar> align_pose(const std::vector<Eigen::Matrix<Scalar, Eigen::D
 }
 
 }  // namespace rlfd
-

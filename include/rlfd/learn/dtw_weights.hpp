@@ -93,8 +93,7 @@ Eigen::Matrix<Scalar, Eigen::Dynamic, 1> dtw_phase(const DtwMatrixX<Scalar>& dem
     if (!(demo(kPoseTimeRow, k) > demo(kPoseTimeRow, k - 1))) {
       std::ostringstream os;
       os << "learn_dtw_weights: demonstration " << index << ", sample " << k
-         << ": time does not increase (t = " << demo(kPoseTimeRow, k) << " after "
-         << demo(kPoseTimeRow, k - 1) << ")";
+         << ": time does not increase (t = " << demo(kPoseTimeRow, k) << " after " << demo(kPoseTimeRow, k - 1) << ")";
       throw std::invalid_argument(os.str());
     }
   }

@@ -24,7 +24,7 @@ enum class EmInit {
 enum class EmStatus {
   kConverged,      ///< the average log-likelihood gained less than the tolerance
   kMaxIterations,  ///< the iteration cap was reached first
-  kDegenerate      ///< a component collapsed or a covariance lost positive definiteness; the last valid model is returned
+  kDegenerate  ///< a component collapsed or a covariance lost positive definiteness; the last valid model is returned
 };
 
 /// Human-readable name of an EmStatus.
@@ -56,7 +56,7 @@ struct EmOptions {
   Scalar tolerance = Scalar(1e-4);            ///< stop when the average log-likelihood gains less than this
   int min_iterations = 5;                     ///< M-steps before the tolerance is checked
   int max_iterations = 200;                   ///< M-step cap
-  EmInit init = EmInit::kKmeans;               ///< initialisation
+  EmInit init = EmInit::kKmeans;              ///< initialisation
   std::uint64_t seed = 1;                     ///< seed of the k-means++ initialisation
   int kmeans_restarts = 3;                    ///< k-means restarts in the initialisation
   int time_row = 0;                           ///< the time row for time-based initialisation

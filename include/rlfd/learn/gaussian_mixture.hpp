@@ -29,7 +29,7 @@ struct GaussianMixture {
   /// K components of dimension `dim`, zero means, identity covariances, uniform priors.
   GaussianMixture(int num_components, int dim)
       : priors(Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Constant(num_components,
-                                                                 Scalar(1) / static_cast<Scalar>(num_components))),
+                                                                  Scalar(1) / static_cast<Scalar>(num_components))),
         means(static_cast<std::size_t>(num_components), Vector::Zero(dim)),
         covariances(static_cast<std::size_t>(num_components), Matrix::Identity(dim, dim)) {}
   /// Conversion between fixed and dynamic dimension (throws std::invalid_argument on a size mismatch).
@@ -45,7 +45,9 @@ struct GaussianMixture {
   /// Number of components K.
   int num_components() const noexcept { return static_cast<int>(priors.size()); }
   /// Dimension D (0 for an empty mixture).
-  int dim() const noexcept { return means.empty() ? (Dim == Eigen::Dynamic ? 0 : Dim) : static_cast<int>(means[0].size()); }
+  int dim() const noexcept {
+    return means.empty() ? (Dim == Eigen::Dynamic ? 0 : Dim) : static_cast<int>(means[0].size());
+  }
 
   /// Throws std::invalid_argument (naming the component) unless sizes agree, values are finite,
   /// priors are non-negative and sum to one (1e-6 relative) and covariances are symmetric positive definite.
@@ -70,14 +72,16 @@ struct GaussianMixture {
       using std::abs;
       for (int r = 0; r < d; ++r)
         for (int q = 0; q < r; ++q)
-          if (abs(s(r, q) - s(q, r)) > Scalar(1e3) * Eigen::NumTraits<Scalar>::epsilon() * (abs(s(r, q)) + abs(s(q, r)) + Scalar(1)))
+          if (abs(s(r, q) - s(q, r)) >
+              Scalar(1e3) * Eigen::NumTraits<Scalar>::epsilon() * (abs(s(r, q)) + abs(s(q, r)) + Scalar(1)))
             throw std::invalid_argument(c + ": covariance is not symmetric");
       Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> l = s;
       if (!detail::cholesky_in_place(l)) throw std::invalid_argument(c + ": covariance is not positive definite");
       sum += priors(i);
     }
     using std::abs;
-    if (abs(sum - Scalar(1)) > Scalar(1e-4)) throw std::invalid_argument(std::string(who) + ": priors do not sum to one");
+    if (abs(sum - Scalar(1)) > Scalar(1e-4))
+      throw std::invalid_argument(std::string(who) + ": priors do not sum to one");
   }
 };
 

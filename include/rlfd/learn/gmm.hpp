@@ -78,10 +78,10 @@ GmmFit<Scalar> fit_gmm(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynami
     case EmInit::kGiven:
       options.initial_model.validate("fit_gmm: initial model");
       if (options.initial_model.num_components() != num_components || options.initial_model.dim() != data.rows())
-        throw std::invalid_argument("fit_gmm: the initial model has " +
-                                    std::to_string(options.initial_model.num_components()) + " components of dimension " +
-                                    std::to_string(options.initial_model.dim()) + ", expected " +
-                                    std::to_string(num_components) + " of dimension " + std::to_string(data.rows()));
+        throw std::invalid_argument(
+            "fit_gmm: the initial model has " + std::to_string(options.initial_model.num_components()) +
+            " components of dimension " + std::to_string(options.initial_model.dim()) + ", expected " +
+            std::to_string(num_components) + " of dimension " + std::to_string(data.rows()));
       model = detail::stacked_from_gmm(options.initial_model);
       break;
   }
@@ -103,11 +103,12 @@ GmmFit<Scalar> fit_gmm(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynami
 /// Total log-likelihood Σ_n ln Σ_i π_i N(x_n | μ_i, Σ_i) of `data` (D×N) under `model` (log-sum-exp).
 /// Throws std::invalid_argument on a size mismatch or an invalid model.
 template <typename Scalar>
-Scalar log_likelihood(const GaussianMixture<Scalar>& model, const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& data) {
+Scalar log_likelihood(const GaussianMixture<Scalar>& model,
+                      const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& data) {
   model.validate("log_likelihood");
   if (model.dim() != data.rows())
-    throw std::invalid_argument("log_likelihood: data has " + std::to_string(data.rows()) + " rows, the model dimension " +
-                                std::to_string(model.dim()));
+    throw std::invalid_argument("log_likelihood: data has " + std::to_string(data.rows()) +
+                                " rows, the model dimension " + std::to_string(model.dim()));
   const auto stacked = detail::stacked_from_gmm(model);
   detail::EmEngine<Scalar> engine(data, 1, model.dim(), model.num_components());
   Scalar avg(0);

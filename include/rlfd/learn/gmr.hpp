@@ -67,10 +67,10 @@ class GmrRegression {
 
   /// Per-call scratch, sized for one Gmr by make_workspace(); reuse it across calls.
   struct Workspace {
-    VectorX log_h;                  ///< log activations (unnormalised)
-    VectorX h;                      ///< activations h_i of the last prediction
-    std::vector<OutVector> mu;      ///< conditional means μ̂_i
-    std::vector<InVector> y;        ///< whitened inputs L_i⁻¹ (x − μ_i^I)
+    VectorX log_h;              ///< log activations (unnormalised)
+    VectorX h;                  ///< activations h_i of the last prediction
+    std::vector<OutVector> mu;  ///< conditional means μ̂_i
+    std::vector<InVector> y;    ///< whitened inputs L_i⁻¹ (x − μ_i^I)
     InVector d, g;
     OutVector q;
     Eigen::Matrix<Scalar, 4, 4> proj;
@@ -86,13 +86,15 @@ class GmrRegression {
     const int d = model.dim();
     check_indices(d);
     leading_input_ = in_idx_.size() == 1 && in_idx_[0] == 0 && static_cast<int>(out_idx_.size()) + 1 == d;
-    for (std::size_t j = 0; j < out_idx_.size() && leading_input_; ++j) leading_input_ = out_idx_[j] == static_cast<int>(j) + 1;
+    for (std::size_t j = 0; j < out_idx_.size() && leading_input_; ++j)
+      leading_input_ = out_idx_[j] == static_cast<int>(j) + 1;
     allocate(model.num_components());
     for (int i = 0; i < model.num_components(); ++i) {
       if (!set_component(i, model.priors(i), model.means[static_cast<std::size_t>(i)],
                          model.covariances[static_cast<std::size_t>(i)]))
-        throw std::invalid_argument("Gmr: component " + std::to_string(i) +
-                                    " has a non-finite mean/covariance or an input covariance that is not positive definite");
+        throw std::invalid_argument(
+            "Gmr: component " + std::to_string(i) +
+            " has a non-finite mean/covariance or an input covariance that is not positive definite");
     }
   }
 
@@ -146,12 +148,15 @@ class GmrRegression {
     if (!gathered) {
       for (Eigen::Index r = 0; r < ni; ++r) {
         mu_in_[k](r) = mean(in_idx_[static_cast<std::size_t>(r)]);
-        for (Eigen::Index c = 0; c < ni; ++c) chol_in_[k](r, c) = cov(in_idx_[static_cast<std::size_t>(r)], in_idx_[static_cast<std::size_t>(c)]);
-        for (Eigen::Index c = 0; c < no; ++c) reg_t_[k](r, c) = cov(in_idx_[static_cast<std::size_t>(r)], out_idx_[static_cast<std::size_t>(c)]);
+        for (Eigen::Index c = 0; c < ni; ++c)
+          chol_in_[k](r, c) = cov(in_idx_[static_cast<std::size_t>(r)], in_idx_[static_cast<std::size_t>(c)]);
+        for (Eigen::Index c = 0; c < no; ++c)
+          reg_t_[k](r, c) = cov(in_idx_[static_cast<std::size_t>(r)], out_idx_[static_cast<std::size_t>(c)]);
       }
       for (Eigen::Index r = 0; r < no; ++r) {
         mu_out_[k](r) = mean(out_idx_[static_cast<std::size_t>(r)]);
-        for (Eigen::Index c = 0; c < no; ++c) cov_out_[k](r, c) = cov(out_idx_[static_cast<std::size_t>(r)], out_idx_[static_cast<std::size_t>(c)]);
+        for (Eigen::Index c = 0; c < no; ++c)
+          cov_out_[k](r, c) = cov(out_idx_[static_cast<std::size_t>(r)], out_idx_[static_cast<std::size_t>(c)]);
       }
       finite = detail::all_finite(mu_in_[k]) && detail::all_finite(mu_out_[k]) && detail::all_finite(chol_in_[k]) &&
                detail::all_finite(reg_t_[k]) && detail::all_finite(cov_out_[k]);
@@ -213,8 +218,7 @@ class GmrRegression {
         cond_[k](r, c) -= s;
       }
     detail::backward_substitute_transposed(chol_in_[k], reg_t_[k]);
-    log_c_[k] = log_prior_[k] -
-                Scalar(0.5) * static_cast<Scalar>(static_cast<int>(ni)) * detail::ln_2pi<Scalar>() -
+    log_c_[k] = log_prior_[k] - Scalar(0.5) * static_cast<Scalar>(static_cast<int>(ni)) * detail::ln_2pi<Scalar>() -
                 Scalar(0.5) * detail::log_det_from_cholesky(chol_in_[k]);
     valid_[k] = true;
     return true;
@@ -277,13 +281,14 @@ class GmrRegression {
 
  private:
   void check_indices(int d) const {
-    if (in_idx_.empty() || out_idx_.empty()) throw std::invalid_argument("Gmr: input and output dimensions must be non-empty");
+    if (in_idx_.empty() || out_idx_.empty())
+      throw std::invalid_argument("Gmr: input and output dimensions must be non-empty");
     if (InDim != Eigen::Dynamic && static_cast<int>(in_idx_.size()) != InDim)
-      throw std::invalid_argument("Gmr: " + std::to_string(in_idx_.size()) + " input dimensions given, the type fixes " +
-                                  std::to_string(InDim));
+      throw std::invalid_argument("Gmr: " + std::to_string(in_idx_.size()) +
+                                  " input dimensions given, the type fixes " + std::to_string(InDim));
     if (OutDim != Eigen::Dynamic && static_cast<int>(out_idx_.size()) != OutDim)
-      throw std::invalid_argument("Gmr: " + std::to_string(out_idx_.size()) + " output dimensions given, the type fixes " +
-                                  std::to_string(OutDim));
+      throw std::invalid_argument("Gmr: " + std::to_string(out_idx_.size()) +
+                                  " output dimensions given, the type fixes " + std::to_string(OutDim));
     std::vector<int> used(static_cast<std::size_t>(d), 0);
     for (const auto* list : {&in_idx_, &out_idx_})
       for (int v : *list) {
@@ -295,8 +300,10 @@ class GmrRegression {
       }
     if (options_.quaternion_output >= 0 && options_.quaternion_output + 4 > static_cast<int>(out_idx_.size()))
       throw std::invalid_argument("Gmr: quaternion_output " + std::to_string(options_.quaternion_output) +
-                                  " needs 4 output dimensions from there, only " + std::to_string(out_idx_.size()) + " outputs");
-    if (!(options_.output_regularization >= Scalar(0))) throw std::invalid_argument("Gmr: output_regularization must be >= 0");
+                                  " needs 4 output dimensions from there, only " + std::to_string(out_idx_.size()) +
+                                  " outputs");
+    if (!(options_.output_regularization >= Scalar(0)))
+      throw std::invalid_argument("Gmr: output_regularization must be >= 0");
   }
 
   void allocate(int k) {
@@ -323,9 +330,11 @@ class GmrRegression {
   void marginal(OutVector& mean, OutMatrix* cov, Jacobian* jac, Workspace& ws) const noexcept {
     Scalar total(0);
     const Eigen::Index k = num_components();
-    for (Eigen::Index i = 0; i < k; ++i) total += valid_[static_cast<std::size_t>(i)] ? prior_[static_cast<std::size_t>(i)] : Scalar(0);
     for (Eigen::Index i = 0; i < k; ++i)
-      ws.h(i) = (total > Scalar(0) && valid_[static_cast<std::size_t>(i)]) ? prior_[static_cast<std::size_t>(i)] / total : Scalar(0);
+      total += valid_[static_cast<std::size_t>(i)] ? prior_[static_cast<std::size_t>(i)] : Scalar(0);
+    for (Eigen::Index i = 0; i < k; ++i)
+      ws.h(i) = (total > Scalar(0) && valid_[static_cast<std::size_t>(i)]) ? prior_[static_cast<std::size_t>(i)] / total
+                                                                           : Scalar(0);
     mean.setZero();
     for (Eigen::Index i = 0; i < k; ++i) mean += ws.h(i) * mu_out_[static_cast<std::size_t>(i)];
     if (cov) {
@@ -350,7 +359,8 @@ class GmrRegression {
   }
 
   template <bool WithCov, bool WithJac>
-  GmrStatus predict_impl(const InVector& x, OutVector& mean, OutMatrix* cov, Jacobian* jac, Workspace& ws) const noexcept {
+  GmrStatus predict_impl(const InVector& x, OutVector& mean, OutMatrix* cov, Jacobian* jac,
+                         Workspace& ws) const noexcept {
     using std::exp;
     using std::sqrt;
     const Eigen::Index k = num_components();
@@ -528,8 +538,8 @@ class Gmr {
   /// Builds the regression for `model` (any fixed or dynamic dimension) with the given input and output
   /// dimension indices (disjoint, in [0, D)). Throws std::invalid_argument on bad indices or a bad model.
   template <int Dim>
-  Gmr(const GaussianMixture<Scalar, Dim>& model, const std::vector<int>& input_dims, const std::vector<int>& output_dims,
-      const GmrOptions<Scalar>& options = {})
+  Gmr(const GaussianMixture<Scalar, Dim>& model, const std::vector<int>& input_dims,
+      const std::vector<int>& output_dims, const GmrOptions<Scalar>& options = {})
       : regression_(model, input_dims, output_dims, options) {}
 
   /// Number of components K.

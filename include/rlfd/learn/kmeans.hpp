@@ -22,10 +22,10 @@ namespace rlfd {
 /// Settings of kmeans().
 template <typename Scalar>
 struct KmeansOptions {
-  int restarts = 4;            ///< independent k-means++ seedings; the lowest inertia is kept
-  int max_iterations = 100;    ///< Lloyd iterations per restart
-  std::uint64_t seed = 1;      ///< seed of the PRNG (results are reproducible from it)
-  int local_trials = 0;        ///< greedy k-means++ candidates per centre; 0 = 2 + floor(ln K)
+  int restarts = 4;          ///< independent k-means++ seedings; the lowest inertia is kept
+  int max_iterations = 100;  ///< Lloyd iterations per restart
+  std::uint64_t seed = 1;    ///< seed of the PRNG (results are reproducible from it)
+  int local_trials = 0;      ///< greedy k-means++ candidates per centre; 0 = 2 + floor(ln K)
 };
 
 /// Outcome of kmeans().
@@ -34,9 +34,9 @@ struct KmeansResult {
   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> centers;  ///< D×K, one centre per column
   std::vector<int> labels;                                        ///< N, cluster of each sample
   std::vector<int> counts;                                        ///< K, samples per cluster
-  Scalar inertia = Scalar(0);   ///< Σ_n ‖x_n − c_{label(n)}‖² of the kept restart
-  int iterations = 0;           ///< Lloyd iterations of the kept restart
-  bool converged = false;       ///< labels stopped changing before max_iterations
+  Scalar inertia = Scalar(0);  ///< Σ_n ‖x_n − c_{label(n)}‖² of the kept restart
+  int iterations = 0;          ///< Lloyd iterations of the kept restart
+  bool converged = false;      ///< labels stopped changing before max_iterations
 };
 
 namespace detail {
@@ -156,7 +156,8 @@ void squared_distances_to_point(const Scalar* xt, Eigen::Index dim, Eigen::Index
 /// samples with the same label is accumulated in a register-resident vector (fixed size Dim), which
 /// performs exactly the same additions as adding the columns one by one into the matrix.
 template <int Dim, typename Scalar>
-void cluster_sums_fixed(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& data, const std::vector<int>& labels,
+void cluster_sums_fixed(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& data,
+                        const std::vector<int>& labels,
                         Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& centers) {
   using Vec = Eigen::Matrix<Scalar, Dim, 1>;
   const Eigen::Index dim = data.rows();
@@ -167,7 +168,8 @@ void cluster_sums_fixed(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynam
     const int l = labels[static_cast<std::size_t>(j)];
     Eigen::Map<Vec> c(centers.data() + static_cast<Eigen::Index>(l) * dim, dim);
     Vec acc = c;
-    for (; j < n && labels[static_cast<std::size_t>(j)] == l; ++j) acc += Eigen::Map<const Vec>(data.data() + j * dim, dim);
+    for (; j < n && labels[static_cast<std::size_t>(j)] == l; ++j)
+      acc += Eigen::Map<const Vec>(data.data() + j * dim, dim);
     c = acc;
   }
 }
@@ -209,10 +211,10 @@ KmeansResult<Scalar> kmeans(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::D
   using std::log;
   const Eigen::Index dim = data.rows();
   const Eigen::Index n = data.cols();
-  if (dim == 0 || n == 0) throw std::invalid_argument("kmeans: data is empty (" + std::to_string(dim) + "x" +
-                                                      std::to_string(n) + ")");
-  if (num_clusters < 1) throw std::invalid_argument("kmeans: number of clusters must be >= 1, got " +
-                                                    std::to_string(num_clusters));
+  if (dim == 0 || n == 0)
+    throw std::invalid_argument("kmeans: data is empty (" + std::to_string(dim) + "x" + std::to_string(n) + ")");
+  if (num_clusters < 1)
+    throw std::invalid_argument("kmeans: number of clusters must be >= 1, got " + std::to_string(num_clusters));
   if (num_clusters > n)
     throw std::invalid_argument("kmeans: number of clusters (" + std::to_string(num_clusters) +
                                 ") exceeds the number of samples (" + std::to_string(n) + ")");

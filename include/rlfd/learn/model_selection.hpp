@@ -27,19 +27,20 @@ inline long long mixture_num_parameters(int num_components, int dim, int num_fra
 template <typename Scalar>
 Scalar bic(Scalar total_log_likelihood, long long num_parameters, Eigen::Index num_samples) noexcept {
   using std::log;
-  return Scalar(-2) * total_log_likelihood + static_cast<Scalar>(num_parameters) * log(static_cast<Scalar>(num_samples));
+  return Scalar(-2) * total_log_likelihood +
+         static_cast<Scalar>(num_parameters) * log(static_cast<Scalar>(num_samples));
 }
 
 /// The BIC curve of a sweep over K.
 template <typename Scalar>
 struct BicCurve {
-  std::vector<int> num_components;      ///< the K values, in order
-  std::vector<Scalar> log_likelihood;   ///< total LL of each fit
+  std::vector<int> num_components;     ///< the K values, in order
+  std::vector<Scalar> log_likelihood;  ///< total LL of each fit
   std::vector<long long> num_parameters;
   std::vector<Scalar> bic;
-  std::vector<EmStatus> status;         ///< EM status of each fit (degenerate fits are never picked)
+  std::vector<EmStatus> status;  ///< EM status of each fit (degenerate fits are never picked)
   std::vector<int> iterations;
-  int best_num_components = 0;          ///< argmin of the BIC over non-degenerate fits
+  int best_num_components = 0;  ///< argmin of the BIC over non-degenerate fits
   std::size_t best_index = 0;
 };
 
@@ -64,8 +65,8 @@ inline void check_k_range(int k_min, int k_max, Eigen::Index n, const char* who)
     throw std::invalid_argument(std::string(who) + ": need 1 <= k_min <= k_max, got [" + std::to_string(k_min) + ", " +
                                 std::to_string(k_max) + "]");
   if (k_max > n)
-    throw std::invalid_argument(std::string(who) + ": k_max (" + std::to_string(k_max) + ") exceeds the number of samples (" +
-                                std::to_string(n) + ")");
+    throw std::invalid_argument(std::string(who) + ": k_max (" + std::to_string(k_max) +
+                                ") exceeds the number of samples (" + std::to_string(n) + ")");
 }
 
 template <typename Scalar, typename Fit, typename FitFn>
@@ -102,10 +103,12 @@ template <typename Scalar>
 GmmSelection<Scalar> select_gmm_components(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& data, int k_min,
                                            int k_max, const EmOptions<Scalar>& options = {}) {
   detail::check_k_range(k_min, k_max, data.cols(), "select_gmm_components");
-  if (options.init == EmInit::kGiven) throw std::invalid_argument("select_gmm_components: EmInit::kGiven cannot sweep K");
+  if (options.init == EmInit::kGiven)
+    throw std::invalid_argument("select_gmm_components: EmInit::kGiven cannot sweep K");
   GmmSelection<Scalar> out;
-  detail::sweep<Scalar>(k_min, k_max, data.cols(), static_cast<int>(data.rows()), 1,
-                        [&](int k) { return fit_gmm(data, k, options); }, out.curve, out.best, "select_gmm_components");
+  detail::sweep<Scalar>(
+      k_min, k_max, data.cols(), static_cast<int>(data.rows()), 1, [&](int k) { return fit_gmm(data, k, options); },
+      out.curve, out.best, "select_gmm_components");
   return out;
 }
 
@@ -116,11 +119,13 @@ TpgmmSelection<Scalar> select_tpgmm_components(
     const EmOptions<Scalar>& options = {}) {
   if (frame_data_in.empty()) throw std::invalid_argument("select_tpgmm_components: no task frames");
   detail::check_k_range(k_min, k_max, frame_data_in[0].cols(), "select_tpgmm_components");
-  if (options.init == EmInit::kGiven) throw std::invalid_argument("select_tpgmm_components: EmInit::kGiven cannot sweep K");
+  if (options.init == EmInit::kGiven)
+    throw std::invalid_argument("select_tpgmm_components: EmInit::kGiven cannot sweep K");
   TpgmmSelection<Scalar> out;
-  detail::sweep<Scalar>(k_min, k_max, frame_data_in[0].cols(), static_cast<int>(frame_data_in[0].rows()),
-                        static_cast<int>(frame_data_in.size()), [&](int k) { return fit_tpgmm(frame_data_in, k, options); },
-                        out.curve, out.best, "select_tpgmm_components");
+  detail::sweep<Scalar>(
+      k_min, k_max, frame_data_in[0].cols(), static_cast<int>(frame_data_in[0].rows()),
+      static_cast<int>(frame_data_in.size()), [&](int k) { return fit_tpgmm(frame_data_in, k, options); }, out.curve,
+      out.best, "select_tpgmm_components");
   return out;
 }
 

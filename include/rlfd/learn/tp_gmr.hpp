@@ -65,8 +65,8 @@ class TpGmr {
   using Workspace = typename GmrType::Workspace;
 
   /// Setup (allocates): precisions, GMR over the current (identity) frames. Throws std::invalid_argument.
-  TpGmr(const TaskParameterizedGmm<Scalar>& model, const std::vector<int>& input_dims, const std::vector<int>& output_dims,
-        const TpReproductionOptions<Scalar>& options = {})
+  TpGmr(const TaskParameterizedGmm<Scalar>& model, const std::vector<int>& input_dims,
+        const std::vector<int>& output_dims, const TpReproductionOptions<Scalar>& options = {})
       : product_(model, options.orthogonal_frames), gmr_(initial_mixture(model), input_dims, output_dims, options.gmr) {
     const std::size_t k = static_cast<std::size_t>(model.num_components());
     lazy_ = InDim == 1 && input_dims.size() == 1;
@@ -126,7 +126,8 @@ class TpGmr {
     return gmr_.predict(x, mean, covariance, ws);
   }
   /// As predict, with the derivative of the mean with respect to x.
-  GmrStatus predict(const InVector& x, OutVector& mean, OutMatrix& covariance, Jacobian& dmean_dx, Workspace& ws) noexcept {
+  GmrStatus predict(const InVector& x, OutVector& mean, OutMatrix& covariance, Jacobian& dmean_dx,
+                    Workspace& ws) noexcept {
     update();
     form_needed(x);
     return gmr_.predict(x, mean, covariance, dmean_dx, ws);
@@ -174,7 +175,8 @@ class TpGmr {
     gmr_.deactivate_component(i);
     const auto& m = product_.product();
     const Scalar v = m.covariances[s](input_, input_);
-    if (!product_.component_valid(i) || !(v > Scalar(0)) || !(log_prior_[s] > -std::numeric_limits<Scalar>::infinity())) {
+    if (!product_.component_valid(i) || !(v > Scalar(0)) ||
+        !(log_prior_[s] > -std::numeric_limits<Scalar>::infinity())) {
       t_logc_[s] = -std::numeric_limits<Scalar>::infinity();
       t_var_[s] = Scalar(1);
       t_mean_[s] = Scalar(0);
@@ -264,7 +266,8 @@ class TpGmr {
     while (pending) {
       int j = -1;
       for (int i = 0; i < k; ++i)
-        if (!current_[static_cast<std::size_t>(i)] && (j < 0 || bound_[static_cast<std::size_t>(i)] > bound_[static_cast<std::size_t>(j)]))
+        if (!current_[static_cast<std::size_t>(i)] &&
+            (j < 0 || bound_[static_cast<std::size_t>(i)] > bound_[static_cast<std::size_t>(j)]))
           j = i;
       if (j < 0) break;
       const std::size_t sj = static_cast<std::size_t>(j);
@@ -292,7 +295,7 @@ class TpGmr {
   std::vector<unsigned char> current_;  ///< product formed for the current frames
   std::vector<unsigned char> in_gmr_;   ///< regression set up for the current frames
   std::vector<Scalar> center_, radius_, var_lo_, var_hi_, log_prior_, bound_;  ///< bounds (skipping), scratch
-  std::vector<Scalar> t_mean_, t_var_, t_logc_;  ///< exact time marginal of each formed component
+  std::vector<Scalar> t_mean_, t_var_, t_logc_;             ///< exact time marginal of each formed component
   typename TpgmmProduct<Scalar, Dim>::Vector m0_, z_, lz_;  ///< scratch of partial_bounds()
 };
 
@@ -327,7 +330,8 @@ class TpGmrPerFrame {
     model.validate("TpGmrPerFrame");
     GmrOptions<Scalar> go = options.gmr;
     go.quaternion_output = -1;
-    for (int p = 0; p < model.num_frames(); ++p) gmrs_.emplace_back(model.frame_mixture(p), input_dims, output_dims, go);
+    for (int p = 0; p < model.num_frames(); ++p)
+      gmrs_.emplace_back(model.frame_mixture(p), input_dims, output_dims, go);
     const Eigen::Index ni = static_cast<Eigen::Index>(in_idx_.size()), no = static_cast<Eigen::Index>(out_idx_.size());
     a_in_inv_.assign(static_cast<std::size_t>(model.num_frames()), InMatrix::Identity(ni, ni));
     b_in_.assign(static_cast<std::size_t>(model.num_frames()), InVector::Zero(ni));
@@ -354,13 +358,15 @@ class TpGmrPerFrame {
             a(out_idx_[static_cast<std::size_t>(c)], in_idx_[static_cast<std::size_t>(r)]) != Scalar(0))
           return false;
     for (Eigen::Index r = 0; r < ni; ++r)
-      for (Eigen::Index c = 0; c < ni; ++c) a_in_(r, c) = a(in_idx_[static_cast<std::size_t>(r)], in_idx_[static_cast<std::size_t>(c)]);
+      for (Eigen::Index c = 0; c < ni; ++c)
+        a_in_(r, c) = a(in_idx_[static_cast<std::size_t>(r)], in_idx_[static_cast<std::size_t>(c)]);
     if (!detail::invert_gauss_jordan(a_in_, scratch_in_, scratch_in2_)) return false;
     a_in_inv_[s] = scratch_in2_;
     for (Eigen::Index r = 0; r < ni; ++r) b_in_[s](r) = b(in_idx_[static_cast<std::size_t>(r)]);
     for (Eigen::Index r = 0; r < no; ++r) {
       b_out_[s](r) = b(out_idx_[static_cast<std::size_t>(r)]);
-      for (Eigen::Index c = 0; c < no; ++c) a_out_[s](r, c) = a(out_idx_[static_cast<std::size_t>(r)], out_idx_[static_cast<std::size_t>(c)]);
+      for (Eigen::Index c = 0; c < no; ++c)
+        a_out_[s](r, c) = a(out_idx_[static_cast<std::size_t>(r)], out_idx_[static_cast<std::size_t>(c)]);
     }
     return true;
   }

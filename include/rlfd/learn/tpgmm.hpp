@@ -36,8 +36,10 @@ struct TaskParameterizedGmm {
   TaskParameterizedGmm() = default;
   /// K components, P frames, dimension D: zero means, identity covariances, uniform priors.
   TaskParameterizedGmm(int num_components, int num_frames, int dim)
-      : priors(Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Constant(num_components, Scalar(1) / static_cast<Scalar>(num_components))),
-        means(static_cast<std::size_t>(num_components), std::vector<Vector>(static_cast<std::size_t>(num_frames), Vector::Zero(dim))),
+      : priors(Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Constant(num_components,
+                                                                  Scalar(1) / static_cast<Scalar>(num_components))),
+        means(static_cast<std::size_t>(num_components),
+              std::vector<Vector>(static_cast<std::size_t>(num_frames), Vector::Zero(dim))),
         covariances(static_cast<std::size_t>(num_components),
                     std::vector<Matrix>(static_cast<std::size_t>(num_frames), Matrix::Identity(dim, dim))) {}
   /// Conversion between fixed and dynamic dimension (throws std::invalid_argument on a size mismatch).
@@ -55,7 +57,8 @@ struct TaskParameterizedGmm {
   int num_components() const noexcept { return static_cast<int>(priors.size()); }
   int num_frames() const noexcept { return means.empty() ? 0 : static_cast<int>(means[0].size()); }
   int dim() const noexcept {
-    return (means.empty() || means[0].empty()) ? (Dim == Eigen::Dynamic ? 0 : Dim) : static_cast<int>(means[0][0].size());
+    return (means.empty() || means[0].empty()) ? (Dim == Eigen::Dynamic ? 0 : Dim)
+                                               : static_cast<int>(means[0][0].size());
   }
 
   /// The frame-p marginal as an ordinary mixture (shared priors, frame-p Gaussians).
@@ -72,7 +75,8 @@ struct TaskParameterizedGmm {
   /// Throws std::invalid_argument (naming component and frame) unless the model is consistent and valid.
   void validate(const char* who = "TaskParameterizedGmm") const {
     const int k = num_components(), p = num_frames();
-    if (k < 1 || p < 1) throw std::invalid_argument(std::string(who) + ": the model needs at least one component and one frame");
+    if (k < 1 || p < 1)
+      throw std::invalid_argument(std::string(who) + ": the model needs at least one component and one frame");
     if (static_cast<int>(means.size()) != k || static_cast<int>(covariances.size()) != k)
       throw std::invalid_argument(std::string(who) + ": priors, means and covariances disagree on K");
     for (int i = 0; i < k; ++i)
@@ -122,7 +126,8 @@ StackedMixture<Scalar> stacked_from_tpgmm(const TaskParameterizedGmm<Scalar>& g)
   s.priors = g.priors;
   for (int i = 0; i < s.K; ++i)
     for (int p = 0; p < s.P; ++p) {
-      s.means.col(i).segment(static_cast<Eigen::Index>(p) * s.D, s.D) = g.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)];
+      s.means.col(i).segment(static_cast<Eigen::Index>(p) * s.D, s.D) =
+          g.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)];
       s.cov(i, p) = g.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)];
     }
   return s;
@@ -134,7 +139,8 @@ TaskParameterizedGmm<Scalar> tpgmm_from_stacked(const StackedMixture<Scalar>& s)
   g.priors = s.priors;
   for (int i = 0; i < s.K; ++i)
     for (int p = 0; p < s.P; ++p) {
-      g.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)] = s.means.col(i).segment(static_cast<Eigen::Index>(p) * s.D, s.D);
+      g.means[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)] =
+          s.means.col(i).segment(static_cast<Eigen::Index>(p) * s.D, s.D);
       g.covariances[static_cast<std::size_t>(i)][static_cast<std::size_t>(p)] = s.cov(i, p);
     }
   return g;
@@ -146,7 +152,8 @@ TaskParameterizedGmm<Scalar> tpgmm_from_stacked(const StackedMixture<Scalar>& s)
 /// samples seen from its frame p, A_p⁻¹(x − b_p) (constant or per-time-step frames), demonstrations
 /// concatenated in order. Throws std::invalid_argument when demonstrations disagree on D or P.
 template <typename Scalar, int Dim>
-std::vector<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>> frame_data(const std::vector<Demonstration<Scalar, Dim>>& demos) {
+std::vector<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>> frame_data(
+    const std::vector<Demonstration<Scalar, Dim>>& demos) {
   if (demos.empty()) throw std::invalid_argument("frame_data: no demonstrations");
   const std::size_t p_count = demos[0].num_frames();
   const Eigen::Index d = demos[0].samples().rows();
@@ -158,12 +165,13 @@ std::vector<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>> frame_data(co
                                   std::to_string(p_count));
     if (demos[m].samples().rows() != d)
       throw std::invalid_argument("frame_data: demonstration " + std::to_string(m) + " has dimension " +
-                                  std::to_string(demos[m].samples().rows()) + ", demonstration 0 has " + std::to_string(d));
+                                  std::to_string(demos[m].samples().rows()) + ", demonstration 0 has " +
+                                  std::to_string(d));
     total += demos[m].num_samples();
   }
   if (p_count == 0) throw std::invalid_argument("frame_data: the demonstrations have no task frames");
-  std::vector<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>> out(p_count,
-                                                                         Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>(d, total));
+  std::vector<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>> out(
+      p_count, Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>(d, total));
   Eigen::Index col = 0;
   for (const auto& demo : demos) {
     for (std::size_t p = 0; p < p_count; ++p) out[p].middleCols(col, demo.num_samples()) = demo.local_samples(p);
@@ -196,12 +204,14 @@ TpgmmFit<Scalar> fit_tpgmm(const std::vector<Eigen::Matrix<Scalar, Eigen::Dynami
     case EmInit::kTimeBins:
     case EmInit::kTimeBinsPbdlib:
       if (options.time_row < 0 || options.time_row >= d)
-        throw std::invalid_argument("fit_tpgmm: time_row " + std::to_string(options.time_row) + " outside the dimension " +
-                                    std::to_string(d));
-      detail::init_time_bins(x, options.time_row, options.init == EmInit::kTimeBinsPbdlib, options.init_regularization, model);
+        throw std::invalid_argument("fit_tpgmm: time_row " + std::to_string(options.time_row) +
+                                    " outside the dimension " + std::to_string(d));
+      detail::init_time_bins(x, options.time_row, options.init == EmInit::kTimeBinsPbdlib, options.init_regularization,
+                             model);
       break;
     case EmInit::kGiven:
-      throw std::invalid_argument("fit_tpgmm: EmInit::kGiven needs the overload fit_tpgmm(frame_data, initial_model, options)");
+      throw std::invalid_argument(
+          "fit_tpgmm: EmInit::kGiven needs the overload fit_tpgmm(frame_data, initial_model, options)");
   }
   TpgmmFit<Scalar> fit;
   fit.result = detail::run_em(x, model, settings);

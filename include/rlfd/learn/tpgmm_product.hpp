@@ -282,8 +282,12 @@ class TpgmmProduct {
 
  private:
   std::size_t idx(int i, int p) const noexcept { return static_cast<std::size_t>(i * p_ + p); }
-  int* block_first(int p) noexcept { return blk_first_.data() + static_cast<std::size_t>(p) * static_cast<std::size_t>(d_); }
-  int* block_last(int p) noexcept { return blk_last_.data() + static_cast<std::size_t>(p) * static_cast<std::size_t>(d_); }
+  int* block_first(int p) noexcept {
+    return blk_first_.data() + static_cast<std::size_t>(p) * static_cast<std::size_t>(d_);
+  }
+  int* block_last(int p) noexcept {
+    return blk_last_.data() + static_cast<std::size_t>(p) * static_cast<std::size_t>(d_);
+  }
   int k_ = 0, p_ = 0, d_ = 0;
   bool orthogonal_ = false;
   std::vector<Matrix> lambda_, sigma_, a_, bt_;
@@ -295,7 +299,7 @@ class TpgmmProduct {
   RowMajorMatrix vr_;
   Vector vacc_, vtmp_;
   std::vector<int> blk_first_, blk_last_;  ///< per frame p and index j: the block of B_p holding j
-  std::vector<unsigned char> rigid_;        ///< per frame: B_p has the rigid 8-D layout (fast path applies)
+  std::vector<unsigned char> rigid_;       ///< per frame: B_p has the rigid 8-D layout (fast path applies)
   struct NoFastPath {};
   std::conditional_t<kHasFastPath, detail::RigidProductSoa<Scalar>, NoFastPath> soa_;
   bool fast_path_enabled_ = true, fast_path_used_ = false;
@@ -310,13 +314,15 @@ class TpgmmProduct {
 template <typename Scalar, typename Frame>
 GaussianMixture<Scalar> product_of_frames(const TaskParameterizedGmm<Scalar>& model, const std::vector<Frame>& frames) {
   if (static_cast<int>(frames.size()) != model.num_frames())
-    throw std::invalid_argument("product_of_frames: " + std::to_string(frames.size()) + " frames given, the model has " +
-                                std::to_string(model.num_frames()));
+    throw std::invalid_argument("product_of_frames: " + std::to_string(frames.size()) +
+                                " frames given, the model has " + std::to_string(model.num_frames()));
   TpgmmProduct<Scalar> prod(model);
   for (std::size_t p = 0; p < frames.size(); ++p)
     if (!prod.set_frame(static_cast<int>(p), frames[p].A, frames[p].b))
-      throw std::invalid_argument("product_of_frames: frame " + std::to_string(p) + " is invalid (size, non-finite or singular A)");
-  if (prod.update() != ProductStatus::kOk) throw std::runtime_error("product_of_frames: a product covariance is not positive definite");
+      throw std::invalid_argument("product_of_frames: frame " + std::to_string(p) +
+                                  " is invalid (size, non-finite or singular A)");
+  if (prod.update() != ProductStatus::kOk)
+    throw std::runtime_error("product_of_frames: a product covariance is not positive definite");
   return prod.product();
 }
 

@@ -70,7 +70,8 @@ template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 3> to_rotation(const FixedTransform& t) {
   Eigen::Matrix<Scalar, 3, 3> R;
   for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) R(r, c) = Scalar(t.rotation[3 * static_cast<std::size_t>(r) + static_cast<std::size_t>(c)]);
+    for (int c = 0; c < 3; ++c)
+      R(r, c) = Scalar(t.rotation[3 * static_cast<std::size_t>(r) + static_cast<std::size_t>(c)]);
   return R;
 }
 
@@ -203,8 +204,8 @@ class SerialChain {
     constexpr std::size_t kPadded = detail::padded_size(static_cast<std::size_t>(dof));
     std::array<Scalar, kPadded> theta, s, c;
     for (std::size_t k = 0; k < kPadded; ++k)
-      theta[k] = k < static_cast<std::size_t>(dof) ? Scalar(q(static_cast<Eigen::Index>(k)) + joints_[k].offset)
-                                                   : Scalar(0);
+      theta[k] =
+          k < static_cast<std::size_t>(dof) ? Scalar(q(static_cast<Eigen::Index>(k)) + joints_[k].offset) : Scalar(0);
     detail::SinCosArray<Scalar, kPadded>::run(theta, s, c);
     // Each joint's step is specialised at compile time on its row (alpha in {0, +-pi/2}, a = 0,
     // d = 0), which shortens the dependency chain from one frame to the next.
@@ -335,8 +336,10 @@ class SerialChain {
   JointVector clamp_position(const JointVector& q) const noexcept {
     JointVector out;
     for (int i = 0; i < dof; ++i) {
-      if (!detail::is_finite_value(q(i))) out(i) = Scalar(0.5) * (q_min_(i) + q_max_(i));
-      else out(i) = q(i) < q_min_(i) ? q_min_(i) : (q(i) > q_max_(i) ? q_max_(i) : q(i));
+      if (!detail::is_finite_value(q(i)))
+        out(i) = Scalar(0.5) * (q_min_(i) + q_max_(i));
+      else
+        out(i) = q(i) < q_min_(i) ? q_min_(i) : (q(i) > q_max_(i) ? q_max_(i) : q(i));
     }
     return out;
   }
@@ -345,8 +348,10 @@ class SerialChain {
   JointVector clamp_velocity(const JointVector& qdot) const noexcept {
     JointVector out;
     for (int i = 0; i < dof; ++i) {
-      if (!detail::is_finite_value(qdot(i))) out(i) = Scalar(0);
-      else out(i) = qdot(i) < -qd_max_(i) ? -qd_max_(i) : (qdot(i) > qd_max_(i) ? qd_max_(i) : qdot(i));
+      if (!detail::is_finite_value(qdot(i)))
+        out(i) = Scalar(0);
+      else
+        out(i) = qdot(i) < -qd_max_(i) ? -qd_max_(i) : (qdot(i) > qd_max_(i) ? qd_max_(i) : qdot(i));
     }
     return out;
   }
@@ -424,11 +429,11 @@ class SerialChain {
 
 /// A DH chain described at run time (for robots not compiled in). Validated by DynamicSerialChain.
 struct DynamicChainSpec {
-  std::vector<DhRow> dh;                       ///< one row per joint
-  FixedTransform base = kIdentityTransform;    ///< root frame -> DH frame 0
-  FixedTransform tool = kIdentityTransform;    ///< DH frame dof -> tool point
-  std::vector<double> q_min, q_max, qd_max;    ///< dof entries each, or empty (= unlimited)
-  std::vector<CapsuleSpec> capsules;           ///< link envelopes (may be empty)
+  std::vector<DhRow> dh;                     ///< one row per joint
+  FixedTransform base = kIdentityTransform;  ///< root frame -> DH frame 0
+  FixedTransform tool = kIdentityTransform;  ///< DH frame dof -> tool point
+  std::vector<double> q_min, q_max, qd_max;  ///< dof entries each, or empty (= unlimited)
+  std::vector<CapsuleSpec> capsules;         ///< link envelopes (may be empty)
 };
 
 /// The same chain algorithms for a DH table given at run time (DoF = Eigen::Dynamic). The Data is
@@ -480,8 +485,8 @@ class DynamicSerialChain {
     auto read_limits = [&](const std::vector<double>& values, double fallback, const char* name) {
       if (!values.empty() && values.size() != n)
         throw std::invalid_argument(std::string("DynamicSerialChain: ") + name + " has " +
-                                    std::to_string(values.size()) + " entries, the DH table has " +
-                                    std::to_string(n) + " joints");
+                                    std::to_string(values.size()) + " entries, the DH table has " + std::to_string(n) +
+                                    " joints");
       JointVector out(n_index);
       for (std::size_t i = 0; i < n; ++i) {
         const double x = values.empty() ? fallback : values[i];
@@ -510,8 +515,7 @@ class DynamicSerialChain {
         throw std::invalid_argument("DynamicSerialChain: capsule " + std::to_string(c) + " names frame " +
                                     std::to_string(cs.frame) + ", valid frames are 0.." + std::to_string(n));
       if (!(cs.radius >= 0.0) || !detail::is_finite_value(cs.radius))
-        throw std::invalid_argument("DynamicSerialChain: capsule " + std::to_string(c) +
-                                    " needs a finite radius >= 0");
+        throw std::invalid_argument("DynamicSerialChain: capsule " + std::to_string(c) + " needs a finite radius >= 0");
       capsules_.push_back(detail::to_capsule<Scalar>(cs));
     }
     R_base_ = detail::to_rotation<Scalar>(spec.base);

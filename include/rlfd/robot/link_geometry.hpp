@@ -26,8 +26,8 @@ enum class LinkAxis { kPlusX, kMinusX, kPlusY, kMinusY, kPlusZ, kMinusZ };
 /// `line_point` (DH frame `frame`) along `axis`, spans [s_min, s_max] along it and has `radius`.
 /// The capsule keeps the cylinder's segment and radius, so it contains the cylinder (its end caps
 /// add up to `radius` beyond each end; a conservative envelope).
-constexpr CapsuleSpec capsule_from_cylinder(int frame, LinkAxis axis, std::array<double, 3> line_point,
-                                            double s_min, double s_max, double radius) noexcept {
+constexpr CapsuleSpec capsule_from_cylinder(int frame, LinkAxis axis, std::array<double, 3> line_point, double s_min,
+                                            double s_max, double radius) noexcept {
   std::array<double, 3> u{0.0, 0.0, 0.0};
   switch (axis) {
     case LinkAxis::kPlusX: u[0] = 1.0; break;

@@ -44,14 +44,14 @@ constexpr double kYumiHalfPi = 1.5707963267948966;
 /// Standard DH rows of a YuMi arm in physical joint order (identical for both arms).
 constexpr std::array<DhRow, 7> yumi_dh(YumiGeometry g) noexcept {
   return {{
-      {-0.03, -kYumiHalfPi, 0.1, 0.0},                                            // joint_1
-      {0.03, kYumiHalfPi, 0.0, 0.0},                                              // joint_2
-      {g == YumiGeometry::kUrdf ? 0.04188 : 0.0405, -kYumiHalfPi,                  // joint_7
+      {-0.03, -kYumiHalfPi, 0.1, 0.0},                             // joint_1
+      {0.03, kYumiHalfPi, 0.0, 0.0},                               // joint_2
+      {g == YumiGeometry::kUrdf ? 0.04188 : 0.0405, -kYumiHalfPi,  // joint_7
        g == YumiGeometry::kUrdf ? 0.25156 : 0.2515, 0.0},
-      {-0.0405, kYumiHalfPi, 0.0, kYumiHalfPi},                                   // joint_3
-      {0.027, -kYumiHalfPi, 0.265, 0.0},                                          // joint_4
-      {-0.027, kYumiHalfPi, 0.0, 0.0},                                            // joint_5
-      {0.0, 0.0, 0.036, 0.0},                                                     // joint_6
+      {-0.0405, kYumiHalfPi, 0.0, kYumiHalfPi},  // joint_3
+      {0.027, -kYumiHalfPi, 0.265, 0.0},         // joint_4
+      {-0.027, kYumiHalfPi, 0.0, 0.0},           // joint_5
+      {0.0, 0.0, 0.036, 0.0},                    // joint_6
   }};
 }
 
@@ -59,15 +59,14 @@ constexpr std::array<DhRow, 7> yumi_dh(YumiGeometry g) noexcept {
 /// Left: xyz (0.05355, 0.0725, 0.41492), rpy (0.9781, -0.5716, 2.318).
 /// Right: xyz (0.05355, -0.0725, 0.41492), rpy (-0.9795, -0.5682, -2.3155).
 constexpr FixedTransform yumi_base(YumiSide s) noexcept {
-  return s == YumiSide::kLeft
-             ? FixedTransform{{0.5715600334470412, 0.10484681413680653, 0.81383430360938858,    //
-                               -0.61697771433947779, 0.70878713901555546, 0.34199311626782281,  //
-                               -0.54097839899061606, -0.697587225464676, 0.46980254862446713},
-                              {0.05355, 0.0725, 0.41492}}
-             : FixedTransform{{0.57125911840099164, -0.10708855182999326, 0.81375368614260446,  //
-                               0.61975354406280936, 0.70629866925240947, -0.34212239686092261,  //
-                               -0.53811575359332198, 0.69976726979705905, 0.46984806465011741},
-                              {0.05355, -0.0725, 0.41492}};
+  return s == YumiSide::kLeft ? FixedTransform{{0.5715600334470412, 0.10484681413680653, 0.81383430360938858,    //
+                                                -0.61697771433947779, 0.70878713901555546, 0.34199311626782281,  //
+                                                -0.54097839899061606, -0.697587225464676, 0.46980254862446713},
+                                               {0.05355, 0.0725, 0.41492}}
+                              : FixedTransform{{0.57125911840099164, -0.10708855182999326, 0.81375368614260446,  //
+                                                0.61975354406280936, 0.70629866925240947, -0.34212239686092261,  //
+                                                -0.53811575359332198, 0.69976726979705905, 0.46984806465011741},
+                                               {0.05355, -0.0725, 0.41492}};
 }
 
 /// Capsules in DH frames, from the cylinders fitted to the URDF collision meshes (cylinders_left.txt,
@@ -113,7 +112,7 @@ struct YumiArm {
   static constexpr std::array<double, 7> q_min{-2.9408797896, -2.5045474766, -2.9408797896, -2.1554816262,
                                                -5.0614548308, -1.5358897418, -3.9968039871};
   static constexpr std::array<double, 7> q_max{2.9408797896, 0.75921822462, 2.9408797896, 1.3962634016,
-                                               5.0614548308,  2.4085543677,  3.9968039871};
+                                               5.0614548308, 2.4085543677,  3.9968039871};
   /// Speed limits [rad/s] from the URDF (180 deg/s for axes 1, 2, 7, 3; 400 deg/s for 4, 5, 6).
   static constexpr std::array<double, 7> qd_max{3.1415926536, 3.1415926536, 3.1415926536, 3.1415926536,
                                                 6.981317008,  6.981317008,  6.981317008};

@@ -54,11 +54,11 @@ struct AvoidanceParams {
 
 /// What one evaluate() found.
 enum class AvoidanceStatus : std::uint8_t {
-  kClear = 0,              ///< every ESF > ρ0: q̇0 = 0
-  kActive = 1,             ///< some ESF in (0, ρ0]: q̇0 pushes those links away
-  kContact = 2,            ///< ESF_min <= 0 (an obstacle touches or enters a capsule); q̇0 still computed
-  kInvalidInput = 3,       ///< NaN/inf in q, q̇ or an obstacle, a negative radius: q̇0 = 0, ESF_min = 0
-  kCapacityExceeded = 4,   ///< more obstacles than the capacity (or a null/negative list): q̇0 = 0, ESF_min = 0
+  kClear = 0,             ///< every ESF > ρ0: q̇0 = 0
+  kActive = 1,            ///< some ESF in (0, ρ0]: q̇0 pushes those links away
+  kContact = 2,           ///< ESF_min <= 0 (an obstacle touches or enters a capsule); q̇0 still computed
+  kInvalidInput = 3,      ///< NaN/inf in q, q̇ or an obstacle, a negative radius: q̇0 = 0, ESF_min = 0
+  kCapacityExceeded = 4,  ///< more obstacles than the capacity (or a null/negative list): q̇0 = 0, ESF_min = 0
 };
 
 /// The outcome of one evaluate(): everything the reactive controller needs.
@@ -131,8 +131,8 @@ class WholeArmAvoidance {
     const Scalar horizon = params.esf_min_horizon;
     check_argument(detail::is_finite_value(horizon) || horizon > Scalar(0) || horizon < Scalar(0),
                    "WholeArmAvoidance: esf_min_horizon must not be NaN");
-    check_argument(obstacle_capacity >= 0, "WholeArmAvoidance: obstacle_capacity must be >= 0 (got ",
-                   obstacle_capacity, ")");
+    check_argument(obstacle_capacity >= 0, "WholeArmAvoidance: obstacle_capacity must be >= 0 (got ", obstacle_capacity,
+                   ")");
     capacity_ = obstacle_capacity;
     settings_.alpha = params.alpha;
     settings_.rho0 = params.rho0;
@@ -264,7 +264,8 @@ class WholeArmAvoidance {
   /// in one backward pass over the frames. With outcome.beyond_horizon (ESF_min not sought: every
   /// skipped pair's certified lower bound beyond AvoidanceParams::esf_min_horizon) that bound is
   /// reported as esf_min. Not inlined, as the passes: equal inputs give equal bits in every caller.
-  RLFD_SIMD_NOINLINE AvoidanceStatus finish(const Chain& chain, const Data& data, const detail::ArmPassOutcome<Scalar>& outcome) noexcept {
+  RLFD_SIMD_NOINLINE AvoidanceStatus finish(const Chain& chain, const Data& data,
+                                            const detail::ArmPassOutcome<Scalar>& outcome) noexcept {
     if (outcome.active == 0) {
       result_.qdot0.setZero();  // no pair within rho0: exactly zero (Eq. (12))
     } else {

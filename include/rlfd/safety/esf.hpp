@@ -56,8 +56,8 @@ enum class EsfStatus : std::uint8_t {
 template <typename Scalar>
 struct PointEsf {
   using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
-  Scalar esf = Scalar(0);           ///< Eq. (7) with the radii subtracted
-  Scalar distance = Scalar(0);      ///< ||d_P - d_O|| - radii (negative when penetrating)
+  Scalar esf = Scalar(0);              ///< Eq. (7) with the radii subtracted
+  Scalar distance = Scalar(0);         ///< ||d_P - d_O|| - radii (negative when penetrating)
   Vector3 gradient = Vector3::Zero();  ///< dESF/dd_P, the robot point's position (velocities fixed)
   EsfStatus status = EsfStatus::kOk;
 };
@@ -66,12 +66,12 @@ struct PointEsf {
 template <typename Scalar>
 struct LinkEsf {
   using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
-  Scalar esf = Scalar(0);       ///< min over s in [0, L] of the point ESF (radii subtracted)
-  Scalar s = Scalar(0);         ///< arc length of the minimising point S from a
+  Scalar esf = Scalar(0);                    ///< min over s in [0, L] of the point ESF (radii subtracted)
+  Scalar s = Scalar(0);                      ///< arc length of the minimising point S from a
   Vector3 point = Vector3::Zero();           ///< S in the world frame
   Vector3 point_velocity = Vector3::Zero();  ///< velocity of S: velocity_a + omega x (s u)
   Vector3 gradient = Vector3::Zero();        ///< dESF/dx at S (S's position, velocities fixed)
-  Scalar distance = Scalar(0);  ///< geometric capsule–sphere distance (negative when penetrating)
+  Scalar distance = Scalar(0);               ///< geometric capsule–sphere distance (negative when penetrating)
   EsfStatus status = EsfStatus::kOk;
 };
 
@@ -105,15 +105,13 @@ inline Scalar esf_tiny(const Scalar& length_scale) noexcept {
 // Guards: zero centre distance -> esf = -radii, gradient 0, kCoincident; a penetrating obstacle ->
 // esf = min(field, distance) < 0, kPenetration; bad input -> esf 0, gradient 0, kInvalidInput.
 template <typename Scalar>
-PointEsf<Scalar> point_esf(const Eigen::Matrix<Scalar, 3, 1>& point,
-                           const Eigen::Matrix<Scalar, 3, 1>& point_velocity, const Scalar& point_radius,
-                           const Obstacle<Scalar>& obstacle, const Scalar& alpha) noexcept {
+PointEsf<Scalar> point_esf(const Eigen::Matrix<Scalar, 3, 1>& point, const Eigen::Matrix<Scalar, 3, 1>& point_velocity,
+                           const Scalar& point_radius, const Obstacle<Scalar>& obstacle, const Scalar& alpha) noexcept {
   using std::sqrt;
   PointEsf<Scalar> out;
-  const Scalar check = point.sum() + point_velocity.sum() + point_radius + obstacle.center.sum() +
-                       obstacle.radius + obstacle.velocity.sum() + alpha;
-  if (!detail::is_finite_value(check) || point_radius < Scalar(0) || obstacle.radius < Scalar(0) ||
-      alpha < Scalar(0)) {
+  const Scalar check = point.sum() + point_velocity.sum() + point_radius + obstacle.center.sum() + obstacle.radius +
+                       obstacle.velocity.sum() + alpha;
+  if (!detail::is_finite_value(check) || point_radius < Scalar(0) || obstacle.radius < Scalar(0) || alpha < Scalar(0)) {
     out.status = EsfStatus::kInvalidInput;
     return out;
   }
@@ -122,8 +120,7 @@ PointEsf<Scalar> point_esf(const Eigen::Matrix<Scalar, 3, 1>& point,
   const Eigen::Matrix<Scalar, 3, 1> v = obstacle.velocity - point_velocity;
   const Scalar rho = sqrt(r.squaredNorm());
   out.distance = rho - radii;
-  if (!(rho > detail::esf_tiny(sqrt(point.squaredNorm() + obstacle.center.squaredNorm())) *
-                  Scalar(4))) {
+  if (!(rho > detail::esf_tiny(sqrt(point.squaredNorm() + obstacle.center.squaredNorm())) * Scalar(4))) {
     out.esf = -radii;
     out.status = EsfStatus::kCoincident;
     return out;
@@ -149,7 +146,7 @@ struct CapsuleAxis {
   Vector3 velocity_a = Vector3::Zero();  ///< velocity of a
   Scalar length = Scalar(0);             ///< L = |b - a| (0 for a degenerate segment)
   Scalar radius = Scalar(0);
-  bool valid = false;                    ///< false for NaN/inf input or a negative radius
+  bool valid = false;  ///< false for NaN/inf input or a negative radius
 };
 
 namespace detail {
@@ -242,8 +239,7 @@ inline void link_esf_into(const CapsuleAxis<Scalar>& link, const Obstacle<Scalar
   const Scalar r02 = rx * rx + ry * ry + rz * rz;
   // "Zero" (squared), relative to the size of the scene: 16 eps (1 + |r0| + L + |o|), squared bound.
   const Scalar eps = Eigen::NumTraits<Scalar>::epsilon();
-  const Scalar tiny2 =
-      Scalar(256) * eps * eps * (Scalar(1) + r02 + length * length + obstacle.center.squaredNorm());
+  const Scalar tiny2 = Scalar(256) * eps * eps * (Scalar(1) + r02 + length * length + obstacle.center.squaredNorm());
 
   Scalar s = Scalar(0);
   Scalar inv_rho = Scalar(0);
@@ -253,7 +249,7 @@ inline void link_esf_into(const CapsuleAxis<Scalar>& link, const Obstacle<Scalar
     const Scalar h2 = px * px + py * py + pz * pz;  // squared distance centre–axis line
     const Scalar n0 = rx * wx + ry * wy + rz * wz;
     const Scalar n1 = (ux * wx + uy * wy + uz * wz) - (rx * cx + ry * cy + rz * cz);  // (r.v)(s) = n0 + n1 s
-    const Scalar m0 = n0 - n1 * sigma;  // (r.v) at t = 0
+    const Scalar m0 = n0 - n1 * sigma;                                                // (r.v) at t = 0
     const Scalar ta = sigma;
     const Scalar tb = sigma + length;
     const Scalar t_near = ta > Scalar(0) ? ta : (tb < Scalar(0) ? tb : Scalar(0));

@@ -95,7 +95,7 @@ struct EsfBatchResult {
 /// quantities as link_esf_into() to rounding; `penetration` == (distance < 0) there.
 template <typename Scalar>
 RLFD_SIMD_INLINE void link_esf_batch_lanes(const EsfBatchCapsules<Scalar>& caps, const EsfBatchObstacles<Scalar>& obs,
-                                          const Scalar& alpha, EsfBatchResult<Scalar>& out) noexcept {
+                                           const Scalar& alpha, EsfBatchResult<Scalar>& out) noexcept {
   using L = EsfLanes<Scalar>;
   using V = typename L::V;
   using M = typename L::M;
@@ -111,7 +111,8 @@ RLFD_SIMD_INLINE void link_esf_batch_lanes(const EsfBatchCapsules<Scalar>& caps,
     const V kx = ry * caps.u.z - rz * caps.u.y, ky = rz * caps.u.x - rx * caps.u.z, kz = rx * caps.u.y - ry * caps.u.x;
     return kx * kx + ky * ky + kz * kz;
   }();
-  const V wx = obs.velocity.x - caps.velocity_a.x, wy = obs.velocity.y - caps.velocity_a.y, wz = obs.velocity.z - caps.velocity_a.z;
+  const V wx = obs.velocity.x - caps.velocity_a.x, wy = obs.velocity.y - caps.velocity_a.y,
+          wz = obs.velocity.z - caps.velocity_a.z;
   const V n1 = (caps.u.x * wx + caps.u.y * wy + caps.u.z * wz) - (rx * caps.c.x + ry * caps.c.y + rz * caps.c.z);
   const V m0 = (rx * wx + ry * wy + rz * wz) - n1 * sigma;
   // Special lanes (the mask `ok` is their complement, built as soon as its inputs exist, so that
@@ -123,7 +124,8 @@ RLFD_SIMD_INLINE void link_esf_batch_lanes(const EsfBatchCapsules<Scalar>& caps,
   // A centre that is not finite (or so huge that its square overflows) makes tiny2 inf or NaN, so
   // that the test rho_near^2 > tiny2 fails: special too.
   const V tiny2 = [&]() RLFD_SIMD_LAMBDA_INLINE {
-    const V o2 = obs.center.x * obs.center.x + (obs.center.y * obs.center.y + (obs.center.z * obs.center.z + one));  // 1 + |d_O|^2
+    const V o2 = obs.center.x * obs.center.x +
+                 (obs.center.y * obs.center.y + (obs.center.z * obs.center.z + one));  // 1 + |d_O|^2
     return L::splat(Scalar(1024) * eps * eps) * (o2 + (caps.length * caps.length + (sigma * sigma + h2)));
   }();
   // The other inputs in one test: the sum of the obstacle's centre, velocity and radius and alpha is
@@ -214,7 +216,8 @@ RLFD_SIMD_INLINE void link_esf_batch_lanes(const EsfBatchCapsules<Scalar>& caps,
   const V s = L::min(L::max(L::sel(at_near, t_near, t_best) - sigma, zero), caps.length);
   out.s = s;
   out.point.x = caps.a.x + s * caps.u.x, out.point.y = caps.a.y + s * caps.u.y, out.point.z = caps.a.z + s * caps.u.z;
-  out.point_velocity.x = caps.velocity_a.x + s * caps.c.x, out.point_velocity.y = caps.velocity_a.y + s * caps.c.y, out.point_velocity.z = caps.velocity_a.z + s * caps.c.z;
+  out.point_velocity.x = caps.velocity_a.x + s * caps.c.x, out.point_velocity.y = caps.velocity_a.y + s * caps.c.y,
+  out.point_velocity.z = caps.velocity_a.z + s * caps.c.z;
   // r = S - d_O, v = v_O - v_S from the point and its velocity (r0, w0 need not stay live).
   out.gradient.x = (out.point.x - obs.center.x) * coef - k * (obs.velocity.x - out.point_velocity.x);
   out.gradient.y = (out.point.y - obs.center.y) * coef - k * (obs.velocity.y - out.point_velocity.y);
@@ -250,7 +253,8 @@ RLFD_SIMD_INLINE typename EsfLanes<Scalar>::V esf_gather_field(const T* const* o
 template <typename Scalar, typename T, typename F>
 RLFD_SIMD_INLINE LaneVector3<Scalar> esf_gather_vector(const T* const* objects, const F& field) noexcept {
   using L = EsfLanes<Scalar>;
-  return {L::gather([&](int l) { return field(*objects[l]).x(); }), L::gather([&](int l) { return field(*objects[l]).y(); }),
+  return {L::gather([&](int l) { return field(*objects[l]).x(); }),
+          L::gather([&](int l) { return field(*objects[l]).y(); }),
           L::gather([&](int l) { return field(*objects[l]).z(); })};
 }
 
@@ -270,12 +274,14 @@ struct EsfLayout {
       sizeof(typename K::Vector3) == 3 * kS && offsetof(K, a) == 0 && offsetof(K, u) == 3 * kS &&
       offsetof(K, c) == 6 * kS && offsetof(K, velocity_a) == 9 * kS && offsetof(K, length) == 12 * kS &&
       offsetof(K, radius) == 13 * kS && offsetof(O, center) == 0 && offsetof(O, radius) == 3 * kS &&
-      offsetof(O, velocity) == 4 * kS && offsetof(E, esf) == 0 && offsetof(E, s) == kS && offsetof(E, point) == 2 * kS &&
-      offsetof(E, point_velocity) == 5 * kS && offsetof(E, gradient) == 8 * kS && offsetof(E, distance) == 11 * kS;
+      offsetof(O, velocity) == 4 * kS && offsetof(E, esf) == 0 && offsetof(E, s) == kS &&
+      offsetof(E, point) == 2 * kS && offsetof(E, point_velocity) == 5 * kS && offsetof(E, gradient) == 8 * kS &&
+      offsetof(E, distance) == 11 * kS;
   /// Scalar `index` of object `object` (index counted in scalars from the object's start).
   template <typename T>
   static RLFD_SIMD_INLINE const Scalar* row(const T* object, int index) noexcept {
-    return reinterpret_cast<const Scalar*>(reinterpret_cast<const unsigned char*>(object) + kS * static_cast<std::size_t>(index));
+    return reinterpret_cast<const Scalar*>(reinterpret_cast<const unsigned char*>(object) +
+                                           kS * static_cast<std::size_t>(index));
   }
   static RLFD_SIMD_INLINE Scalar* row(E* object, int index) noexcept {
     return reinterpret_cast<Scalar*>(reinterpret_cast<unsigned char*>(object) + kS * static_cast<std::size_t>(index));
@@ -286,7 +292,8 @@ static_assert(EsfLayout<double>::kPacked && EsfLayout<float>::kPacked,
 
 /// Rows of K scalars from index `index` of every object, as K vectors.
 template <typename Scalar, int K, typename T>
-RLFD_SIMD_INLINE void esf_load_rows(const T* const* objects, int index, typename EsfLanes<Scalar>::V (&out)[K]) noexcept {
+RLFD_SIMD_INLINE void esf_load_rows(const T* const* objects, int index,
+                                    typename EsfLanes<Scalar>::V (&out)[K]) noexcept {
   const Scalar* rows[EsfLanes<Scalar>::kN];
   for (int l = 0; l < EsfLanes<Scalar>::kN; ++l) rows[l] = EsfLayout<Scalar>::row(objects[l], index);
   EsfLanes<Scalar>::template load_rows<K>(rows, out);
@@ -294,7 +301,8 @@ RLFD_SIMD_INLINE void esf_load_rows(const T* const* objects, int index, typename
 
 /// The obstacles *obstacles[l] gathered into lanes (l = 0..N-1).
 template <typename Scalar>
-RLFD_SIMD_INLINE EsfBatchObstacles<Scalar> esf_batch_gather_obstacles(const Obstacle<Scalar>* const* obstacles) noexcept {
+RLFD_SIMD_INLINE EsfBatchObstacles<Scalar> esf_batch_gather_obstacles(
+    const Obstacle<Scalar>* const* obstacles) noexcept {
   using L = EsfLanes<Scalar>;
   using O = Obstacle<Scalar>;
   using V = typename L::V;
@@ -309,8 +317,10 @@ RLFD_SIMD_INLINE EsfBatchObstacles<Scalar> esf_batch_gather_obstacles(const Obst
     esf_load_rows<Scalar, 4>(obstacles, 0, p0), esf_load_rows<Scalar, 4>(obstacles, 3, p1);
     obs.center = {p0[0], p0[1], p0[2]}, obs.radius = p0[3], obs.velocity = {p1[1], p1[2], p1[3]};
   } else {
-    obs.center = esf_gather_vector<Scalar>(obstacles, [](const O& o) -> const auto& { return o.center; });
-    obs.velocity = esf_gather_vector<Scalar>(obstacles, [](const O& o) -> const auto& { return o.velocity; });
+    obs.center = esf_gather_vector<Scalar>(
+        obstacles, [](const O& o) -> const auto& { return o.center; });
+    obs.velocity = esf_gather_vector<Scalar>(
+        obstacles, [](const O& o) -> const auto& { return o.velocity; });
     obs.radius = esf_gather_field<Scalar>(obstacles, [](const O& o) { return o.radius; });
   }
   return obs;
@@ -318,8 +328,9 @@ RLFD_SIMD_INLINE EsfBatchObstacles<Scalar> esf_batch_gather_obstacles(const Obst
 
 /// The capsules *links[l] and obstacles *obstacles[l] into lanes (l = 0..N-1).
 template <typename Scalar>
-RLFD_SIMD_INLINE void esf_batch_gather(const CapsuleAxis<Scalar>* const* links, const Obstacle<Scalar>* const* obstacles,
-                                       EsfBatchCapsules<Scalar>& caps, EsfBatchObstacles<Scalar>& obs) noexcept {
+RLFD_SIMD_INLINE void esf_batch_gather(const CapsuleAxis<Scalar>* const* links,
+                                       const Obstacle<Scalar>* const* obstacles, EsfBatchCapsules<Scalar>& caps,
+                                       EsfBatchObstacles<Scalar>& obs) noexcept {
   using L = EsfLanes<Scalar>;
   using K = CapsuleAxis<Scalar>;
   using V = typename L::V;
@@ -330,7 +341,8 @@ RLFD_SIMD_INLINE void esf_batch_gather(const CapsuleAxis<Scalar>* const* links, 
     caps.a = {r[0][0], r[0][1], r[1][0]}, caps.u = {r[1][1], r[2][0], r[2][1]};
     caps.c = {r[3][0], r[3][1], r[4][0]}, caps.velocity_a = {r[4][1], r[5][0], r[5][1]};
     caps.length = r[6][0], caps.radius = r[6][1];
-  } else if constexpr (L::kRowScalars == 4) {  // rows (ax ay az ux) (uy uz cx cy) (cz vax vay vaz) (vay vaz length radius)
+  } else if constexpr (L::kRowScalars ==
+                       4) {  // rows (ax ay az ux) (uy uz cx cy) (cz vax vay vaz) (vay vaz length radius)
     V r[4][4];
     esf_load_rows<Scalar, 4>(links, 0, r[0]), esf_load_rows<Scalar, 4>(links, 4, r[1]);
     esf_load_rows<Scalar, 4>(links, 8, r[2]), esf_load_rows<Scalar, 4>(links, 10, r[3]);
@@ -338,10 +350,14 @@ RLFD_SIMD_INLINE void esf_batch_gather(const CapsuleAxis<Scalar>* const* links, 
     caps.c = {r[1][2], r[1][3], r[2][0]}, caps.velocity_a = {r[2][1], r[2][2], r[2][3]};
     caps.length = r[3][2], caps.radius = r[3][3];
   } else {
-    caps.a = esf_gather_vector<Scalar>(links, [](const K& k) -> const auto& { return k.a; });
-    caps.u = esf_gather_vector<Scalar>(links, [](const K& k) -> const auto& { return k.u; });
-    caps.c = esf_gather_vector<Scalar>(links, [](const K& k) -> const auto& { return k.c; });
-    caps.velocity_a = esf_gather_vector<Scalar>(links, [](const K& k) -> const auto& { return k.velocity_a; });
+    caps.a = esf_gather_vector<Scalar>(
+        links, [](const K& k) -> const auto& { return k.a; });
+    caps.u = esf_gather_vector<Scalar>(
+        links, [](const K& k) -> const auto& { return k.u; });
+    caps.c = esf_gather_vector<Scalar>(
+        links, [](const K& k) -> const auto& { return k.c; });
+    caps.velocity_a = esf_gather_vector<Scalar>(
+        links, [](const K& k) -> const auto& { return k.velocity_a; });
     caps.length = esf_gather_field<Scalar>(links, [](const K& k) { return k.length; });
     caps.radius = esf_gather_field<Scalar>(links, [](const K& k) { return k.radius; });
   }
@@ -356,7 +372,7 @@ RLFD_SIMD_INLINE void esf_batch_scatter(const EsfBatchResult<Scalar>& r, LinkEsf
   constexpr int kRow = L::kRowScalars;
   if constexpr (kRow == 2 || kRow == 4) {
     Scalar* rows[L::kN];
-    const auto store = [&](int index, const V (&in)[kRow]) RLFD_SIMD_LAMBDA_INLINE {
+    const auto store = [&](int index, const V(&in)[kRow]) RLFD_SIMD_LAMBDA_INLINE {
       for (int l = 0; l < L::kN; ++l) rows[l] = EsfLayout<Scalar>::row(outs[l], index);
       L::template store_rows<kRow>(rows, in);
     };
@@ -379,8 +395,9 @@ RLFD_SIMD_INLINE void esf_batch_scatter(const EsfBatchResult<Scalar>& r, LinkEsf
 /// N pairs (*links[l], *obstacles[l]) -> *outs[l] (N = EsfLanes<Scalar>::kN): gather, the lanes,
 /// the stores, the special lanes by link_esf_into(). Lanes may repeat a pair (padding).
 template <typename Scalar>
-RLFD_SIMD_INLINE void link_esf_batch_into(const CapsuleAxis<Scalar>* const* links, const Obstacle<Scalar>* const* obstacles,
-                                          const Scalar& alpha, LinkEsf<Scalar>* const* outs) noexcept {
+RLFD_SIMD_INLINE void link_esf_batch_into(const CapsuleAxis<Scalar>* const* links,
+                                          const Obstacle<Scalar>* const* obstacles, const Scalar& alpha,
+                                          LinkEsf<Scalar>* const* outs) noexcept {
   using L = EsfLanes<Scalar>;
   EsfBatchCapsules<Scalar> caps;
   EsfBatchObstacles<Scalar> obs;
@@ -405,8 +422,8 @@ RLFD_SIMD_INLINE void link_esf_batch_into(const CapsuleAxis<Scalar>* const* link
 /// in the arrays and the count. noexcept, allocation-free; count <= 0 does nothing. (`Isa`: leave
 /// it; it keeps the instantiations of differently built translation units apart.)
 template <typename Scalar, typename Isa = detail::simd::Isa>
-void link_esf_batch(const CapsuleAxis<Scalar>* links, const Obstacle<Scalar>* obstacles, int count,
-                    const Scalar& alpha, LinkEsf<Scalar>* out) noexcept {
+void link_esf_batch(const CapsuleAxis<Scalar>* links, const Obstacle<Scalar>* obstacles, int count, const Scalar& alpha,
+                    LinkEsf<Scalar>* out) noexcept {
   static_assert(std::is_same<Isa, detail::simd::Isa>::value, "the instruction-set tag is the translation unit's own");
   if constexpr (detail::EsfSimd<Scalar>::kEnabled) {
     constexpr int kLanes = detail::EsfLanes<Scalar>::kN;

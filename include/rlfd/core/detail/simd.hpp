@@ -212,10 +212,14 @@ struct Lanes {
   /// a b + c, fused where the target has FMA (one rounding), else a product and a sum.
   static RLFD_SIMD_INLINE V fma(V a, V b, V c) noexcept {
 #if RLFD_SIMD_X86 && defined(__FMA__)
-    if constexpr (kBytes == 32 && std::is_same<T, double>::value) return V(_mm256_fmadd_pd(__m256d(a), __m256d(b), __m256d(c)));
-    if constexpr (kBytes == 32 && std::is_same<T, float>::value) return V(_mm256_fmadd_ps(__m256(a), __m256(b), __m256(c)));
-    if constexpr (kBytes == 16 && std::is_same<T, double>::value) return V(_mm_fmadd_pd(__m128d(a), __m128d(b), __m128d(c)));
-    if constexpr (kBytes == 16 && std::is_same<T, float>::value) return V(_mm_fmadd_ps(__m128(a), __m128(b), __m128(c)));
+    if constexpr (kBytes == 32 && std::is_same<T, double>::value)
+      return V(_mm256_fmadd_pd(__m256d(a), __m256d(b), __m256d(c)));
+    if constexpr (kBytes == 32 && std::is_same<T, float>::value)
+      return V(_mm256_fmadd_ps(__m256(a), __m256(b), __m256(c)));
+    if constexpr (kBytes == 16 && std::is_same<T, double>::value)
+      return V(_mm_fmadd_pd(__m128d(a), __m128d(b), __m128d(c)));
+    if constexpr (kBytes == 16 && std::is_same<T, float>::value)
+      return V(_mm_fmadd_ps(__m128(a), __m128(b), __m128(c)));
 #endif
     return a * b + c;
   }
@@ -288,8 +292,10 @@ struct Lanes {
         return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(rows[l])), _mm_loadu_ps(rows[l + 4]), 1);
       };
       const __m256 r0 = row(0), r1 = row(1), r2 = row(2), r3 = row(3);
-      const __m256d t0 = _mm256_castps_pd(_mm256_unpacklo_ps(r0, r1)), t1 = _mm256_castps_pd(_mm256_unpackhi_ps(r0, r1));
-      const __m256d t2 = _mm256_castps_pd(_mm256_unpacklo_ps(r2, r3)), t3 = _mm256_castps_pd(_mm256_unpackhi_ps(r2, r3));
+      const __m256d t0 = _mm256_castps_pd(_mm256_unpacklo_ps(r0, r1)),
+                    t1 = _mm256_castps_pd(_mm256_unpackhi_ps(r0, r1));
+      const __m256d t2 = _mm256_castps_pd(_mm256_unpacklo_ps(r2, r3)),
+                    t3 = _mm256_castps_pd(_mm256_unpackhi_ps(r2, r3));
       out[0] = V(_mm256_castpd_ps(_mm256_unpacklo_pd(t0, t2)));
       out[1] = V(_mm256_castpd_ps(_mm256_unpackhi_pd(t0, t2)));
       out[2] = V(_mm256_castpd_ps(_mm256_unpacklo_pd(t1, t3)));

@@ -57,8 +57,7 @@ struct DtwDiagonalRange {
   Eigen::Index hi;
 };
 
-inline DtwDiagonalRange dtw_diagonal_range(Eigen::Index k, Eigen::Index n, Eigen::Index m,
-                                           Eigen::Index w) noexcept {
+inline DtwDiagonalRange dtw_diagonal_range(Eigen::Index k, Eigen::Index n, Eigen::Index m, Eigen::Index w) noexcept {
   DtwDiagonalRange r;
   r.base = std::max<Eigen::Index>(0, k - m + 1);
   r.lo = std::max(r.base, ceil_half(k - w));
@@ -68,16 +67,15 @@ inline DtwDiagonalRange dtw_diagonal_range(Eigen::Index k, Eigen::Index n, Eigen
 
 /// Effective band half-width (a value >= max(N, M) means "no band"); throws when the band cannot
 /// reach the end pair.
-inline Eigen::Index dtw_effective_band(Eigen::Index n, Eigen::Index m, Eigen::Index band, bool widen,
-                                       const char* who) {
+inline Eigen::Index dtw_effective_band(Eigen::Index n, Eigen::Index m, Eigen::Index band, bool widen, const char* who) {
   const Eigen::Index no_band = std::max(n, m);
   if (band < 0) return no_band;
   const Eigen::Index diff = n > m ? n - m : m - n;
   if (band < diff) {
     if (!widen) {
       std::ostringstream os;
-      os << who << ": the band half-width " << band << " is narrower than the length difference |N - M| = |"
-         << n << " - " << m << "| = " << diff << ", so the end pair (" << n - 1 << ", " << m - 1
+      os << who << ": the band half-width " << band << " is narrower than the length difference |N - M| = |" << n
+         << " - " << m << "| = " << diff << ", so the end pair (" << n - 1 << ", " << m - 1
          << ") cannot be reached (set widen_band or use a band >= " << diff << ")";
       throw std::invalid_argument(os.str());
     }
@@ -99,9 +97,9 @@ template <typename Scalar>
 struct DtwBuffers {
   std::vector<Scalar> diagonal[3];
   std::vector<Scalar> cost;
-  std::vector<std::uint64_t> step_bits;     // path form: the two bit planes of every anti-diagonal
-  std::vector<Eigen::Index> step_offset;    // path form: first word of each anti-diagonal in `step_bits`
-  std::vector<Eigen::Index> step_lo;        // path form: lowest i of each anti-diagonal
+  std::vector<std::uint64_t> step_bits;   // path form: the two bit planes of every anti-diagonal
+  std::vector<Eigen::Index> step_offset;  // path form: first word of each anti-diagonal in `step_bits`
+  std::vector<Eigen::Index> step_lo;      // path form: lowest i of each anti-diagonal
 
   void reserve(Eigen::Index n, Eigen::Index m, bool with_path) {
     const auto len = static_cast<std::size_t>(std::min(n, m) + 2);

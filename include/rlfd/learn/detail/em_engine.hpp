@@ -15,11 +15,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <type_traits>
 #include <cstdint>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace rlfd {
@@ -126,7 +126,8 @@ class EmEngine {
         stack.middleRows(static_cast<Eigen::Index>(i) * D_, D_) = linv_;
         off.segment(static_cast<Eigen::Index>(i) * D_, D_).noalias() =
             linv_ * m.means.col(i).segment(static_cast<Eigen::Index>(p) * D_, D_);
-        consts_(i) -= Scalar(0.5) * static_cast<Scalar>(D_) * ln_2pi<Scalar>() + Scalar(0.5) * log_det_from_cholesky(l_);
+        consts_(i) -=
+            Scalar(0.5) * static_cast<Scalar>(D_) * ln_2pi<Scalar>() + Scalar(0.5) * log_det_from_cholesky(l_);
       }
     }
     nk_.setZero();
@@ -194,7 +195,8 @@ class EmEngine {
         for (int i = 0; i < K_; ++i)
           for (int d = 0; d < D_; ++d) {
             const Eigen::Index row = static_cast<Eigen::Index>(i) * D_ + d;
-            z.row(row) = ((xp.row(d).array() - m.means(static_cast<Eigen::Index>(p) * D_ + d, i)) * r.row(i).array()).matrix();
+            z.row(row) =
+                ((xp.row(d).array() - m.means(static_cast<Eigen::Index>(p) * D_ + d, i)) * r.row(i).array()).matrix();
           }
         zsum_ += z.rowwise().sum();
         s2_.noalias() += z * xp.transpose();
@@ -241,7 +243,8 @@ class EmEngine {
     for (Eigen::Index j = 0; j < N_; ++j) {
       Scalar* out = fb_.data() + (j / c_len) * nf_ * c_len + (j % c_len);
       for (int p = 0; p < P_; ++p) {
-        xc = x_.col(j).segment(static_cast<Eigen::Index>(p) * D_, D_) - center_.segment(static_cast<Eigen::Index>(p) * D_, D_);
+        xc = x_.col(j).segment(static_cast<Eigen::Index>(p) * D_, D_) -
+             center_.segment(static_cast<Eigen::Index>(p) * D_, D_);
         Scalar* o = out + static_cast<Eigen::Index>(p) * per_frame * c_len;
         Eigen::Index q = 0;
         for (int a = 0; a < D_; ++a)
@@ -261,7 +264,8 @@ class EmEngine {
       for (int p = 0; p < P_; ++p) {
         if (!factor_covariance(m, i, p, message)) return false;
         spd_inverse_from_cholesky(l_, linv_, lam_);
-        mu_ = m.means.col(i).segment(static_cast<Eigen::Index>(p) * D_, D_) - center_.segment(static_cast<Eigen::Index>(p) * D_, D_);
+        mu_ = m.means.col(i).segment(static_cast<Eigen::Index>(p) * D_, D_) -
+              center_.segment(static_cast<Eigen::Index>(p) * D_, D_);
         eta_.noalias() = lam_ * mu_;
         Scalar* wrow = &w_(i, static_cast<Eigen::Index>(p) * per_frame);
         Eigen::Index q = 0;
@@ -332,7 +336,8 @@ class EmEngine {
             c(b, a) = v;
           }
         c.diagonal().array() += regularization;
-        m.means.col(i).segment(static_cast<Eigen::Index>(p) * D_, D_) = mc + center_.segment(static_cast<Eigen::Index>(p) * D_, D_);
+        m.means.col(i).segment(static_cast<Eigen::Index>(p) * D_, D_) =
+            mc + center_.segment(static_cast<Eigen::Index>(p) * D_, D_);
       }
     }
     return true;
@@ -410,9 +415,9 @@ EmResult<Scalar> run_em(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynam
 
 /// Mean and covariance (normalised by n − 1, as Octave's cov) of the columns `idx` of `data`.
 template <typename Scalar>
-void sample_moments(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& data, const std::vector<Eigen::Index>& idx,
-                    Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& mean, Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& cov,
-                    bool unbiased) {
+void sample_moments(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& data,
+                    const std::vector<Eigen::Index>& idx, Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& mean,
+                    Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& cov, bool unbiased) {
   const Eigen::Index d = data.rows();
   mean.setZero(d);
   for (Eigen::Index j : idx) mean += data.col(j);
@@ -544,8 +549,7 @@ void validate_em_inputs(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynam
   if (num_components > data.cols())
     throw std::invalid_argument(std::string(who) + ": number of components (" + std::to_string(num_components) +
                                 ") exceeds the number of samples (" + std::to_string(data.cols()) + ")");
-  if (!(s.regularization >= Scalar(0)))
-    throw std::invalid_argument(std::string(who) + ": regularization must be >= 0");
+  if (!(s.regularization >= Scalar(0))) throw std::invalid_argument(std::string(who) + ": regularization must be >= 0");
   if (!(s.tolerance >= Scalar(0))) throw std::invalid_argument(std::string(who) + ": tolerance must be >= 0");
   if (s.max_iterations < 1 || s.min_iterations > s.max_iterations)
     throw std::invalid_argument(std::string(who) + ": need 1 <= max_iterations and min_iterations <= max_iterations");

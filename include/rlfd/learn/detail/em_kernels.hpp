@@ -27,8 +27,8 @@ constexpr Eigen::Index kEmFeatureChunk = 64;
 /// Rows i0 … i0 + IB − 1 of L = W·Φ for one chunk: `w` points at W(i0, 0) (row stride `w_stride`),
 /// `feat` at the chunk's nf × C feature block, `out` at L(i0, 0) (row stride `out_stride`).
 template <typename Scalar, int IB>
-inline void em_logdens_rows(const Scalar* w, Eigen::Index w_stride, const Scalar* feat, Eigen::Index nf,
-                            Scalar* out, Eigen::Index out_stride) noexcept {
+inline void em_logdens_rows(const Scalar* w, Eigen::Index w_stride, const Scalar* feat, Eigen::Index nf, Scalar* out,
+                            Eigen::Index out_stride) noexcept {
   using P = typename EmPacket<Scalar>::type;
   constexpr Eigen::Index ps = EmPacket<Scalar>::size;
   constexpr Eigen::Index c_len = kEmFeatureChunk;

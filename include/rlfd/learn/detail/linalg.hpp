@@ -66,8 +66,7 @@ void forward_substitute(const Eigen::MatrixBase<DerivedL>& l, Eigen::MatrixBase<
 
 /// Solves Lᵀ x = y in place; L lower triangular with non-zero diagonal.
 template <typename DerivedL, typename DerivedB>
-void backward_substitute_transposed(const Eigen::MatrixBase<DerivedL>& l,
-                                    Eigen::MatrixBase<DerivedB>& b) noexcept {
+void backward_substitute_transposed(const Eigen::MatrixBase<DerivedL>& l, Eigen::MatrixBase<DerivedB>& b) noexcept {
   using Scalar = typename DerivedB::Scalar;
   const Eigen::Index n = l.rows();
   for (Eigen::Index c = 0; c < b.cols(); ++c) {

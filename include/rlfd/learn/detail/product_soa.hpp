@@ -87,7 +87,8 @@ class RigidProductSoa {
               const std::size_t s = static_cast<std::size_t>(i * p_ + p);
               d[L::tri(r, c)](l) = i < k_ ? lambda[s](r, c) : (r == c ? Scalar(1) : Scalar(0));
             }
-          for (int r = 0; r < 8; ++r) d[L::kTri + r](l) = i < k_ ? eta[static_cast<std::size_t>(i * p_ + p)](r) : Scalar(0);
+          for (int r = 0; r < 8; ++r)
+            d[L::kTri + r](l) = i < k_ ? eta[static_cast<std::size_t>(i * p_ + p)](r) : Scalar(0);
         }
       }
     b_.assign(static_cast<std::size_t>(p_), Mat8::Identity());
@@ -99,7 +100,8 @@ class RigidProductSoa {
   /// Λ̂ is not positive definite (or not finite) get valid[i] = false and keep their previous outputs.
   /// Returns false if any component was not valid. noexcept, allocation-free.
   template <typename MatrixB, typename VectorC, typename OutVector, typename OutMatrix>
-  bool compute(const MatrixB* bt, const VectorC* c, OutVector* means, OutMatrix* covs, std::vector<bool>& valid) noexcept {
+  bool compute(const MatrixB* bt, const VectorC* c, OutVector* means, OutMatrix* covs,
+               std::vector<bool>& valid) noexcept {
     for (int p = 0; p < p_; ++p) {
       b_[static_cast<std::size_t>(p)] = bt[p];
       c_[static_cast<std::size_t>(p)] = c[p];
@@ -113,7 +115,8 @@ class RigidProductSoa {
 
  private:
   Lane* frame_data(int g, int p) noexcept {
-    return data_.data() + (static_cast<std::size_t>(g) * static_cast<std::size_t>(p_) + static_cast<std::size_t>(p)) * kPerFrame;
+    return data_.data() +
+           (static_cast<std::size_t>(g) * static_cast<std::size_t>(p_) + static_cast<std::size_t>(p)) * kPerFrame;
   }
 
   template <typename OutVector, typename OutMatrix>
@@ -124,7 +127,8 @@ class RigidProductSoa {
     for (int e = 0; e < L::kTri; ++e) w[e].setZero();
     RLFD_SOA_UNROLL
     for (int r = 0; r < 8; ++r) h[r].setZero();
-    for (int p = 0; p < p_; ++p) accumulate_frame(frame_data(g, p), b_[static_cast<std::size_t>(p)], c_[static_cast<std::size_t>(p)], w, h);
+    for (int p = 0; p < p_; ++p)
+      accumulate_frame(frame_data(g, p), b_[static_cast<std::size_t>(p)], c_[static_cast<std::size_t>(p)], w, h);
 
     // Cholesky Λ̂ = L Lᵀ in place (lanes side by side); a lane whose pivot is not positive (or not finite)
     // continues on a unit pivot and is marked invalid, so no NaN reaches the other lanes' outputs.

@@ -31,8 +31,8 @@ inline void dh_step(const DhJoint<Scalar>& j, const Scalar& s, const Scalar& c,
     const Scalar x = R_prev(r, 0);
     const Scalar y = R_prev(r, 1);
     const Scalar z = R_prev(r, 2);
-    const Scalar xn = c * x + s * y;    // Rz(theta): new x
-    const Scalar yt = c * y - s * x;    // Rz(theta): new y before Rx(alpha)
+    const Scalar xn = c * x + s * y;  // Rz(theta): new x
+    const Scalar yt = c * y - s * x;  // Rz(theta): new y before Rx(alpha)
     R(r, 0) = xn;
     R(r, 1) = j.cos_alpha * yt + j.sin_alpha * z;
     R(r, 2) = j.cos_alpha * z - j.sin_alpha * yt;
@@ -56,8 +56,7 @@ inline void revolute_column(const Eigen::Matrix<Scalar, 3, 1>& z, const Eigen::M
 template <typename Scalar>
 inline Eigen::Matrix<Scalar, 3, 1> cross3(const Eigen::Matrix<Scalar, 3, 1>& a,
                                           const Eigen::Matrix<Scalar, 3, 1>& b) noexcept {
-  return Eigen::Matrix<Scalar, 3, 1>(a(1) * b(2) - a(2) * b(1), a(2) * b(0) - a(0) * b(2),
-                                     a(0) * b(1) - a(1) * b(0));
+  return Eigen::Matrix<Scalar, 3, 1>(a(1) * b(2) - a(2) * b(1), a(2) * b(0) - a(0) * b(2), a(0) * b(1) - a(1) * b(0));
 }
 
 }  // namespace detail

@@ -29,8 +29,7 @@ inline void sin_cos(const Scalar& x, Scalar& s, Scalar& c) noexcept {
 
 /// Batched sin/cos of N doubles (see the file comment); s[i] = sin(x[i]), c[i] = cos(x[i]).
 template <std::size_t N>
-inline void sin_cos_batch(const std::array<double, N>& x, std::array<double, N>& s,
-                          std::array<double, N>& c) noexcept {
+inline void sin_cos_batch(const std::array<double, N>& x, std::array<double, N>& s, std::array<double, N>& c) noexcept {
   constexpr double kTwoOverPi = 0.636619772367581343075535053490057448;
   // pi/2 = kPio2a + kPio2b + kPio2c; kPio2a and kPio2b have 25 significant bits.
   constexpr double kPio2a = 1.5707962512969970703125;

@@ -47,9 +47,7 @@ struct Xyz {
   Eigen::Matrix<Scalar, 3, 1> at(std::size_t i) const noexcept {
     return Eigen::Matrix<Scalar, 3, 1>(x[i], y[i], z[i]);
   }
-  void assign(std::size_t n) {
-    x.assign(n, {}), y.assign(n, {}), z.assign(n, {});
-  }
+  void assign(std::size_t n) { x.assign(n, {}), y.assign(n, {}), z.assign(n, {}); }
 };
 
 /// The settings the passes read (from AvoidanceParams, fixed at setup).
@@ -240,7 +238,7 @@ struct WholeArmPasses {
   /// runs the same machine code, so that equal inputs give equal bits (an inlined copy may contract
   /// other products into FMAs).
   RLFD_SIMD_NOINLINE static ArmPassOutcome<Scalar> run(const Settings& set, Workspace& w, const Data& data,
-                                    const Obstacle<Scalar>* obstacles, int num_obstacles) noexcept {
+                                                       const Obstacle<Scalar>* obstacles, int num_obstacles) noexcept {
     ArmPassOutcome<Scalar> out;
     w.results.lanes = kLanes;
     w.results.batches = 0;
@@ -301,13 +299,13 @@ struct WholeArmPasses {
     const auto& model = w.model;
     auto& motion = w.motion;
     auto& cull = w.cull_capsules;
-    const auto store = [](auto& array, int base, const V& v) RLFD_SIMD_LAMBDA_INLINE { L::store(array.data() + base, v); };
+    const auto store = [](auto& array, int base, const V& v)
+                           RLFD_SIMD_LAMBDA_INLINE { L::store(array.data() + base, v); };
     const auto store3 = [&](auto& xyz, int base, const V& x, const V& y, const V& z) RLFD_SIMD_LAMBDA_INLINE {
       store(xyz.x, base, x), store(xyz.y, base, y), store(xyz.z, base, z);
     };
-    const auto store_float = [](auto& array, int base, const V& v) RLFD_SIMD_LAMBDA_INLINE {
-      LN::store(array.data() + base, L::to_float(v));
-    };
+    const auto store_float = [](auto& array, int base, const V& v)
+                                 RLFD_SIMD_LAMBDA_INLINE { LN::store(array.data() + base, L::to_float(v)); };
     const auto load = [](const auto& array, int base) RLFD_SIMD_LAMBDA_INLINE { return L::load(array.data() + base); };
     constexpr int kBlocks = (kCapsules + kLanes - 1) / kLanes;
     V check = L::splat(Scalar(0));
@@ -388,7 +386,7 @@ struct WholeArmPasses {
   /// repeats the last obstacle, whose lanes land in the padding of the float arrays). False for a
   /// non-finite obstacle or a negative radius.
   RLFD_SIMD_NOINLINE static bool prepare_obstacles(const Settings& set, Workspace& w, const Obstacle<Scalar>* obstacles,
-                                int num_obstacles) noexcept {
+                                                   int num_obstacles) noexcept {
     V check = L::splat(Scalar(0));
     const V zero = L::splat(Scalar(0)), nan = L::splat(Eigen::NumTraits<Scalar>::quiet_NaN());
     const FN alpha = LN::splat(static_cast<float>(set.alpha));
@@ -464,7 +462,8 @@ struct WholeArmPasses {
   /// not evaluated) in single-precision lanes, d = sqrt(d2) and reach from pass (2), radii = both
   /// radii; NumTraits<float>::highest() when there is none. Padding lanes never count.
   template <bool kSkipEvaluated, typename Bound>
-  static RLFD_SIMD_INLINE Scalar smallest_over_pairs(const Workspace& w, int num_obstacles, const Bound& bound) noexcept {
+  static RLFD_SIMD_INLINE Scalar smallest_over_pairs(const Workspace& w, int num_obstacles,
+                                                     const Bound& bound) noexcept {
     const VF highest = LF::splat(Eigen::NumTraits<float>::highest());
     const VF lane = LF::gather([](int l) { return static_cast<float>(l); });
     VF best = highest;
@@ -498,9 +497,10 @@ struct WholeArmPasses {
   /// d_seg − sqrt(d2)), rounded up by kCullSlack times the magnitudes involved.
   static Scalar smallest_upper_bound(const Workspace& w, int num_obstacles) noexcept {
     const VF two_down = LF::splat(2.0f * (1.0f - kCullSlack)), two = LF::splat(2.0f), slack = LF::splat(kCullSlack);
-    return smallest_over_pairs<false>(w, num_obstacles, [&](const VF& d, const VF& reach, const VF& radii) RLFD_SIMD_LAMBDA_INLINE {
-      return (d + reach - two_down * radii) + slack * (d + reach + two * radii);
-    });
+    return smallest_over_pairs<false>(w, num_obstacles,
+                                      [&](const VF& d, const VF& reach, const VF& radii) RLFD_SIMD_LAMBDA_INLINE {
+                                        return (d + reach - two_down * radii) + slack * (d + reach + two * radii);
+                                      });
   }
 
   /// Before pass (4), with a finite esf_min_horizon: the smallest certified lower bound
@@ -508,9 +508,8 @@ struct WholeArmPasses {
   /// pair, or with `skip_evaluated` over the pairs not evaluated.
   static Scalar smallest_lower_bound(const Workspace& w, int num_obstacles, bool skip_evaluated) noexcept {
     const VF slack = LF::splat(kCullSlack);
-    const auto lower = [&](const VF& d, const VF& reach, const VF&) RLFD_SIMD_LAMBDA_INLINE {
-      return (d - reach) - slack * (d + reach);
-    };
+    const auto lower = [&](const VF& d, const VF& reach, const VF&)
+                           RLFD_SIMD_LAMBDA_INLINE { return (d - reach) - slack * (d + reach); };
     return skip_evaluated ? smallest_over_pairs<true>(w, num_obstacles, lower)
                           : smallest_over_pairs<false>(w, num_obstacles, lower);
   }
@@ -606,7 +605,8 @@ struct WholeArmPasses {
       for (int k = begin; k < end; k += kLanes) {
         const int batch = res.batches++;
         res.special[static_cast<std::size_t>(batch)] = 1u, res.penetration[static_cast<std::size_t>(batch)] = 0u;
-        res.blocks[static_cast<std::size_t>(batch) * kFields * kLanes + F::kEsf * kLanes] = Eigen::NumTraits<Scalar>::highest();
+        res.blocks[static_cast<std::size_t>(batch) * kFields * kLanes + F::kEsf * kLanes] =
+            Eigen::NumTraits<Scalar>::highest();
       }
     }
     // Loop 2: per batch, the uncertified lanes by the scalar kernel, Δp_S, the statuses, ESF_min.
@@ -633,7 +633,8 @@ struct WholeArmPasses {
       const V dpx = L::opaque(L::sel(act, weight * gx, zero)), dpy = L::opaque(L::sel(act, weight * gy, zero)),
               dpz = L::opaque(L::sel(act, weight * gz, zero));
       const V px = get(F::kPoint), py = get(F::kPoint + 1), pz = get(F::kPoint + 2);
-      const V mx = L::opaque(py * dpz - pz * dpy), my = L::opaque(pz * dpx - px * dpz), mz = L::opaque(px * dpy - py * dpx);
+      const V mx = L::opaque(py * dpz - pz * dpy), my = L::opaque(pz * dpx - px * dpz),
+              mz = L::opaque(px * dpy - py * dpx);
       // The lanes by bit sets: the slots of the batch's pairs, in decreasing lane order so that a
       // padding lane (a repeat of the last pair) never overrides the pair's own; the statuses of the
       // whole batch from the penetration lanes (the special lanes' overwritten below); the count of
@@ -648,14 +649,15 @@ struct WholeArmPasses {
       best = L::sel(take, esf, best);
       best_slot = L::sel(take, slot, best_slot);
       for (int l = kLanes - 1; l >= 0; --l) positions[list[k + (l < left ? l : left - 1)]] = batch * kLanes + l;
-      const std::uint64_t status_bytes = simd::kByteForm.bytes[res.penetration[static_cast<std::size_t>(batch)] & 0xFFu];
+      const std::uint64_t status_bytes =
+          simd::kByteForm.bytes[res.penetration[static_cast<std::size_t>(batch)] & 0xFFu];
       std::memcpy(statuses + static_cast<std::size_t>(batch) * kLanes, &status_bytes, static_cast<std::size_t>(kLanes));
       out.active += simd::popcount(active_lanes);
       // Δp_S of the active lanes into their frames' sums and the special lanes by the scalar kernel,
       // in lane order (the sums' rounding then depends only on the list's order); none of either in
       // most batches of a clear or sparse scene.
       if ((active_lanes | special) == 0u) continue;
-      const unsigned pending = active_lanes | special;  // the lanes with work left
+      const unsigned pending = active_lanes | special;                            // the lanes with work left
       const simd::LaneRows<Scalar, kLanes, 6> sums({dpx, dpy, dpz, mx, my, mz});  // (force, moment) by lane
       L::each([&](int l) RLFD_SIMD_LAMBDA_INLINE {  // (unrolled: in a busy scene most lanes are active)
         if (((pending >> l) & 1u) == 0u) return;

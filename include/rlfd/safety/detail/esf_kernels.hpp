@@ -59,7 +59,7 @@ inline Scalar esf_cubic(const Scalar& t, const Scalar& p, const Scalar& q) noexc
 /// one division for both. Otherwise the start is hi.
 template <typename Scalar>
 RLFD_ESF_INLINE Scalar esf_convex_cubic_root(const Scalar& p, const Scalar& q, const Scalar& lo,
-                                    const Scalar& hi) noexcept {
+                                             const Scalar& hi) noexcept {
   using std::sqrt;
   Scalar x = hi;
   if (p > Scalar(0) && -q < hi * p) {  // x0 = -q/p < hi: start at x1, Newton's step from x0
@@ -90,7 +90,7 @@ RLFD_ESF_INLINE Scalar esf_convex_cubic_root(const Scalar& p, const Scalar& q, c
 /// by side, instead of the division waiting for the square root (one rounding more, < 2 ulp).
 template <typename Scalar>
 RLFD_ESF_INLINE Scalar esf_axis_value(const Scalar& t, const Scalar& h2, const Scalar& m0, const Scalar& n1,
-                             const Scalar& alpha, const Scalar& radii, Scalar& inv_rho) noexcept {
+                                      const Scalar& alpha, const Scalar& radii, Scalar& inv_rho) noexcept {
   using std::sqrt;
   const Scalar rho2 = t * t + h2;
   const Scalar rho = sqrt(rho2);
@@ -108,8 +108,8 @@ RLFD_ESF_INLINE Scalar esf_axis_value(const Scalar& t, const Scalar& h2, const S
 /// 1/rho there.
 template <typename Scalar>
 RLFD_ESF_INLINE Scalar esf_axis_minimum(const Scalar& ta, const Scalar& tb, const Scalar& h2, const Scalar& m0,
-                               const Scalar& n1, const Scalar& alpha, const Scalar& radii,
-                               Scalar& f_best, Scalar& inv_rho_best) noexcept {
+                                        const Scalar& n1, const Scalar& alpha, const Scalar& radii, Scalar& f_best,
+                                        Scalar& inv_rho_best) noexcept {
   using std::sqrt;
   const Scalar p = h2 + alpha * m0;
   const Scalar q = -alpha * n1 * h2;
