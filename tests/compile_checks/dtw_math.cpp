@@ -6,7 +6,7 @@ namespace rlfd_compile_check {
 
 template <typename Scalar>
 Scalar arcsine(Scalar x) noexcept {
-  return rlfd::detail::dtw_asin_small<Scalar>(x, x * x) + (rlfd::detail::dtw_is_finite(x) ? Scalar(1) : Scalar(0));
+  return rlfd::detail::dtw_asin_small<Scalar>(x, x * x) + (rlfd::detail::is_finite_value(x) ? Scalar(1) : Scalar(0));
 }
 
 template <typename Scalar>
