@@ -180,20 +180,7 @@ MujocoTrialResult run_mujoco_trial(const TrialSetup& trial, Policy& policy, cons
       worst_so_far = worst;
     }
 
-    CycleState state;
-    state.t = t;
-    state.dt = dt;
-    state.p_tool = data.p_tool;
-    state.R_tool = data.R_tool;
-    state.carried = carried;
-    state.bucket = bucket_xy;
-    state.clearance = clearance_now;
-    state.mode = cmd.mode;
-    state.outside_tube = cmd.outside_tube;
-    monitor.observe(state);
-    result.min_esf = std::min(result.min_esf, cmd.esf_min);
-    if (cmd.failure) ++result.failures;
-    result.final_position_error = (cmd.target - data.p_tool).norm();
+    observe_cycle(monitor, result, t, dt, data, carried, bucket_xy, clearance_now, cmd);
 
     PhysicalState& ps = rec.physics;
     const WaterCount w = plant.water(scene, bucket_xy);

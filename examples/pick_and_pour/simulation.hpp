@@ -82,6 +82,25 @@ struct TaskTiming {
   double grasp = 0;  ///< the grasp time
 };
 
+/// One cycle seen by the criteria and the trial's running figures (the kinematic and the MuJoCo loop).
+inline void observe_cycle(CriteriaMonitor& monitor, TrialResult& result, double t, double dt, const Chain::Data& data,
+                          bool carried, const Vector2& bucket_xy, double clearance, const PolicyCommand& cmd) {
+  CycleState state;
+  state.t = t;
+  state.dt = dt;
+  state.p_tool = data.p_tool;
+  state.R_tool = data.R_tool;
+  state.carried = carried;
+  state.bucket = bucket_xy;
+  state.clearance = clearance;
+  state.mode = cmd.mode;
+  state.outside_tube = cmd.outside_tube;
+  monitor.observe(state);
+  result.min_esf = std::min(result.min_esf, cmd.esf_min);
+  if (cmd.failure) ++result.failures;
+  result.final_position_error = (cmd.target - data.p_tool).norm();
+}
+
 /// Runs one trial. `on_cycle(const CycleRecord&)` is called every cycle (for cycles.csv); `nominal`,
 /// when given, receives q every `nominal->dt`.
 template <typename Policy, typename OnCycle>
@@ -161,20 +180,7 @@ TrialResult run_trial(const TrialSetup& trial, Policy& policy, const Chain& chai
       }
     }
 
-    CycleState state;
-    state.t = t;
-    state.dt = dt;
-    state.p_tool = data.p_tool;
-    state.R_tool = data.R_tool;
-    state.carried = carried;
-    state.bucket = bucket_xy;
-    state.clearance = clearance;
-    state.mode = cmd.mode;
-    state.outside_tube = cmd.outside_tube;
-    monitor.observe(state);
-    result.min_esf = std::min(result.min_esf, cmd.esf_min);
-    if (cmd.failure) ++result.failures;
-    result.final_position_error = (cmd.target - data.p_tool).norm();
+    observe_cycle(monitor, result, t, dt, data, carried, bucket_xy, clearance, cmd);
 
     rec.t = t;
     rec.t_model = cmd.t_model;
