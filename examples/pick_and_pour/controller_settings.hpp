@@ -50,7 +50,14 @@ struct ControllerOptions {
   /// [s] the ESF's velocity gain, Eq. (7): the look-ahead on an approaching obstacle. The paper's α is
   /// its 30 ms cycle; 60 ms sees an obstacle at 1 m/s 6 cm ahead.
   double alpha = 0.06;
-  double eta = 100;  ///< η of Eq. (12) (the library's default is 50)
+  double eta = 50;  ///< η of Eq. (12) (the library's default)
+  /// [rad/s²] ReactiveControllerSettings::joint_acceleration_limit (+inf: none). Without it the evasion
+  /// commands velocity steps (the TCP's acceleration reaches hundreds of m/s² when k falls) and the
+  /// water of a carried can is thrown out; 40 rad/s² keeps the TCP's acceleration (averaged over 10 ms)
+  /// near 20 m/s² (docs/pick-and-pour.md).
+  double joint_acceleration_limit = 40.0;
+  /// [m/s] ClikParams::max_correction_speed (+inf: none): the return to the path after an evasion.
+  double max_correction_speed = 0.5;
 };
 
 /// The controller's settings for this experiment: the paper's k table (ρ0 = 0.3 m, ρ1 = 0.2 m, λ = 1).
@@ -67,6 +74,8 @@ inline rlfd::ReactiveControllerSettings<double> controller_settings(rlfd::Contro
   s.saturate_joint_limits = o.saturate_joint_limits;
   s.avoidance.alpha = o.alpha;
   s.avoidance.eta = o.eta;
+  s.joint_acceleration_limit = o.joint_acceleration_limit;
+  s.clik.max_correction_speed = o.max_correction_speed;
   s.obstacle_capacity = 32;
   s.attached_capsule_capacity = 2;
   return s;

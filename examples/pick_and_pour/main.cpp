@@ -57,8 +57,9 @@ success criteria (docs/pick-and-pour.md):
   --pour-radius M          the mouth is over the bucket within this horizontal distance of its axis (default 0.07)
   --clearance-tol M        the clearance must stay above this (default 0)
 controller (the paper's k table rho0 = 0.3 m, rho1 = 0.2 m, lambda = 1; the defaults below go beyond the paper:
-  --on-contact stop --recovery-time 0 --orientation relax --clock trial --limit-margin 0 is the paper's
-  controller as published, --alpha 0.03 --eta 50 are the library's defaults):
+  --on-contact stop --recovery-time 0 --orientation relax --clock trial --limit-margin 0
+  --max-acceleration off --max-correction-speed off is the paper's controller as published, --alpha 0.03
+  is the library's default):
   --on-contact evade|stop  ESF_min <= 0: k = 0 and evade (default), or the paper's protective stop
   --recovery-time S        k's ramp back to 1 (default 0.02)
   --orientation keep|relax the variant CLIK keeps the orientation rows at 1 so the carried can stays upright
@@ -72,7 +73,10 @@ controller (the paper's k table rho0 = 0.3 m, rho1 = 0.2 m, lambda = 1; the defa
   --saturate-limits on|off the controller solves the task again without a joint its position limit stops
                            (saturation in the null space; default off)
   --alpha S                the ESF's velocity gain, Eq. (7) (default 0.06; the paper's 0.03)
-  --eta X                  eta of Eq. (12) (default 100)
+  --eta X                  eta of Eq. (12) (default 50)
+  --max-acceleration A|off no joint's commanded velocity changes faster than A [rad/s^2] (default 40)
+  --max-correction-speed V|off
+                           the CLIK's position correction K_e e is at most V [m/s] (default 0.5)
 )";
 
 struct UsageError : std::runtime_error {
@@ -229,6 +233,12 @@ Options parse(int argc, char** argv) {
       o.controller.alpha = parse_number(flag, v);
     } else if (flag == "--eta") {
       o.controller.eta = parse_number(flag, v);
+    } else if (flag == "--max-acceleration") {
+      o.controller.joint_acceleration_limit = v == "off" ? HUGE_VAL : parse_number(flag, v);
+      if (!(o.controller.joint_acceleration_limit > 0)) throw UsageError("--max-acceleration must be > 0 or off");
+    } else if (flag == "--max-correction-speed") {
+      o.controller.max_correction_speed = v == "off" ? HUGE_VAL : parse_number(flag, v);
+      if (!(o.controller.max_correction_speed > 0)) throw UsageError("--max-correction-speed must be > 0 or off");
     } else {
       throw UsageError("unknown option '" + flag + "' (see --help)");
     }

@@ -210,3 +210,30 @@ TEST_CASE("task_velocity: K_e e plus the optional feed-forward", "[control][clik
   expect << 2, 4, 6, 12, 15, 18;
   CHECK((rlfd::task_velocity(e, ff, p) - expect).norm() < 1e-12);
 }
+
+TEST_CASE("task_velocity: the correction K_e e is bounded in norm, its direction kept; the feed-forward is not",
+          "[control][clik]") {
+  rlfd::ClikParams<double> p;
+  p.gain_position = 10;
+  p.gain_orientation = 4;
+  p.max_correction_speed = 0.5;
+  p.max_correction_rate = 1.0;
+  Eigen::Matrix<double, 6, 1> e, ff;
+  e << 0.3, -0.1, 0.2, 0.5, 0.0, -0.4;  // K_e e: 3.74 m/s and 2.56 rad/s, both beyond the bounds
+  ff << 0.01, 0.02, 0.03, 0.1, 0.2, 0.3;
+  const Eigen::Matrix<double, 6, 1> v = rlfd::task_velocity(e, ff, p);
+  const Eigen::Vector3d lin = v.head<3>() - ff.head<3>(), ang = v.tail<3>() - ff.tail<3>();
+  CHECK(lin.norm() == Approx(0.5).epsilon(1e-12));
+  CHECK(ang.norm() == Approx(1.0).epsilon(1e-12));
+  CHECK(lin.normalized().dot(e.head<3>().normalized()) == Approx(1.0).epsilon(1e-12));
+  CHECK(ang.normalized().dot(e.tail<3>().normalized()) == Approx(1.0).epsilon(1e-12));
+  // Within the bounds: K_e e unchanged.
+  Eigen::Matrix<double, 6, 1> small = e * 0.01;  // 0.037 m/s, 0.026 rad/s
+  const Eigen::Matrix<double, 6, 1> vs = rlfd::task_velocity(small, ff, p);
+  CHECK((vs.head<3>() - (10 * small.head<3>() + ff.head<3>())).norm() == 0.0);
+  CHECK((vs.tail<3>() - (4 * small.tail<3>() + ff.tail<3>())).norm() == 0.0);
+  // The defaults (+inf) bound nothing.
+  rlfd::ClikParams<double> d;
+  const Eigen::Matrix<double, 6, 1> vd = rlfd::task_velocity(e, ff, d);
+  CHECK((vd.head<3>() - (d.gain_position * e.head<3>() + ff.head<3>())).norm() == 0.0);
+}

@@ -444,6 +444,82 @@ TEST_CASE("Controller: joint position limits stop motion past them; speed limits
   CHECK(c2.chain().within_limits(q));
 }
 
+TEST_CASE("Controller: the joint acceleration bound limits each step's change of q̇, keeping its direction",
+          "[control][controller]") {
+  const auto model = rlfd::test::still_task<Arm, double>(kOther, 2, 2);
+  auto s = settings_snap();
+  s.clik.feed_forward = false;
+  const double a_max = 10.0, dt = 0.001;
+  s.joint_acceleration_limit = a_max;
+  rlfd::ReactiveController<Arm> bounded(model, s);
+  rlfd::SerialChain<Arm>::Jacobian J;
+  Vec7 q = kHome, last = Vec7::Zero();
+  int bound_active = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const auto& c = bounded.step(0.5, q, nullptr, 0, dt);
+    REQUIRE(c.status == rlfd::ControlStatus::kOk);
+    REQUIRE(c.velocity_scale == 1.0);  // the bound keeps the arm below its speed limits here
+    REQUIRE(c.position_limited_joints == 0);
+    // The oracle: the unbounded law of the task row, q̇ = J† K_e e (SVD pseudo-inverse, the same damping).
+    bounded.chain().tool_jacobian(bounded.kinematics(), J);
+    const Vec7 wanted = svd_damped_pinv<7>(J, c.damping) * task_v(c, s.clik);
+    const Vec7 change = c.qdot - last, wanted_change = wanted - last;
+    REQUIRE(change.cwiseAbs().maxCoeff() <= a_max * dt * (1 + 1e-12));
+    if (wanted_change.cwiseAbs().maxCoeff() > a_max * dt * (1 + 1e-6)) {
+      ++bound_active;
+      CHECK(c.acceleration_scale < 1.0);
+      // Parallel to the change the unbounded law asks for, and as large as the bound allows.
+      CHECK(change.dot(wanted_change) >= (1 - 1e-9) * change.norm() * wanted_change.norm());
+      CHECK(change.cwiseAbs().maxCoeff() == Approx(a_max * dt).epsilon(1e-9));
+    } else if (wanted_change.cwiseAbs().maxCoeff() < a_max * dt * (1 - 1e-6)) {
+      CHECK((c.qdot - wanted).norm() <= 1e-9 * (1 + wanted.norm()));  // within the bound: the unbounded law
+    }
+    last = c.qdot;
+    q += c.qdot * dt;
+  }
+  CHECK(bound_active > 10);  // the start from rest towards a far target is bounded
+  rlfd::SerialChain<Arm> chain;
+  rlfd::SerialChain<Arm>::Data reached, target;
+  chain.forward_kinematics(q, reached);
+  chain.forward_kinematics(kOther, target);
+  CHECK((reached.p_tool - target.p_tool).norm() < 1e-3);  // and still converges
+  // The default is +inf: no bound, the paper's law (the other tests of the command run with it).
+  CHECK(std::isinf(rlfd::ReactiveControllerSettings<double>{}.joint_acceleration_limit));
+}
+
+TEST_CASE("Controller: with the acceleration bound a protective stop brakes at it", "[control][controller]") {
+  const auto model = rlfd::test::still_task<Arm, double>(kOther, 2, 2);
+  auto s = settings_snap();
+  const double a_max = 5.0, dt = 0.001;
+  s.joint_acceleration_limit = a_max;
+  rlfd::ReactiveController<Arm> c(model, s);
+  Vec7 q = kHome;
+  for (int i = 0; i < 400; ++i) q += c.step(0.5, q, nullptr, 0, dt).qdot * dt;  // moving towards kOther
+  const Vec7 moving = c.command().qdot;
+  REQUIRE(moving.cwiseAbs().maxCoeff() > 20 * a_max * dt);
+  rlfd::SerialChain<Arm> chain;
+  rlfd::SerialChain<Arm>::Data d;
+  chain.forward_kinematics(q, d);
+  Eigen::Vector3d a, b;
+  chain.capsule_segment(d, 3, a, b);
+  rlfd::Obstacle<double> o;
+  o.center = 0.5 * (a + b);  // on the elbow link: ESF_min ≤ 0, the protective stop
+  o.radius = 0.05;
+  Vec7 last = moving;
+  int steps = 0;
+  while (last.norm() > 0 && steps < 10000) {
+    const auto& k = c.step(0.5, q, &o, 1, dt);
+    REQUIRE(k.mode == rlfd::ControlMode::kStop);
+    REQUIRE((k.qdot - last).cwiseAbs().maxCoeff() <= a_max * dt * (1 + 1e-12));
+    CHECK(k.qdot.dot(moving) >= 0);  // slows down along its motion, never reverses
+    last = k.qdot;
+    ++steps;
+  }
+  // Stopped in ceil(max |q̇_i| / (a dt)) cycles (the largest joint speed sets the pace).
+  const int expected = static_cast<int>(std::ceil(moving.cwiseAbs().maxCoeff() / (a_max * dt)));
+  CHECK(std::abs(steps - expected) <= 1);
+}
+
 TEST_CASE("Controller: saturation in the null space gives a held joint's share of the task to the others",
           "[control][controller]") {
   // Joint 1 at its upper limit, the target beyond it (as above). Without saturation the clamp loses joint 1's
@@ -545,6 +621,17 @@ TEST_CASE("Controller setup refuses bad settings and models, naming them", "[con
   s = {};
   s.avoidance.alpha = -1;
   CHECK_THROWS_WITH(rlfd::ReactiveController<Arm>(model, s), Catch::Contains("alpha"));
+  s = {};
+  s.joint_acceleration_limit = 0;
+  CHECK_THROWS_WITH(rlfd::ReactiveController<Arm>(model, s), Catch::Contains("joint_acceleration_limit"));
+  s.joint_acceleration_limit = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH(rlfd::ReactiveController<Arm>(model, s), Catch::Contains("joint_acceleration_limit"));
+  s = {};
+  s.clik.max_correction_speed = -1;
+  CHECK_THROWS_WITH(rlfd::ReactiveController<Arm>(model, s), Catch::Contains("max_correction_speed"));
+  s = {};
+  s.clik.max_correction_rate = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH(rlfd::ReactiveController<Arm>(model, s), Catch::Contains("max_correction_rate"));
   rlfd::TaskParameterizedGmm<double> wrong(2, 1, 3);
   CHECK_THROWS_WITH(rlfd::ReactiveController<Arm>(wrong), Catch::Contains("dimension 8"));
 }

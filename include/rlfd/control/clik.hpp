@@ -35,6 +35,12 @@ struct ClikParams {
   /// ε: below this smallest singular value the damping rises, λ² = (1 − (σ_min/ε)²) λ_max²
   /// (the rule of Nakamura and Hanafusa, as used by Chiaverini); above it J† is the exact pseudo-inverse.
   Scalar singular_threshold = Scalar(0.05);
+  /// Beyond the paper: the feedback K_e e of the position rows is scaled down (its direction kept) so that its
+  /// norm is at most this speed [m/s]. An arm pushed far off its path by an evasion then returns at a bounded
+  /// speed rather than at K_e times the error. +inf: no bound (the paper's law).
+  Scalar max_correction_speed = Eigen::NumTraits<Scalar>::infinity();
+  /// The same for the orientation rows [rad/s].
+  Scalar max_correction_rate = Eigen::NumTraits<Scalar>::infinity();
 };
 
 /// The 6-D pose error [position; orientation] from the current pose (p, q) to the desired one
@@ -215,15 +221,29 @@ class DlsSolver {
   Scalar damping_ = Scalar(0);
 };
 
+namespace detail {
+/// x scaled by one factor so that ‖x‖ ≤ bound (unchanged when it is already, or when the bound is +inf).
+template <typename Scalar>
+Eigen::Matrix<Scalar, 3, 1> norm_bounded(const Eigen::Matrix<Scalar, 3, 1>& x, const Scalar& bound) noexcept {
+  const Scalar n2 = x.squaredNorm();
+  if (!(n2 > bound * bound)) return x;  // also bound = +inf
+  using std::sqrt;
+  return (bound / sqrt(n2)) * x;
+}
+}  // namespace detail
+
 /// The task-space velocity of the CLIK law, v = K_e e + ẋ_n (6-vector [linear; angular]); with
-/// DlsSolver::solve it gives q̇_T = J† v.
+/// DlsSolver::solve it gives q̇_T = J† v. The feedback K_e e of the position and of the orientation rows is
+/// bounded in norm by max_correction_speed and max_correction_rate (beyond the paper; +inf by default).
 template <typename Scalar>
 Eigen::Matrix<Scalar, 6, 1> task_velocity(const Eigen::Matrix<Scalar, 6, 1>& pose_err,
                                           const Eigen::Matrix<Scalar, 6, 1>& feed_forward,
                                           const ClikParams<Scalar>& params) noexcept {
   Eigen::Matrix<Scalar, 6, 1> v;
-  v.template head<3>() = params.gain_position * pose_err.template head<3>();
-  v.template tail<3>() = params.gain_orientation * pose_err.template tail<3>();
+  v.template head<3>() =
+      detail::norm_bounded<Scalar>(params.gain_position * pose_err.template head<3>(), params.max_correction_speed);
+  v.template tail<3>() =
+      detail::norm_bounded<Scalar>(params.gain_orientation * pose_err.template tail<3>(), params.max_correction_rate);
   if (params.feed_forward) v += feed_forward;
   return v;
 }

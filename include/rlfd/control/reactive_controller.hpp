@@ -7,7 +7,7 @@
 ///     q ──► FK, tool Jacobian, ESF of every capsule (arm and attached) against every obstacle,
 ///           Eqs. (5)–(11); q̇0, Eqs. (12)–(14)
 ///     ──► k table, Eqs. (15)–(17) (control/k_adaptation.hpp) ──► DLS CLIK (control/clik.hpp)
-///     ──► joint position and velocity limits ──► q̇
+///     ──► joint acceleration bound ──► joint position and velocity limits ──► q̇
 ///
 /// Model/Data split: the constructor takes the learned TP-GMM (8-D [t, x, y, z, qw, qx, qy, qz], time
 /// the GMR input), the chain type and the settings, validates them (throws std::invalid_argument naming
@@ -21,7 +21,8 @@
 ///
 /// Beyond the paper: damped least squares near singularities, joint position limits (no motion
 /// further past a limit, and none that would cross it within dt), joint speed limits (q̇ scaled
-/// uniformly, so its direction is kept), capsules attached to the tool at run time (a grasped
+/// uniformly, so its direction is kept), optional bounds on the joint acceleration and on the speed of
+/// the CLIK's correction K_e e, capsules attached to the tool at run time (a grasped
 /// object), and two baseline policies for comparisons (standard CLIK only; no avoidance).
 
 #include "rlfd/control/clik.hpp"
@@ -113,6 +114,11 @@ struct ReactiveControllerSettings {
   int obstacle_capacity = 16;               ///< most obstacles one step() accepts
   int attached_capsule_capacity = 4;        ///< most capsules attach_capsule() accepts
   Scalar velocity_limit_scale = Scalar(1);  ///< fraction (0, 1] of the chain's joint speed limits
+  /// Beyond the paper: no joint's commanded velocity changes faster than this [rad/s²] from one step() to the
+  /// next (the change q̇ − q̇_last is scaled uniformly, so its direction is kept; the position and speed limits
+  /// still win). It bounds the arm's acceleration while k falls and the avoidance takes over, and on the return
+  /// to the path; a protective stop brakes at it too. +inf: no bound (the paper's law).
+  Scalar joint_acceleration_limit = Eigen::NumTraits<Scalar>::infinity();
   /// Model time units per second: the GMR input advances this much per second of control time
   /// (1 when the model's time is in seconds). Scales the feed-forward ∂μ/∂t to per second.
   Scalar model_time_rate = Scalar(1);
@@ -186,7 +192,9 @@ class ReactiveController {
     Scalar damping = Scalar(0);            ///< λ of the DLS pseudo-inverse
     Scalar sigma_min = Scalar(0);          ///< estimate of J's smallest singular value
     Scalar velocity_scale = Scalar(1);     ///< uniform scale applied for the speed limits (1: none)
-    int position_limited_joints = 0;       ///< joints whose velocity the position limits cut
+    /// Uniform scale of the velocity change q̇ − q̇_last applied for joint_acceleration_limit (1: none).
+    Scalar acceleration_scale = Scalar(1);
+    int position_limited_joints = 0;  ///< joints whose velocity the position limits cut
   };
 
   /// Setup from a learned TP-GMM of dimension 8 (any scalar; converted). Throws std::invalid_argument
@@ -321,6 +329,12 @@ class ReactiveController {
     check_argument(detail::is_finite_value(s.velocity_limit_scale) && s.velocity_limit_scale > Scalar(0) &&
                        s.velocity_limit_scale <= Scalar(1),
                    w, ": velocity_limit_scale must be in (0, 1] (got ", s.velocity_limit_scale, ")");
+    check_argument(s.clik.max_correction_speed > Scalar(0), w,
+                   ": clik.max_correction_speed must be > 0 (+inf: no bound; got ", s.clik.max_correction_speed, ")");
+    check_argument(s.clik.max_correction_rate > Scalar(0), w,
+                   ": clik.max_correction_rate must be > 0 (+inf: no bound; got ", s.clik.max_correction_rate, ")");
+    check_argument(s.joint_acceleration_limit > Scalar(0), w,
+                   ": joint_acceleration_limit must be > 0 (+inf: no bound; got ", s.joint_acceleration_limit, ")");
     check_argument(detail::is_finite_value(s.model_time_rate) && s.model_time_rate > Scalar(0), w,
                    ": model_time_rate must be finite and > 0 (got ", s.model_time_rate, ")");
     check_argument(detail::is_finite_value(s.output_regularization) && s.output_regularization >= Scalar(0), w,
@@ -393,6 +407,7 @@ class ReactiveController {
     cmd_.status = s;
     cmd_.k = Scalar(0);
     cmd_.velocity_scale = Scalar(1);
+    cmd_.acceleration_scale = Scalar(1);
     cmd_.position_limited_joints = 0;
     qdot_last_.setZero();
     return cmd_;
@@ -523,12 +538,23 @@ class ReactiveController {
     JointVector qdot = JointVector::Zero();
     if (kd.mode != ControlMode::kStop) qdot = eq15(dls_, v, qdot0_, kd);
 
-    // 8. Limits: no motion past a position limit within dt (with saturate_joint_limits the task is solved
-    //    again without the joints so held), then one uniform scale for the speed limits.
+    // 8. Limits: with saturate_joint_limits, the task solved again without the joints a position limit
+    //    holds; then the acceleration bound; then no motion past a position limit within dt, and one uniform
+    //    scale for the speed limits (the limits win over the acceleration bound).
     int limited = 0;
     const JointVector& lo = chain_.position_lower();
     const JointVector& hi = chain_.position_upper();
     if (settings_.saturate_joint_limits && kd.mode != ControlMode::kStop) limited = saturate(q, dt, v, kd, qdot);
+    // The acceleration bound: |q̇_i − q̇_last,i| ≤ joint_acceleration_limit · dt, one scale for every joint.
+    Scalar accel_scale = Scalar(1);
+    {
+      const Scalar max_change = settings_.joint_acceleration_limit * dt;  // +inf: no bound
+      for (int i = 0; i < dof; ++i) {
+        const Scalar d = abs(qdot(i) - qdot_last_(i));
+        if (d * accel_scale > max_change) accel_scale = max_change / d;
+      }
+      if (accel_scale < Scalar(1)) qdot = qdot_last_ + accel_scale * (qdot - qdot_last_);
+    }
     for (int i = 0; i < dof; ++i) {
       const Scalar room_up = (hi(i) - q(i)) / dt, room_down = (lo(i) - q(i)) / dt;  // allowed rates
       Scalar allowed = qdot(i);
@@ -577,6 +603,7 @@ class ReactiveController {
     cmd_.damping = dls_.damping();
     cmd_.sigma_min = dls_.sigma_min();
     cmd_.velocity_scale = scale;
+    cmd_.acceleration_scale = accel_scale;
     cmd_.position_limited_joints = limited;
     qdot_last_ = qdot;
     return cmd_;
