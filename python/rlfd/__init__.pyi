@@ -366,6 +366,7 @@ class ControlCommand:
     damping: float
     sigma_min: float
     velocity_scale: float
+    acceleration_scale: float
     position_limited_joints: int
     @property
     def qdot(self) -> Array: """Joint velocity command, (7,)."""
@@ -396,10 +397,12 @@ class ReactiveController:
     def __init__(self, model: TaskParameterizedGmm, frames: Optional[Frames] = None, *,
                  arm: Literal["left", "right"] = "left", policy: Policy = ..., gain_position: float = ...,
                  gain_orientation: float = ..., feed_forward: bool = ..., damping_max: float = ...,
-                 singular_threshold: float = ..., rho0: float = ..., rho1: float = ..., tube_lambda: float = ...,
+                 singular_threshold: float = ..., max_correction_speed: float = ...,
+                 max_correction_rate: float = ..., rho0: float = ..., rho1: float = ..., tube_lambda: float = ...,
                  recovery_time: float = ..., on_contact: Literal["stop", "evade"] = ..., alpha: float = ...,
                  eta: float = ..., k_v: float = ..., exact_all_pairs: bool = ..., obstacle_capacity: int = ...,
-                 attached_capsule_capacity: int = ..., velocity_limit_scale: float = ..., model_time_rate: float = ...,
+                 attached_capsule_capacity: int = ..., velocity_limit_scale: float = ..., joint_acceleration_limit: float = ...,
+                 model_time_rate: float = ...,
                  output_regularization: float = ..., skip_negligible_components: bool = ...,
                  keep_orientation: bool = ..., saturate_joint_limits: bool = ...,
                  rigid_frames: bool = ...) -> None: ...

@@ -30,7 +30,8 @@ struct StepResult {
   Vector7 qdot = Vector7::Zero();
   rlfd::ControlMode mode = rlfd::ControlMode::kStop;
   rlfd::ControlStatus status = rlfd::ControlStatus::kOk;
-  double k = 0, esf_min = 0, closest_distance = 0, damping = 0, sigma_min = 0, velocity_scale = 1;
+  double k = 0, esf_min = 0, closest_distance = 0, damping = 0, sigma_min = 0, velocity_scale = 1,
+         acceleration_scale = 1;
   bool esf_min_exact = true, tube_reset = false, outside_tube = false;
   int closest_capsule = -1, closest_obstacle = -1, position_limited_joints = 0;
   Eigen::Vector3d target_position, tool_position;
@@ -73,6 +74,7 @@ StepResult result_of(const Cmd& c) {
   r.damping = c.damping;
   r.sigma_min = c.sigma_min;
   r.velocity_scale = c.velocity_scale;
+  r.acceleration_scale = c.acceleration_scale;
   r.position_limited_joints = c.position_limited_joints;
   return r;
 }
@@ -218,6 +220,8 @@ const std::vector<std::string>& setting_names() {
                                                  "feed_forward",
                                                  "damping_max",
                                                  "singular_threshold",
+                                                 "max_correction_speed",
+                                                 "max_correction_rate",
                                                  "rho0",
                                                  "rho1",
                                                  "tube_lambda",
@@ -230,6 +234,7 @@ const std::vector<std::string>& setting_names() {
                                                  "obstacle_capacity",
                                                  "attached_capsule_capacity",
                                                  "velocity_limit_scale",
+                                                 "joint_acceleration_limit",
                                                  "model_time_rate",
                                                  "output_regularization",
                                                  "skip_negligible_components",
@@ -249,6 +254,11 @@ Settings settings_from(const py::kwargs& kw, const char* fn) {
       if (!std::isfinite(x)) bad_argument(fn, key.c_str(), "must be a finite number");
       return x;
     };
+    auto bound = [&]() {  // a bound: > 0, +inf for none
+      const double x = py::cast<double>(v);
+      if (!(x > 0)) bad_argument(fn, key.c_str(), "must be > 0 (math.inf: no bound)");
+      return x;
+    };
     if (key == "policy")
       s.policy = policy_arg(py::cast<std::string>(v), fn);
     else if (key == "gain_position")
@@ -261,6 +271,10 @@ Settings settings_from(const py::kwargs& kw, const char* fn) {
       s.clik.damping_max = num();
     else if (key == "singular_threshold")
       s.clik.singular_threshold = num();
+    else if (key == "max_correction_speed")
+      s.clik.max_correction_speed = bound();
+    else if (key == "max_correction_rate")
+      s.clik.max_correction_rate = bound();
     else if (key == "rho0")
       s.adaptation.rho0 = num();
     else if (key == "rho1")
@@ -291,6 +305,8 @@ Settings settings_from(const py::kwargs& kw, const char* fn) {
       s.attached_capsule_capacity = py::cast<int>(v);
     else if (key == "velocity_limit_scale")
       s.velocity_limit_scale = num();
+    else if (key == "joint_acceleration_limit")
+      s.joint_acceleration_limit = bound();
     else if (key == "model_time_rate")
       s.model_time_rate = num();
     else if (key == "output_regularization")
@@ -323,6 +339,8 @@ py::dict settings_dict(const Settings& s) {
   d["feed_forward"] = s.clik.feed_forward;
   d["damping_max"] = s.clik.damping_max;
   d["singular_threshold"] = s.clik.singular_threshold;
+  d["max_correction_speed"] = s.clik.max_correction_speed;
+  d["max_correction_rate"] = s.clik.max_correction_rate;
   d["rho0"] = s.adaptation.rho0;
   d["rho1"] = s.adaptation.rho1;
   d["tube_lambda"] = s.adaptation.lambda;
@@ -335,6 +353,7 @@ py::dict settings_dict(const Settings& s) {
   d["obstacle_capacity"] = s.obstacle_capacity;
   d["attached_capsule_capacity"] = s.attached_capsule_capacity;
   d["velocity_limit_scale"] = s.velocity_limit_scale;
+  d["joint_acceleration_limit"] = s.joint_acceleration_limit;
   d["model_time_rate"] = s.model_time_rate;
   d["output_regularization"] = s.output_regularization;
   d["skip_negligible_components"] = s.skip_negligible_components;
@@ -521,6 +540,8 @@ void bind_control(py::module_& m) {
       .def_readonly("sigma_min", &StepResult::sigma_min, "Estimate of the Jacobian's smallest singular value.")
       .def_readonly("velocity_scale", &StepResult::velocity_scale,
                     "Uniform scale applied for the speed limits (1: none).")
+      .def_readonly("acceleration_scale", &StepResult::acceleration_scale,
+                    "Uniform scale of the change of qdot applied for joint_acceleration_limit (1: none).")
       .def_readonly("position_limited_joints", &StepResult::position_limited_joints,
                     "Joints cut by the position limits.");
 

@@ -169,6 +169,30 @@ def test_controller_bad_input_is_a_value_error():
     assert c.step(0.0, Q0).status == "ok"
 
 
+def test_controller_acceleration_bound_limits_the_change_of_qdot():
+    # From rest towards a target away from Q0: without the bound the first command is a velocity step;
+    # with it no joint's q̇ changes by more than a·dt per cycle, and the settings read back.
+    model, frames = task_model(2, 20)
+    free = rlfd.ReactiveController(model, frames)
+    assert np.isinf(free.settings["joint_acceleration_limit"]) and np.isinf(free.settings["max_correction_speed"])
+    a, dt = 5.0, 0.001
+    c = rlfd.ReactiveController(model, frames, joint_acceleration_limit=a, max_correction_speed=0.2)
+    assert c.settings["joint_acceleration_limit"] == a and c.settings["max_correction_speed"] == 0.2
+    q, last = np.array(Q0, dtype=float), np.zeros(7)
+    first = free.step(0.0, q, dt=dt).qdot
+    assert np.abs(first).max() > 10 * a * dt
+    for _ in range(200):
+        cmd = c.step(0.0, q, dt=dt)
+        assert np.abs(cmd.qdot - last).max() <= a * dt * (1 + 1e-12)
+        last = cmd.qdot
+        q = q + cmd.qdot * dt
+    assert cmd.acceleration_scale <= 1.0
+    with pytest.raises(ValueError, match="joint_acceleration_limit"):
+        rlfd.ReactiveController(model, frames, joint_acceleration_limit=0.0)
+    with pytest.raises(ValueError, match="max_correction_rate"):
+        rlfd.ReactiveController(model, frames, max_correction_rate=float("nan"))
+
+
 def test_controller_time_rate_scales_the_feed_forward():
     # With the task alone (no obstacles, no limit active) q̇ = J† (K e + r ẋ_n) is affine in the rate r.
     model, frames = task_model(2, 20)
