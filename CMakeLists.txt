@@ -104,6 +104,36 @@ if(RLFD_BUILD_TESTS)
   endif()
 endif()
 
+# Build time of the project's own targets (never forced on consumers):
+# - the tests share one precompiled header (RLFD_PCH; tests/CMakeLists.txt);
+# - lld links them where the compiler can use it (RLFD_USE_LLD; Debian: lld), several times faster than
+#   ld.bfd on the large test objects; the compiler's default linker otherwise;
+# - under RLFD_SANITIZE, RelWithDebInfo has line tables instead of full debug info (Clang
+#   -gline-tables-only, GCC -g1): ASan's and UBSan's stack traces keep their file:line, and the
+#   compile and the link have far less to write. Debug keeps the full -g for a debugger.
+option(RLFD_PCH "Build the tests with one shared precompiled header" ON)
+option(RLFD_USE_LLD "Link the project's own programs with lld where the compiler can use it" ON)
+if(RLFD_USE_LLD)
+  include(CheckCXXSourceCompiles)
+  set(CMAKE_REQUIRED_LINK_OPTIONS -fuse-ld=lld)
+  set(CMAKE_REQUIRED_QUIET ON)
+  check_cxx_source_compiles("int main() { return 0; }" rlfd_have_lld)
+  unset(CMAKE_REQUIRED_LINK_OPTIONS)
+  unset(CMAKE_REQUIRED_QUIET)
+  if(rlfd_have_lld)
+    add_link_options(-fuse-ld=lld)
+  else()
+    message(STATUS "rlfd: lld not found (Debian: lld); linking with the compiler's default linker")
+  endif()
+endif()
+if(RLFD_SANITIZE)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    add_compile_options($<$<CONFIG:RelWithDebInfo>:-gline-tables-only>)
+  else()
+    add_compile_options($<$<CONFIG:RelWithDebInfo>:-g1>)
+  endif()
+endif()
+
 # Warnings for everything the project compiles itself (never forced on consumers). They are errors
 # only with RLFD_WERROR (CI, the presets): a user's first build passes where a newer or different
 # compiler warns, while CI fails on any warning of ours.

@@ -7,8 +7,10 @@ target_link_libraries(rlfd_testing PUBLIC rlfd::rlfd Catch2::Catch2 rlfd_warning
 target_include_directories(rlfd_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # Every test TU sees tests/support/eigen_config.hpp first: EIGEN_RUNTIME_NO_MALLOC and an
 # eigen_assert that stays on in optimised builds and reports heap use to the no-allocation guard.
+# It is force-included, except in targets with RLFD_TEST_PCH set (rlfd_test_use_pch below), where it is
+# the first header of the shared precompiled header instead.
 target_compile_options(rlfd_testing PUBLIC
-  "SHELL:-include ${CMAKE_CURRENT_SOURCE_DIR}/support/eigen_config.hpp")
+  "$<$<NOT:$<BOOL:$<TARGET_PROPERTY:RLFD_TEST_PCH>>>:SHELL:-include ${CMAKE_CURRENT_SOURCE_DIR}/support/eigen_config.hpp>")
 target_compile_definitions(rlfd_testing PUBLIC
   RLFD_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   RLFD_PEER_DATA_DIR="${rlfd_peer_data}"
@@ -22,6 +24,29 @@ if(RLFD_SANITIZE)
   target_link_options(rlfd_testing PUBLIC -fsanitize=address,undefined)
 endif()
 find_package(orocos_kdl QUIET)
+
+# One precompiled header for the test executables (RLFD_PCH): eigen_config.hpp first, then Eigen, Catch2
+# and the standard headers most tests use. It is built once, in rlfd_testing (by no_alloc.cpp; the Catch2
+# main defines CATCH_CONFIG_MAIN before catch.hpp and so compiles without it), and reused by every test
+# target whose compile options are rlfd_testing's own: a PCH built with other options is rejected by Clang
+# and ignored by GCC (CMake passes -Winvalid-pch with the PCH, so that warns, an error under RLFD_WERROR),
+# so the targets with their own -march or -ffast-math keep the force-included eigen_config.hpp and parse
+# the headers themselves.
+if(RLFD_PCH)
+  set_target_properties(rlfd_testing PROPERTIES RLFD_TEST_PCH ON)
+  target_precompile_headers(rlfd_testing PRIVATE
+    ${CMAKE_CURRENT_SOURCE_DIR}/support/eigen_config.hpp
+    <Eigen/Dense> <catch2/catch.hpp>
+    <algorithm> <cmath> <fstream> <limits> <random> <sstream> <stdexcept> <string> <vector>)
+  set_source_files_properties(support/catch_main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+endif()
+# rlfd_test_use_pch(<target>): <target> (linking rlfd_testing, no options of its own) uses the shared PCH.
+function(rlfd_test_use_pch target)
+  if(RLFD_PCH)
+    set_target_properties(${target} PROPERTIES RLFD_TEST_PCH ON)
+    target_precompile_headers(${target} REUSE_FROM rlfd_testing)
+  endif()
+endfunction()
 
 # The tests of the kernels on the SIMD lanes of core/detail/simd.hpp (ctest label "kernel", target
 # rlfd_kernel_tests): built again with -march=native below, and by themselves with RLFD_DISABLE_SIMD
@@ -41,6 +66,7 @@ foreach(module support core learn robot safety control io)
     set(target rlfd_test_${module}_${name})
     add_executable(${target} ${source})
     target_link_libraries(${target} PRIVATE rlfd_testing)
+    rlfd_test_use_pch(${target})
     if("${module}/${name}" IN_LIST rlfd_kernel_tests)
       catch_discover_tests(${target} TEST_PREFIX "${module}/${name}: " ${rlfd_peer_skip} LABELS kernel)
       add_dependencies(rlfd_kernel_tests ${target})
@@ -58,6 +84,8 @@ foreach(variant default fast_math)
   target_link_libraries(${target} PRIVATE rlfd_testing)
   if(variant STREQUAL "fast_math")
     target_compile_options(${target} PRIVATE -ffast-math)
+  else()
+    rlfd_test_use_pch(${target})
   endif()
   catch_discover_tests(${target} TEST_PREFIX "nan_guards (${variant}): " PROPERTIES LABELS kernel)
   add_dependencies(rlfd_kernel_tests ${target})
@@ -97,11 +125,13 @@ endif()
 if(RLFD_BUILD_EXAMPLES)
   add_executable(rlfd_test_cli_cli cli/cli.test.cpp)
   target_link_libraries(rlfd_test_cli_cli PRIVATE rlfd_testing)
+  rlfd_test_use_pch(rlfd_test_cli_cli)
   target_compile_definitions(rlfd_test_cli_cli PRIVATE RLFD_CLI_PATH="$<TARGET_FILE:rlfd_cli>")
   add_dependencies(rlfd_test_cli_cli rlfd_cli)
   catch_discover_tests(rlfd_test_cli_cli TEST_PREFIX "cli/cli: " ${rlfd_peer_skip})
   add_executable(rlfd_test_cli_cli_online cli/cli_online.test.cpp)
   target_link_libraries(rlfd_test_cli_cli_online PRIVATE rlfd_testing)
+  rlfd_test_use_pch(rlfd_test_cli_cli_online)
   target_compile_definitions(rlfd_test_cli_cli_online PRIVATE RLFD_CLI_PATH="$<TARGET_FILE:rlfd_cli>")
   add_dependencies(rlfd_test_cli_cli_online rlfd_cli)
   catch_discover_tests(rlfd_test_cli_cli_online TEST_PREFIX "cli/cli_online: ")
@@ -120,6 +150,7 @@ add_test(NAME consumer.add_subdirectory
 # The pick-and-pour example's success criteria: its headers are in examples/pick_and_pour/.
 add_executable(rlfd_test_pick_and_pour_criteria pick_and_pour/criteria.test.cpp)
 target_link_libraries(rlfd_test_pick_and_pour_criteria PRIVATE rlfd_testing)
+rlfd_test_use_pch(rlfd_test_pick_and_pour_criteria)
 target_include_directories(rlfd_test_pick_and_pour_criteria PRIVATE ${PROJECT_SOURCE_DIR}/examples/pick_and_pour)
 catch_discover_tests(rlfd_test_pick_and_pour_criteria TEST_PREFIX "pick_and_pour/criteria: ")
 
