@@ -60,9 +60,8 @@ pp::TrialSetup generalisation_trial(const pp::Chain& chain, const pp::Scene& sce
 
 }  // namespace
 
-// The capsules of rlfd/robot/yumi.hpp are the tightest cylinders fitted to these meshes, written to 0.1 mm:
-// a vertex may lie outside by up to half that digit (links 1 and 2 do, by 0.006 and 0.020 mm).
-constexpr double kCapsuleDigit = 0.05e-3;
+// The capsules of rlfd/robot/yumi.hpp are the cylinders fitted to these meshes, their radii rounded up to
+// 0.1 mm: every vertex must be inside (links 1 and 2 were 0.006 and 0.020 mm outside before the rounding up).
 
 TEST_CASE("the YuMi's meshes lie inside rlfd's link capsules to the capsules' last digit", "[mujoco]") {
   const pp::Chain chain;
@@ -79,7 +78,7 @@ TEST_CASE("the YuMi's meshes lie inside rlfd's link capsules to the capsules' la
     REQUIRE(protrusions.size() == 10);  // links 1–7, the gripper's base and two fingers
     for (const auto& p : protrusions) {
       INFO(p.geom << " protrudes " << p.protrusion << " m from capsule " << p.capsule);
-      CHECK(p.protrusion <= kCapsuleDigit);
+      CHECK(p.protrusion <= 0.0);
     }
   }
 }

@@ -70,15 +70,17 @@ constexpr FixedTransform yumi_base(YumiSide s) noexcept {
 }
 
 /// Capsules in DH frames, from the cylinders fitted to the URDF collision meshes (cylinders_left.txt,
-/// the tightest line "r_min" of each link, its span along the link axis). The right arm has the same
+/// the tightest line "r_min" of each link, its span along the link axis; links 1 and 2 rounded up by 0.1 mm,
+/// to 0.0826 and 0.0794, because their meshes have vertices 0.006 and 0.020 mm outside the fitted radii
+/// 0.0825 and 0.0793: with these radii every vertex of every left-arm mesh is inside). The right arm has the same
 /// DH table and the same link meshes, so the same capsules in its DH frames.
 /// The gripper (base + closed fingers) is one capsule on frame 7 = tool0: radius 0.042 about the line
 /// through (0, 0.0039, 0); its segment ends at 0.0971 m, where the end cap still covers the
 /// finger cylinder (radius 0.0121 about the z axis, up to 0.1359 m): sqrt(0.042² − 0.016²) = 0.0388.
 constexpr std::array<CapsuleSpec, 8> yumi_capsules() noexcept {
   return {{
-      capsule_from_cylinder(1, LinkAxis::kMinusY, {0.0161, 0.0, 0.0158}, -0.1000, 0.0489, 0.0825),
-      capsule_from_cylinder(2, LinkAxis::kPlusZ, {-0.0154, -0.0190, 0.0}, -0.0483, 0.1728, 0.0793),
+      capsule_from_cylinder(1, LinkAxis::kMinusY, {0.0161, 0.0, 0.0158}, -0.1000, 0.0489, 0.0826),
+      capsule_from_cylinder(2, LinkAxis::kPlusZ, {-0.0154, -0.0190, 0.0}, -0.0483, 0.1728, 0.0794),
       capsule_from_cylinder(3, LinkAxis::kMinusY, {-0.0228, 0.0, 0.0210}, -0.0787, 0.0482, 0.0759),
       capsule_from_cylinder(4, LinkAxis::kPlusZ, {0.0195, -0.0201, 0.0}, -0.0482, 0.1646, 0.0747),
       capsule_from_cylinder(5, LinkAxis::kMinusY, {-0.0139, 0.0, 0.0172}, -0.1004, 0.0320, 0.0631),
