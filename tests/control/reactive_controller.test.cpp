@@ -44,16 +44,22 @@ Eigen::Matrix<double, 6, 1> task_v(const rlfd::ReactiveController<Arm>::Command&
   return v;
 }
 
+/// The midpoint of the elbow link's capsule segment (capsule 3) for the arm at q.
+Eigen::Vector3d elbow_midpoint(const Vec7& q) {
+  rlfd::SerialChain<Arm> chain;
+  rlfd::SerialChain<Arm>::Data d;
+  chain.forward_kinematics(q, d);
+  Eigen::Vector3d a, b;
+  chain.capsule_segment(d, 3, a, b);
+  return 0.5 * (a + b);
+}
+
 /// An obstacle of radius r on the line from the elbow capsule's midpoint outward along `dir`, at the
 /// largest distance along it where `pred(ESF_min)` holds for the arm at q (scanned inward in 1 mm steps).
 template <typename Pred>
 rlfd::Obstacle<double> obstacle_where(const Vec7& q, const Eigen::Vector3d& dir, double r, Pred pred, double* esf_out) {
   rlfd::SerialChain<Arm> chain;
-  rlfd::SerialChain<Arm>::Data d;
-  chain.forward_kinematics(q, d);
-  Eigen::Vector3d a, b;
-  chain.capsule_segment(d, 3, a, b);  // the elbow link
-  const Eigen::Vector3d mid = 0.5 * (a + b);
+  const Eigen::Vector3d mid = elbow_midpoint(q);
   rlfd::AvoidanceParams<double> ap;
   ap.rho0 = 0.3;
   rlfd::WholeArmAvoidance<Arm> av(ap, 1);
@@ -284,13 +290,8 @@ TEST_CASE("Controller with keep_orientation: the variant relaxes the position ro
 
 TEST_CASE("Controller: ESF_min ≤ 0 stops; evade-only commands q̇0 alone", "[control][controller]") {
   const auto model = rlfd::test::still_task<Arm, double>(kOther, 2, 2);
-  rlfd::SerialChain<Arm> chain;
-  rlfd::SerialChain<Arm>::Data d;
-  chain.forward_kinematics(kHome, d);
-  Eigen::Vector3d a, b;
-  chain.capsule_segment(d, 3, a, b);
   rlfd::Obstacle<double> o;
-  o.center = 0.5 * (a + b) + Eigen::Vector3d(0, 0.05, 0);  // inside the elbow capsule's radius + its own
+  o.center = elbow_midpoint(kHome) + Eigen::Vector3d(0, 0.05, 0);  // inside the elbow capsule's radius + its own
   o.radius = 0.05;
   rlfd::ReactiveController<Arm> stop(model, settings_snap());
   const auto& cmd = stop.step(0.5, kHome, &o, 1, 0.001);
@@ -497,13 +498,8 @@ TEST_CASE("Controller: with the acceleration bound a protective stop brakes at i
   for (int i = 0; i < 400; ++i) q += c.step(0.5, q, nullptr, 0, dt).qdot * dt;  // moving towards kOther
   const Vec7 moving = c.command().qdot;
   REQUIRE(moving.cwiseAbs().maxCoeff() > 20 * a_max * dt);
-  rlfd::SerialChain<Arm> chain;
-  rlfd::SerialChain<Arm>::Data d;
-  chain.forward_kinematics(q, d);
-  Eigen::Vector3d a, b;
-  chain.capsule_segment(d, 3, a, b);
   rlfd::Obstacle<double> o;
-  o.center = 0.5 * (a + b);  // on the elbow link: ESF_min ≤ 0, the protective stop
+  o.center = elbow_midpoint(q);  // on the elbow link: ESF_min ≤ 0, the protective stop
   o.radius = 0.05;
   Vec7 last = moving;
   int steps = 0;
